@@ -1,0 +1,65 @@
+"""Cutting tools: the four cutter shapes and their feeds, in mm and mm/min."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+CUTTER_KINDS = ("FLAT", "BALL", "BULL", "V")
+
+
+@dataclass(frozen=True)
+class Tool:
+    """One cutter of the tool library.
+
+    kind: FLAT (square end mill), BALL (ball nose), BULL (toroidal, corner
+    radius), V (V-bit with an included angle in degrees).
+    flute_length is the cutting length above the tip; above it is the shaft.
+    """
+
+    name: str = "Tool"
+    kind: str = "FLAT"
+    number: int = 1
+    diameter: float = 6.0
+    corner_radius: float = 0.0
+    angle: float = 90.0
+    flute_length: float = 20.0
+    feed: float = 1000.0
+    plunge_feed: float = 300.0
+    spindle_rpm: float = 18000.0
+
+    @property
+    def radius(self) -> float:
+        return self.diameter / 2.0
+
+    def validate(self) -> None:
+        """Raise ValueError naming the bad parameter."""
+        def bad(msg: str) -> None:
+            raise ValueError(f"tool '{self.name}': {msg}")
+
+        if self.kind not in CUTTER_KINDS:
+            bad(f"unknown cutter kind {self.kind!r} (expected one of {', '.join(CUTTER_KINDS)})")
+        for field in ("diameter", "corner_radius", "angle", "flute_length", "feed", "plunge_feed", "spindle_rpm"):
+            if not math.isfinite(getattr(self, field)):
+                bad(f"{field} is not a finite number")
+        if self.diameter <= 0:
+            bad(f"diameter must be positive, got {self.diameter:g} mm")
+        if self.flute_length <= 0:
+            bad(f"flute length must be positive, got {self.flute_length:g} mm")
+        if self.kind == "BULL":
+            if self.corner_radius <= 0:
+                bad(f"a bull cutter needs a positive corner radius, got {self.corner_radius:g} mm")
+            if self.corner_radius > self.radius:
+                bad(f"corner radius {self.corner_radius:g} mm is larger than the cutter radius {self.radius:g} mm")
+        if self.kind == "V" and not (0 < self.angle < 180):
+            bad(f"V-bit included angle must be between 0 and 180 degrees, got {self.angle:g}")
+        if self.number < 0:
+            bad(f"tool number must not be negative, got {self.number}")
+
+    def validate_feeds(self) -> None:
+        """Raise ValueError if the tool cannot be posted to G-code."""
+        if self.feed <= 0:
+            raise ValueError(f"tool '{self.name}' has no feed rate (got {self.feed:g} mm/min)")
+        if self.plunge_feed <= 0:
+            raise ValueError(f"tool '{self.name}' has no plunge feed rate (got {self.plunge_feed:g} mm/min)")
+        if self.spindle_rpm < 0:
+            raise ValueError(f"tool '{self.name}' has a negative spindle speed")

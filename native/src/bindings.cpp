@@ -1,0 +1,189 @@
+// The one Python binding file of the engine: numpy arrays in, numpy arrays
+// out. Long calls release the GIL, run on the engine's threads, report
+// progress to an optional Python callback and stop on a CancelToken, a
+// callback returning False, or Ctrl-C.
+//
+// Sections, one per subsystem, each marked "// ==== name ====".
+#include <pybind11/functional.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <future>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "common/errors.hpp"
+#include "common/parallel.hpp"
+#include "geometry/surface.hpp"
+
+namespace py = pybind11;
+using namespace intaglio;
+
+#ifndef INTAGLIO_VERSION
+#define INTAGLIO_VERSION "dev"
+#endif
+
+namespace {
+
+// ==== support: arrays, cancellation, progress ====
+
+using DoubleArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+using IndexArray = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>;
+
+// A flag the UI thread sets to stop a running engine call.
+struct CancelToken {
+    std::shared_ptr<std::atomic<bool>> flag = std::make_shared<std::atomic<bool>>(false);
+    void cancel() { flag->store(true); }
+    void reset() { flag->store(false); }
+    bool cancelled() const { return flag->load(); }
+};
+
+// Checks that `a` is (rows, cols) and names the argument when it is not.
+void require_shape(const py::array& a, const char* name, py::ssize_t cols) {
+    if (a.ndim() != 2 || a.shape(1) != cols) {
+        std::string got = "(";
+        for (py::ssize_t i = 0; i < a.ndim(); ++i) got += (i ? ", " : "") + std::to_string(a.shape(i));
+        got += a.ndim() == 1 ? ",)" : ")";
+        throw InputError(std::string(name) + " must have shape (N, " + std::to_string(cols) +
+                         "), got " + got);
+    }
+}
+
+// Runs work() without the GIL on a helper thread while this thread waits,
+// calls progress(fraction) with the GIL every 100 ms, and cancels the work
+// when the callback returns False, the token is set or Ctrl-C arrives.
+template <class Work>
+auto run_with_progress(Progress& progress, const py::object& callback,
+                       const std::shared_ptr<CancelToken>& token, Work&& work) -> decltype(work()) {
+    using Result = decltype(work());
+    if (token) progress.attach_cancel_flag(token->flag);
+    if (callback.is_none()) {
+        py::gil_scoped_release release;
+        return work();
+    }
+    std::future<Result> done;
+    {
+        py::gil_scoped_release release;
+        done = std::async(std::launch::async, std::forward<Work>(work));
+    }
+    for (;;) {
+        std::future_status status;
+        {
+            py::gil_scoped_release release;
+            status = done.wait_for(std::chrono::milliseconds(100));
+        }
+        if (status == std::future_status::ready) break;
+        try {
+            if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+            py::object keep_going = callback(progress.fraction());
+            if (!keep_going.is_none() && !keep_going.cast<bool>()) progress.cancel();
+        } catch (...) {
+            // Stop the worker before letting the Python error out.
+            progress.cancel();
+            py::gil_scoped_release release;
+            done.wait();
+            throw;
+        }
+    }
+    callback(1.0);
+    py::gil_scoped_release release;
+    return done.get();
+}
+
+}  // namespace
+
+PYBIND11_MODULE(intaglio_native, m) {
+    m.doc() = "Intaglio's CAM engine: millimetres, float64 arrays, GIL released on long calls.";
+    m.attr("__version__") = INTAGLIO_VERSION;
+
+    static py::exception<Cancelled> cancelled_exc(m, "Cancelled", PyExc_RuntimeError);
+    py::register_exception_translator([](std::exception_ptr p) {
+        try {
+            if (p) std::rethrow_exception(p);
+        } catch (const InputError& e) {
+            PyErr_SetString(PyExc_ValueError, e.what());
+        } catch (const Cancelled& e) {
+            PyErr_SetString(cancelled_exc.ptr(), "the engine call was cancelled");
+        }
+    });
+
+    m.def("thread_count", &resolve_thread_count, py::arg("threads") = 0,
+          "The worker threads a call with threads=N uses (0 = all cores).");
+
+    py::class_<CancelToken, std::shared_ptr<CancelToken>>(m, "CancelToken",
+                                                          "Set from any thread to stop a running engine call.")
+        .def(py::init<>())
+        .def("cancel", &CancelToken::cancel)
+        .def("reset", &CancelToken::reset)
+        .def_property_readonly("cancelled", &CancelToken::cancelled);
+
+    // ==== geometry: Surface ====
+    py::class_<Surface, std::shared_ptr<Surface>>(m, "Surface",
+                                                  "A validated triangle mesh (mm) with its spatial index.")
+        .def(py::init([](const py::array& vertices_in, const py::array& triangles_in) {
+                 DoubleArray vertices = DoubleArray::ensure(vertices_in);
+                 if (!vertices) throw InputError("vertices must be an array of numbers");
+                 py::array tri_any = py::array::ensure(triangles_in);
+                 if (!tri_any) throw InputError("triangles must be an array of integers");
+                 if (tri_any.size() > 0 && !py::isinstance<py::array_t<std::int64_t>>(tri_any) &&
+                     !(tri_any.dtype().kind() == 'i' || tri_any.dtype().kind() == 'u'))
+                     throw InputError("triangles must be integer vertex indices, got dtype " +
+                                      std::string(py::str(tri_any.dtype())));
+                 IndexArray triangles = IndexArray::ensure(tri_any);
+                 require_shape(vertices, "vertices", 3);
+                 require_shape(triangles, "triangles", 3);
+                 const double* v = vertices.data();
+                 const std::int64_t* t = triangles.data();
+                 std::size_t nv = std::size_t(vertices.shape(0)), nt = std::size_t(triangles.shape(0));
+                 py::gil_scoped_release release;
+                 return std::make_shared<Surface>(v, nv, t, nt);
+             }),
+             py::arg("vertices"), py::arg("triangles"),
+             "vertices (N,3) float64 in mm, triangles (M,3) integer indices. NaN/inf coordinates and\n"
+             "out-of-range indices raise ValueError; degenerate triangles are skipped and counted.")
+        .def_property_readonly("vertex_count", &Surface::vertex_count)
+        .def_property_readonly("triangle_count", [](const Surface& s) { return s.triangles().size(); },
+                               "Usable (non-degenerate) triangles.")
+        .def_property_readonly("input_triangle_count", &Surface::input_triangle_count)
+        .def_property_readonly("degenerate_count", &Surface::degenerate_count,
+                               "Triangles skipped because they have repeated corners or zero area.")
+        .def_property_readonly("bounds",
+                               [](const Surface& s) {
+                                   py::array_t<double> out({2, 3});
+                                   auto r = out.mutable_unchecked<2>();
+                                   const Box3& b = s.bounds();
+                                   if (b.empty()) {
+                                       for (int i = 0; i < 2; ++i)
+                                           for (int j = 0; j < 3; ++j) r(i, j) = NAN;
+                                   } else {
+                                       r(0, 0) = b.lo.x; r(0, 1) = b.lo.y; r(0, 2) = b.lo.z;
+                                       r(1, 0) = b.hi.x; r(1, 1) = b.hi.y; r(1, 2) = b.hi.z;
+                                   }
+                                   return out;
+                               },
+                               "[[xmin, ymin, zmin], [xmax, ymax, zmax]] of the usable triangles (NaN if none).")
+        .def("__repr__", [](const Surface& s) {
+            return "<intaglio_native.Surface " + std::to_string(s.triangles().size()) + " triangles, " +
+                   std::to_string(s.degenerate_count()) + " degenerate skipped>";
+        });
+
+    // ==== cutters ====
+
+    // ==== dropcutter ====
+
+    // ==== waterline ====
+
+    // ==== voronoi ====
+
+    // ==== offset ====
+
+    // ==== simulation ====
+
+    (void)&run_with_progress<std::function<int()>>;
+}

@@ -1,0 +1,20 @@
+// Errors the engine raises. The bindings map InputError to Python's ValueError
+// and Cancelled to intaglio_native.Cancelled; messages name the bad element.
+#pragma once
+#include <stdexcept>
+#include <string>
+
+namespace intaglio {
+
+// Bad input from the caller: the message says what and where
+// ("triangle 17 has a NaN vertex").
+struct InputError : std::invalid_argument {
+    using std::invalid_argument::invalid_argument;
+};
+
+// The caller asked us to stop (cancel flag, progress callback, Ctrl-C).
+struct Cancelled : std::runtime_error {
+    Cancelled() : std::runtime_error("cancelled") {}
+};
+
+}  // namespace intaglio
