@@ -30,5 +30,7 @@ endif()
 
 pybind11_add_module(intaglio_native src/bindings.cpp)
 target_link_libraries(intaglio_native PRIVATE intaglio_core)
-target_compile_definitions(intaglio_native PRIVATE INTAGLIO_VERSION="${SKBUILD_PROJECT_VERSION}")
+if(DEFINED SKBUILD_PROJECT_VERSION)
+  target_compile_definitions(intaglio_native PRIVATE INTAGLIO_VERSION="${SKBUILD_PROJECT_VERSION}")
+endif()
 install(TARGETS intaglio_native LIBRARY DESTINATION .)
