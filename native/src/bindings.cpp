@@ -20,6 +20,7 @@
 
 #include "common/errors.hpp"
 #include "common/parallel.hpp"
+#include "cutters/cutter.hpp"
 #include "geometry/surface.hpp"
 
 namespace py = pybind11;
@@ -95,6 +96,12 @@ auto run_with_progress(Progress& progress, const py::object& callback,
     py::gil_scoped_release release;
     return done.get();
 }
+
+// Distinct C++ types so each shape is its own Python class deriving from Cutter.
+struct FlatCutterPy : CutterShape {};
+struct BallCutterPy : CutterShape {};
+struct BullCutterPy : CutterShape {};
+struct VCutterPy : CutterShape {};
 
 }  // namespace
 
@@ -174,6 +181,45 @@ PYBIND11_MODULE(intaglio_native, m) {
         });
 
     // ==== cutters ====
+    // One Python class per shape over the same CutterShape, so isinstance()
+    // reads naturally; the engine functions accept any of them as Cutter.
+    py::class_<CutterShape>(m, "Cutter", "A cutter profile (mm); tip at height 0.")
+        .def_property_readonly("kind", [](const CutterShape& c) {
+            switch (c.kind) {
+                case CutterKind::Flat: return "FLAT";
+                case CutterKind::Ball: return "BALL";
+                case CutterKind::Bull: return "BULL";
+                case CutterKind::V: return "V";
+            }
+            return "?";
+        })
+        .def_property_readonly("diameter", [](const CutterShape& c) { return 2 * c.radius; })
+        .def_property_readonly("radius", [](const CutterShape& c) { return c.radius; })
+        .def_property_readonly("corner_radius", [](const CutterShape& c) { return c.corner_radius; })
+        .def_property_readonly("angle", [](const CutterShape& c) { return c.half_angle * 360.0 / 3.14159265358979323846; },
+                               "Included angle in degrees (V cutters; 0 otherwise).")
+        .def_property_readonly("length", [](const CutterShape& c) { return c.length; })
+        .def("profile_height", &CutterShape::profile_height, py::arg("distance"),
+             "Height above the tip of the cutter surface at a distance from the axis.")
+        .def("__repr__", [](const CutterShape& c) {
+            return std::string("<intaglio_native.") + c.name() + " d=" + std::to_string(2 * c.radius) + ">";
+        });
+    py::class_<FlatCutterPy, CutterShape>(m, "FlatCutter", "Square end mill.")
+        .def(py::init([](double diameter, double length) { return FlatCutterPy{make_flat_cutter(diameter, length)}; }),
+             py::arg("diameter"), py::arg("length"));
+    py::class_<BallCutterPy, CutterShape>(m, "BallCutter", "Ball-nose end mill.")
+        .def(py::init([](double diameter, double length) { return BallCutterPy{make_ball_cutter(diameter, length)}; }),
+             py::arg("diameter"), py::arg("length"));
+    py::class_<BullCutterPy, CutterShape>(m, "BullCutter", "Toroidal (bull-nose) end mill with a corner radius.")
+        .def(py::init([](double diameter, double corner_radius, double length) {
+                 return BullCutterPy{make_bull_cutter(diameter, corner_radius, length)};
+             }),
+             py::arg("diameter"), py::arg("corner_radius"), py::arg("length"));
+    py::class_<VCutterPy, CutterShape>(m, "VCutter", "V-bit; angle is the included angle in degrees.")
+        .def(py::init([](double diameter, double angle, double length) {
+                 return VCutterPy{make_v_cutter(diameter, angle, length)};
+             }),
+             py::arg("diameter"), py::arg("angle"), py::arg("length"));
 
     // ==== dropcutter ====
 
