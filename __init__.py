@@ -1,0 +1,22 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Intaglio: CNC toolpaths inside Blender.
+
+register()/unregister() only. The bpy-facing modules are imported here, on
+registration, so that the bpy-free `cam` package can be imported on its own.
+"""
+
+
+def register():
+    from . import operators, panels, properties
+
+    properties.register()
+    operators.register()
+    panels.register()
+
+
+def unregister():
+    from . import operators, panels, properties
+
+    panels.unregister()
+    operators.unregister()
+    properties.unregister()

@@ -1,0 +1,116 @@
+"""The operation kinds Intaglio offers, whether each is available in this
+build, and the bpy-free entry point that computes one.
+
+An operation kind is available when the engine functions and the `cam`
+module it needs are present. Kinds whose engine has not landed are still
+listed (so users see what is coming) but `unavailable_reason()` says so
+plainly and `compute()` refuses them: no placeholder toolpaths.
+"""
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from .toolpath import Toolpath
+from .tools import Tool
+
+
+@dataclass(frozen=True)
+class OperationKind:
+    id: str
+    label: str
+    description: str
+    source: str  # "MESH": selected meshes; "CURVE": curve and text outlines
+    engine_symbols: tuple[str, ...]  # intaglio_native names it needs
+    module: str  # cam submodule with the strategy
+    function: str  # its entry point: function(inputs, tool, params, progress, cancel) -> Toolpath
+
+
+KINDS: dict[str, OperationKind] = {
+    k.id: k
+    for k in (
+        OperationKind("RASTER", "Raster finish", "Parallel drop-cutter passes over the model", "MESH",
+                      ("drop_cutter",), "raster", "raster_operation"),
+        OperationKind("WATERLINE", "Waterline", "Constant-Z loops around the model", "MESH",
+                      ("waterline",), "waterline", "waterline_operation"),
+        OperationKind("STEEP_SHALLOW", "Steep and shallow", "Waterline on steep walls, raster on shallow floors",
+                      "MESH", ("waterline", "drop_cutter"), "steep_shallow", "steep_shallow_operation"),
+        OperationKind("PROFILE", "Profile", "Cut along curve or text outlines (inside, outside or on the line)",
+                      "CURVE", ("VoronoiDiagram", "offset"), "profile", "profile_operation"),
+        OperationKind("POCKET", "Pocket", "Clear the inside of closed outlines with offset loops", "CURVE",
+                      ("VoronoiDiagram", "offset"), "pocket", "pocket_operation"),
+        OperationKind("VCARVE", "V-carve", "Medial-axis V-bit carving of outlines and lettering", "CURVE",
+                      ("VoronoiDiagram", "vcarve"), "vcarve", "vcarve_operation"),
+    )
+}
+
+
+@dataclass
+class OperationInputs:
+    """Geometry an operation works on, in mm, world (program) coordinates."""
+
+    vertices: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # (N, 3) float64
+    triangles: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), np.int32))  # (M, 3) int32
+    loops: list[np.ndarray] = field(default_factory=list)  # closed outlines, (K, 2) float64 each
+    boundary: list[np.ndarray] = field(default_factory=list)  # optional closed XY boundary loops
+    stock_min: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    stock_max: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+def _engine():
+    try:
+        import intaglio_native
+    except ImportError as exc:  # the wheel is missing or built for another Python
+        return None, f"the Intaglio engine could not be loaded ({exc})"
+    return intaglio_native, None
+
+
+def unavailable_reason(kind_id: str) -> str | None:
+    """None when the kind can be computed, else a sentence saying why not."""
+    kind = KINDS.get(kind_id)
+    if kind is None:
+        return f"unknown operation kind {kind_id!r}"
+    engine, err = _engine()
+    if err:
+        return err
+    missing = [s for s in kind.engine_symbols if not hasattr(engine, s)]
+    if missing:
+        return f"{kind.label} is not available yet: its engine ({', '.join(missing)}) has not landed"
+    try:
+        module = importlib.import_module(f"{__package__}.{kind.module}")
+    except ModuleNotFoundError:
+        return f"{kind.label} is not available yet: its strategy module cam/{kind.module}.py has not landed"
+    if not hasattr(module, kind.function):
+        return f"{kind.label} is not available yet: cam/{kind.module}.py has no {kind.function}()"
+    return None
+
+
+def available_kinds() -> list[str]:
+    return [k for k in KINDS if unavailable_reason(k) is None]
+
+
+def compute(
+    kind_id: str,
+    inputs: OperationInputs,
+    tool: Tool,
+    params: dict[str, Any],
+    progress: Callable[[float], Any] | None = None,
+    cancel: Any = None,
+) -> Toolpath:
+    """Compute one operation. Raises ValueError naming bad input or an unavailable kind."""
+    reason = unavailable_reason(kind_id)
+    if reason:
+        raise ValueError(reason)
+    kind = KINDS[kind_id]
+    tool.validate()
+    if kind.source == "MESH" and len(inputs.triangles) == 0:
+        raise ValueError(f"{kind.label} needs at least one mesh object with faces")
+    if kind.source == "CURVE" and not inputs.loops:
+        raise ValueError(f"{kind.label} needs at least one closed curve or text outline")
+    module = importlib.import_module(f"{__package__}.{kind.module}")
+    toolpath = getattr(module, kind.function)(inputs, tool, params, progress, cancel)
+    toolpath.kind = kind_id
+    return toolpath

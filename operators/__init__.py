@@ -1,0 +1,16 @@
+"""Operators: one module per family of user actions."""
+import bpy
+
+from . import compute, lists
+
+CLASSES = (*lists.CLASSES, *compute.CLASSES)
+
+
+def register():
+    for cls in CLASSES:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(CLASSES):
+        bpy.utils.unregister_class(cls)

@@ -1,0 +1,95 @@
+"""Main-thread gathering of everything an operation needs, from bpy into
+plain Python and numpy, so the computation itself never touches bpy."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..cam import operations
+from ..cam.operations import OperationInputs
+from ..cam.tools import Tool
+from ..scene import mesh as scene_mesh
+from ..scene import outlines as scene_outlines
+
+
+@dataclass
+class PreparedOperation:
+    name: str
+    kind: str
+    inputs: OperationInputs
+    tool: Tool
+    params: dict
+    safe_z: float
+
+
+def find_tool(job, name: str):
+    for t in job.tools:
+        if t.name == name:
+            return t
+    return None
+
+
+def source_objects(op) -> list:
+    return [s.object for s in op.sources if s.object is not None]
+
+
+def job_stock(context, ops) -> tuple[np.ndarray, np.ndarray]:
+    """Stock box (min, max) in mm: explicit, or the sources' bounds plus the margin."""
+    job = context.scene.intaglio
+    if job.stock_mode == "EXPLICIT":
+        lo = np.array(job.stock_origin, dtype=np.float64)
+        size = np.array(job.stock_size, dtype=np.float64)
+        if not (size > 0).all():
+            raise ValueError(f"the stock size must be positive in X, Y and Z, got {tuple(size)} mm")
+        return lo, lo + size
+    objects = {o.name: o for op in ops for o in source_objects(op)}
+    if not objects:
+        raise ValueError("the stock is taken from the operations' objects, but no operation has any objects")
+    bounds = scene_mesh.world_bounds_mm(list(objects.values()), context.evaluated_depsgraph_get(), context.scene)
+    lo, hi = bounds
+    m = job.stock_margin
+    lo = lo - np.array([m, m, 0.0])
+    hi = hi + np.array([m, m, m])
+    if hi[2] - lo[2] <= 0:
+        hi[2] = lo[2] + max(m, 1.0)  # flat outlines: give the stock some thickness above them
+    return lo, hi
+
+
+def prepare(context, op, stock: tuple[np.ndarray, np.ndarray]) -> PreparedOperation:
+    """Read one operation's settings and geometry. Raises ValueError naming the problem."""
+    job = context.scene.intaglio
+    label = f"operation '{op.name}'"
+    reason = operations.unavailable_reason(op.kind)
+    if reason:
+        raise ValueError(f"{label}: {reason}")
+    kind = operations.KINDS[op.kind]
+    tool_item = find_tool(job, op.tool_name)
+    if tool_item is None:
+        if not op.tool_name:
+            raise ValueError(f"{label} has no tool: pick one from the tool library")
+        raise ValueError(f"{label} uses tool '{op.tool_name}', which is not in the tool library")
+    tool = tool_item.to_tool()
+    try:
+        tool.validate()
+    except ValueError as exc:
+        raise ValueError(f"{label}: {exc}") from None
+    objects = source_objects(op)
+    if not objects:
+        raise ValueError(f"{label} has no objects: select some and press 'Set from Selection'")
+    depsgraph = context.evaluated_depsgraph_get()
+    inputs = OperationInputs(stock_min=stock[0], stock_max=stock[1])
+    try:
+        if kind.source == "MESH":
+            inputs.vertices, inputs.triangles = scene_mesh.mesh_arrays(objects, depsgraph, context.scene)
+            if len(inputs.triangles) == 0:
+                raise ValueError("its mesh objects have no faces")
+        else:
+            inputs.loops = scene_outlines.outline_loops(objects, depsgraph, context.scene, tolerance=op.tolerance)
+        if op.boundary is not None:
+            inputs.boundary = scene_outlines.outline_loops([op.boundary], depsgraph, context.scene,
+                                                           tolerance=op.tolerance)
+    except ValueError as exc:
+        raise ValueError(f"{label}: {exc}") from None
+    return PreparedOperation(name=op.name, kind=op.kind, inputs=inputs, tool=tool, params=op.params(),
+                             safe_z=float(stock[1][2] + job.safe_z))

@@ -1,0 +1,208 @@
+"""Editing the tool library and the operation list."""
+from __future__ import annotations
+
+import bpy
+from bpy.props import EnumProperty
+
+from ..cam import operations
+from ..properties import KIND_ITEMS
+
+
+def _unique_name(existing, base: str) -> str:
+    names = {item.name for item in existing}
+    if base not in names:
+        return base
+    i = 2
+    while f"{base} {i}" in names:
+        i += 1
+    return f"{base} {i}"
+
+
+class INTAGLIO_OT_tool_add(bpy.types.Operator):
+    """Add a tool to the job's tool library"""
+
+    bl_idname = "intaglio.tool_add"
+    bl_label = "Add Tool"
+    bl_options = {"REGISTER", "UNDO"}
+
+    kind: EnumProperty(name="Cutter", items=[("FLAT", "Flat", ""), ("BALL", "Ball", ""), ("BULL", "Bull", ""),
+                                             ("V", "V-bit", "")], default="FLAT")
+
+    def execute(self, context):
+        job = context.scene.intaglio
+        tool = job.tools.add()
+        label = {"FLAT": "Flat", "BALL": "Ball", "BULL": "Bull", "V": "V-bit"}[self.kind]
+        tool.name = _unique_name(job.tools, f"{label} 6 mm" if self.kind != "V" else "V-bit 90°")
+        tool.kind = self.kind
+        tool.number = max((t.number for t in job.tools), default=0) + (1 if len(job.tools) > 1 else 0)
+        job.active_tool = len(job.tools) - 1
+        return {"FINISHED"}
+
+
+class INTAGLIO_OT_tool_remove(bpy.types.Operator):
+    """Remove the active tool from the library"""
+
+    bl_idname = "intaglio.tool_remove"
+    bl_label = "Remove Tool"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        job = context.scene.intaglio
+        if not (0 <= job.active_tool < len(job.tools)):
+            cls.poll_message_set("No tool selected")
+            return False
+        return True
+
+    def execute(self, context):
+        job = context.scene.intaglio
+        name = job.tools[job.active_tool].name
+        users = [op.name for op in job.operations if op.tool_name == name]
+        if users:
+            self.report({"ERROR"}, f"tool '{name}' is used by {', '.join(users)}; pick another tool there first")
+            return {"CANCELLED"}
+        job.tools.remove(job.active_tool)
+        job.active_tool = min(job.active_tool, len(job.tools) - 1)
+        return {"FINISHED"}
+
+
+class INTAGLIO_OT_operation_add(bpy.types.Operator):
+    """Add an operation using the selected objects"""
+
+    bl_idname = "intaglio.operation_add"
+    bl_label = "Add Operation"
+    bl_options = {"REGISTER", "UNDO"}
+
+    kind: EnumProperty(name="Kind", items=KIND_ITEMS)
+
+    def execute(self, context):
+        job = context.scene.intaglio
+        kind = operations.KINDS[self.kind]
+        op = job.operations.add()
+        op.kind = self.kind
+        op.name = _unique_name(job.operations, kind.label)
+        wanted = {"MESH"} if kind.source == "MESH" else {"CURVE", "FONT"}
+        for obj in context.selected_objects:
+            if obj.type in wanted:
+                op.sources.add().object = obj
+        if job.tools:
+            op.tool_name = job.tools[max(0, min(job.active_tool, len(job.tools) - 1))].name
+        job.active_operation = len(job.operations) - 1
+        reason = operations.unavailable_reason(self.kind)
+        if reason:
+            self.report({"WARNING"}, reason)
+        return {"FINISHED"}
+
+
+class INTAGLIO_OT_operation_remove(bpy.types.Operator):
+    """Remove the active operation (its toolpath object stays until you delete it)"""
+
+    bl_idname = "intaglio.operation_remove"
+    bl_label = "Remove Operation"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        job = context.scene.intaglio
+        if not (0 <= job.active_operation < len(job.operations)):
+            cls.poll_message_set("No operation selected")
+            return False
+        return True
+
+    def execute(self, context):
+        job = context.scene.intaglio
+        job.operations.remove(job.active_operation)
+        job.active_operation = max(0, min(job.active_operation, len(job.operations) - 1))
+        return {"FINISHED"}
+
+
+class INTAGLIO_OT_operation_move(bpy.types.Operator):
+    """Move the active operation up or down in the machining order"""
+
+    bl_idname = "intaglio.operation_move"
+    bl_label = "Move Operation"
+    bl_options = {"REGISTER", "UNDO"}
+
+    direction: EnumProperty(items=[("UP", "Up", ""), ("DOWN", "Down", "")])
+
+    @classmethod
+    def poll(cls, context):
+        job = context.scene.intaglio
+        if len(job.operations) < 2:
+            cls.poll_message_set("Needs at least two operations")
+            return False
+        return True
+
+    def execute(self, context):
+        job = context.scene.intaglio
+        i = job.active_operation
+        j = i - 1 if self.direction == "UP" else i + 1
+        if not (0 <= j < len(job.operations)):
+            return {"CANCELLED"}
+        job.operations.move(i, j)
+        job.active_operation = j
+        return {"FINISHED"}
+
+
+class INTAGLIO_OT_sources_from_selection(bpy.types.Operator):
+    """Use the selected objects as the active operation's sources"""
+
+    bl_idname = "intaglio.sources_from_selection"
+    bl_label = "Set from Selection"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        job = context.scene.intaglio
+        if not (0 <= job.active_operation < len(job.operations)):
+            cls.poll_message_set("No operation selected")
+            return False
+        return True
+
+    def execute(self, context):
+        job = context.scene.intaglio
+        op = job.operations[job.active_operation]
+        kind = operations.KINDS[op.kind]
+        wanted = {"MESH"} if kind.source == "MESH" else {"CURVE", "FONT"}
+        selected = list(context.selected_objects)
+        if not selected:
+            self.report({"ERROR"}, "nothing is selected: select the objects to machine first")
+            return {"CANCELLED"}
+        bad = [o.name for o in selected if o.type not in wanted]
+        if bad:
+            what = "mesh" if kind.source == "MESH" else "curve or text"
+            self.report({"ERROR"}, f"{kind.label} needs {what} objects; not usable: {', '.join(bad)}")
+            return {"CANCELLED"}
+        op.sources.clear()
+        for obj in selected:
+            op.sources.add().object = obj
+        return {"FINISHED"}
+
+
+class INTAGLIO_OT_stock_fit(bpy.types.Operator):
+    """Set an explicit stock box from the selected objects' bounds plus the margin"""
+
+    bl_idname = "intaglio.stock_fit"
+    bl_label = "Fit Stock to Selection"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        from ..scene import mesh as scene_mesh
+
+        objects = list(context.selected_objects)
+        if not objects:
+            self.report({"ERROR"}, "nothing is selected: select the objects the stock should enclose")
+            return {"CANCELLED"}
+        job = context.scene.intaglio
+        lo, hi = scene_mesh.world_bounds_mm(objects, context.evaluated_depsgraph_get(), context.scene)
+        m = job.stock_margin
+        lo = lo - (m, m, 0.0)
+        hi = hi + (m, m, m)
+        job.stock_mode = "EXPLICIT"
+        job.stock_origin = tuple(lo)
+        job.stock_size = tuple(hi - lo)
+        return {"FINISHED"}
+
+
+CLASSES = (INTAGLIO_OT_tool_add, INTAGLIO_OT_tool_remove, INTAGLIO_OT_operation_add, INTAGLIO_OT_operation_remove,
+           INTAGLIO_OT_operation_move, INTAGLIO_OT_sources_from_selection, INTAGLIO_OT_stock_fit)

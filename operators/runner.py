@@ -1,0 +1,91 @@
+"""Running prepared operations: synchronously (execute, batch scripts, tests)
+or on a worker thread with a modal timer (invoke), progress in the status bar
+and Esc to cancel. Only the main thread touches bpy; the worker only calls
+cam/ and the engine with arrays gathered beforehand."""
+from __future__ import annotations
+
+import threading
+import traceback
+
+from ..cam import operations
+
+
+class CancelFlag:
+    """Passed to cam/ and the engine; wraps the engine's CancelToken when available."""
+
+    def __init__(self):
+        try:
+            import intaglio_native
+            self.token = intaglio_native.CancelToken()
+        except ImportError:
+            self.token = None
+        self._flag = False
+
+    def cancel(self):
+        self._flag = True
+        if self.token is not None:
+            self.token.cancel()
+
+    @property
+    def cancelled(self) -> bool:
+        return self._flag
+
+
+class Cancelled(Exception):
+    pass
+
+
+def compute_all(prepared, progress=None, cancel: CancelFlag | None = None):
+    """Compute each prepared operation in turn; returns [(prepared, toolpath)]."""
+    results = []
+    n = len(prepared)
+    for i, p in enumerate(prepared):
+        if cancel is not None and cancel.cancelled:
+            raise Cancelled()
+
+        def sub_progress(fraction, i=i):
+            if progress is not None:
+                progress((i + min(max(fraction, 0.0), 1.0)) / n)
+            return not (cancel is not None and cancel.cancelled)
+
+        toolpath = operations.compute(p.kind, p.inputs, p.tool, p.params, sub_progress,
+                                      cancel.token if cancel is not None else None)
+        toolpath.name = p.name
+        toolpath.safe_z = p.safe_z
+        results.append((p, toolpath))
+    if progress is not None:
+        progress(1.0)
+    return results
+
+
+class BackgroundRun:
+    """compute_all on a worker thread; the modal operator polls it."""
+
+    def __init__(self, prepared):
+        self.prepared = prepared
+        self.cancel = CancelFlag()
+        self.fraction = 0.0
+        self.results = None
+        self.error: BaseException | None = None
+        self.trace = ""
+        self._thread = threading.Thread(target=self._run, name="intaglio-compute", daemon=True)
+
+    def start(self):
+        self._thread.start()
+
+    def _progress(self, fraction):
+        self.fraction = fraction
+
+    def _run(self):
+        try:
+            self.results = compute_all(self.prepared, self._progress, self.cancel)
+        except BaseException as exc:  # reported on the main thread
+            self.error = exc
+            self.trace = traceback.format_exc()
+
+    @property
+    def done(self) -> bool:
+        return not self._thread.is_alive()
+
+    def join(self, timeout=None):
+        self._thread.join(timeout)

@@ -1,0 +1,136 @@
+"""Sidebar panels (View3D > Sidebar > Intaglio): drawing only."""
+import bpy
+
+from ..cam import operations
+
+
+class INTAGLIO_UL_tools(bpy.types.UIList):
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
+        row = layout.row(align=True)
+        row.prop(item, "name", text="", emboss=False, icon="TOOL_SETTINGS")
+        row.label(text=f"T{item.number}  {item.kind.title()}  Ø{item.diameter:g}")
+
+
+class INTAGLIO_UL_operations(bpy.types.UIList):
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
+        row = layout.row(align=True)
+        row.prop(item, "enabled", text="")
+        row.prop(item, "name", text="", emboss=False)
+        reason = operations.unavailable_reason(item.kind)
+        row.label(text=operations.KINDS[item.kind].label, icon="ERROR" if reason else "NONE")
+
+
+class _IntaglioPanel:
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "Intaglio"
+
+
+class INTAGLIO_PT_job(_IntaglioPanel, bpy.types.Panel):
+    bl_label = "Job"
+
+    def draw(self, context):
+        job = context.scene.intaglio
+        layout = self.layout
+        layout.use_property_split = True
+        layout.prop(job, "stock_mode")
+        if job.stock_mode == "EXPLICIT":
+            layout.prop(job, "stock_origin")
+            layout.prop(job, "stock_size")
+        layout.prop(job, "stock_margin")
+        layout.operator("intaglio.stock_fit", icon="SHADING_BBOX")
+        layout.separator()
+        layout.prop(job, "program_zero")
+        layout.prop(job, "safe_z")
+        layout.prop(job, "clearance_z")
+        layout.prop(job, "post")
+        layout.prop(job, "gcode_units")
+        layout.prop(job, "output_path")
+
+
+class INTAGLIO_PT_tools(_IntaglioPanel, bpy.types.Panel):
+    bl_label = "Tools"
+
+    def draw(self, context):
+        job = context.scene.intaglio
+        layout = self.layout
+        row = layout.row()
+        row.template_list("INTAGLIO_UL_tools", "", job, "tools", job, "active_tool", rows=3)
+        col = row.column(align=True)
+        col.operator_menu_enum("intaglio.tool_add", "kind", text="", icon="ADD")
+        col.operator("intaglio.tool_remove", text="", icon="REMOVE")
+        if not (0 <= job.active_tool < len(job.tools)):
+            return
+        tool = job.tools[job.active_tool]
+        layout.use_property_split = True
+        for prop in ("name", "kind", "number", "diameter"):
+            layout.prop(tool, prop)
+        if tool.kind == "BULL":
+            layout.prop(tool, "corner_radius")
+        if tool.kind == "V":
+            layout.prop(tool, "angle")
+        for prop in ("flute_length", "feed", "plunge_feed", "spindle_rpm"):
+            layout.prop(tool, prop)
+
+
+PARAMS_BY_KIND = {
+    "RASTER": ("stepover", "sampling", "tolerance", "raster_angle", "pattern", "stock_to_leave", "boundary"),
+    "WATERLINE": ("stepdown", "sampling", "tolerance", "stock_to_leave"),
+    "STEEP_SHALLOW": ("steep_angle", "stepover", "stepdown", "sampling", "tolerance", "stock_to_leave"),
+    "PROFILE": ("profile_side", "depth", "tolerance"),
+    "POCKET": ("stepover", "offset_count", "depth", "tolerance"),
+    "VCARVE": ("max_depth", "tolerance"),
+}
+
+
+class INTAGLIO_PT_operations(_IntaglioPanel, bpy.types.Panel):
+    bl_label = "Operations"
+
+    def draw(self, context):
+        job = context.scene.intaglio
+        layout = self.layout
+        row = layout.row()
+        row.template_list("INTAGLIO_UL_operations", "", job, "operations", job, "active_operation", rows=4)
+        col = row.column(align=True)
+        col.operator_menu_enum("intaglio.operation_add", "kind", text="", icon="ADD")
+        col.operator("intaglio.operation_remove", text="", icon="REMOVE")
+        col.separator()
+        col.operator("intaglio.operation_move", text="", icon="TRIA_UP").direction = "UP"
+        col.operator("intaglio.operation_move", text="", icon="TRIA_DOWN").direction = "DOWN"
+        row = layout.row(align=True)
+        row.operator("intaglio.compute", icon="PLAY")
+        row.operator("intaglio.compute_all", icon="FF")
+        if not (0 <= job.active_operation < len(job.operations)):
+            return
+        op = job.operations[job.active_operation]
+        reason = operations.unavailable_reason(op.kind)
+        if reason:
+            layout.label(text=reason, icon="ERROR")
+        layout.use_property_split = True
+        layout.prop(op, "kind")
+        layout.prop_search(op, "tool_name", job, "tools", text="Tool")
+        box = layout.box()
+        box.label(text=f"Objects ({len(op.sources)})")
+        for s in op.sources:
+            box.label(text=s.object.name if s.object else "(deleted)", icon="OBJECT_DATA")
+        box.operator("intaglio.sources_from_selection", icon="RESTRICT_SELECT_OFF")
+        for prop in PARAMS_BY_KIND.get(op.kind, ()):
+            layout.prop(op, prop)
+        if op.kind in {"RASTER", "WATERLINE", "STEEP_SHALLOW"}:
+            layout.prop(op, "limit_depth")
+            if op.limit_depth:
+                layout.prop(op, "min_z")
+                layout.prop(op, "max_z")
+
+
+CLASSES = (INTAGLIO_UL_tools, INTAGLIO_UL_operations, INTAGLIO_PT_job, INTAGLIO_PT_tools, INTAGLIO_PT_operations)
+
+
+def register():
+    for cls in CLASSES:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(CLASSES):
+        bpy.utils.unregister_class(cls)

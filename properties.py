@@ -1,0 +1,147 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Intaglio's settings, stored on the scene (scene.intaglio): the job (stock,
+program zero, post), the tool library and the operation list.
+
+Lengths are plain millimetres, whatever the scene units: CNC users think in
+mm (or inches at the post), and tools must not change size when someone
+changes the scene's unit scale. scene/ converts geometry to mm once.
+"""
+import bpy
+from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProperty, FloatVectorProperty,
+                       IntProperty, PointerProperty, StringProperty)
+
+from .cam import operations
+from .cam.tools import Tool
+
+CUTTER_ITEMS = [
+    ("FLAT", "Flat", "Square end mill"),
+    ("BALL", "Ball", "Ball-nose end mill"),
+    ("BULL", "Bull", "Toroidal end mill with a corner radius"),
+    ("V", "V-bit", "V-bit with an included angle"),
+]
+
+
+def _kind_items():
+    items = []
+    for i, kind in enumerate(operations.KINDS.values()):
+        items.append((kind.id, kind.label, kind.description, i))
+    return items
+
+
+KIND_ITEMS = _kind_items()
+
+
+def _mm(name, default, description, min_value=None, soft_max=None):
+    kw = dict(name=name, default=default, description=description + " (mm)", precision=3, unit="NONE")
+    if min_value is not None:
+        kw["min"] = min_value
+    if soft_max is not None:
+        kw["soft_max"] = soft_max
+    return FloatProperty(**kw)
+
+
+class IntaglioTool(bpy.types.PropertyGroup):
+    name: StringProperty(name="Name", default="Tool")
+    kind: EnumProperty(name="Cutter", items=CUTTER_ITEMS, default="FLAT")
+    number: IntProperty(name="Tool Number", default=1, min=0, description="Tool number in the machine's tool table")
+    diameter: _mm("Diameter", 6.0, "Cutting diameter")
+    corner_radius: _mm("Corner Radius", 1.0, "Corner radius of a bull cutter")
+    angle: FloatProperty(name="Angle", default=90.0, description="Included angle of a V-bit (degrees)",
+                         precision=1)
+    flute_length: _mm("Flute Length", 20.0, "Cutting length above the tip")
+    feed: FloatProperty(name="Feed", default=1000.0, min=0.0, description="Cutting feed rate (mm/min)")
+    plunge_feed: FloatProperty(name="Plunge Feed", default=300.0, min=0.0, description="Plunge feed rate (mm/min)")
+    spindle_rpm: FloatProperty(name="Spindle Speed", default=18000.0, min=0.0, description="Spindle speed (rpm)")
+
+    def to_tool(self) -> Tool:
+        return Tool(name=self.name, kind=self.kind, number=self.number, diameter=self.diameter,
+                    corner_radius=self.corner_radius if self.kind == "BULL" else
+                    (self.diameter / 2 if self.kind == "BALL" else 0.0),
+                    angle=self.angle, flute_length=self.flute_length, feed=self.feed,
+                    plunge_feed=self.plunge_feed, spindle_rpm=self.spindle_rpm)
+
+
+class IntaglioSource(bpy.types.PropertyGroup):
+    object: PointerProperty(name="Object", type=bpy.types.Object)
+
+
+class IntaglioOperation(bpy.types.PropertyGroup):
+    name: StringProperty(name="Name", default="Operation")
+    kind: EnumProperty(name="Kind", items=KIND_ITEMS)
+    enabled: BoolProperty(name="Enabled", default=True, description="Include in Compute All and G-code export")
+    sources: CollectionProperty(type=IntaglioSource)
+    tool_name: StringProperty(name="Tool", description="Tool from the job's tool library")
+
+    # Raster and shared 3D parameters.
+    stepover: _mm("Stepover", 0.5, "Distance between neighbouring passes", 1e-4)
+    sampling: _mm("Sampling", 0.2, "Spacing of drop-cutter points along a pass", 1e-4)
+    tolerance: _mm("Tolerance", 0.01, "Largest allowed deviation when refining and simplifying paths", 1e-6)
+    raster_angle: FloatProperty(name="Angle", default=0.0, description="Direction of raster passes (degrees from X)")
+    pattern: EnumProperty(name="Pattern", items=[("ZIGZAG", "Zig-zag", "Alternate pass directions"),
+                                                 ("ONE_WAY", "One way", "All passes in the same direction")])
+    stock_to_leave: _mm("Stock to Leave", 0.0, "Material left on the model for a later pass", 0.0)
+    limit_depth: BoolProperty(name="Limit Depth", default=False, description="Clamp the cut between min and max Z")
+    min_z: _mm("Min Z", -10.0, "Lowest tip height")
+    max_z: _mm("Max Z", 0.0, "Highest tip height")
+    boundary: PointerProperty(name="Boundary", type=bpy.types.Object,
+                              description="Closed curve limiting the machined area (default: the stock)",
+                              poll=lambda self, obj: obj.type in {"CURVE", "FONT"})
+
+    # Waterline.
+    stepdown: _mm("Stepdown", 1.0, "Height between waterline levels", 1e-4)
+    steep_angle: FloatProperty(name="Steep Angle", default=45.0, min=0.0, max=90.0,
+                               description="Walls steeper than this get waterline passes (degrees)")
+
+    # 2D operations.
+    depth: _mm("Depth", 2.0, "Cut depth below the outline's plane", 0.0)
+    profile_side: EnumProperty(name="Side", items=[("OUTSIDE", "Outside", ""), ("INSIDE", "Inside", ""),
+                                                   ("ON", "On Line", "")])
+    offset_count: IntProperty(name="Offsets", default=-1, min=-1,
+                              description="1: one offset; N: N offsets; -1: clear the whole pocket")
+    max_depth: _mm("Max Depth", 5.0, "Deepest V-carve cut; deeper areas get a flat floor", 0.0)
+
+    def params(self) -> dict:
+        """Parameter values for cam.operations.compute (plain Python, mm)."""
+        keys = ("stepover", "sampling", "tolerance", "raster_angle", "pattern", "stock_to_leave", "limit_depth",
+                "min_z", "max_z", "stepdown", "steep_angle", "depth", "profile_side", "offset_count", "max_depth")
+        return {k: getattr(self, k) for k in keys}
+
+
+class IntaglioJob(bpy.types.PropertyGroup):
+    stock_mode: EnumProperty(name="Stock", items=[
+        ("FROM_SOURCES", "From Objects", "The bounds of the operations' objects plus a margin"),
+        ("EXPLICIT", "Explicit", "A box given by its corner and size")], default="FROM_SOURCES")
+    stock_margin: _mm("Margin", 2.0, "Margin added around the objects' bounds (XY) and above them", 0.0)
+    stock_origin: FloatVectorProperty(name="Corner", size=3, default=(0.0, 0.0, -20.0),
+                                      description="Lowest corner of the stock (mm)")
+    stock_size: FloatVectorProperty(name="Size", size=3, default=(100.0, 100.0, 20.0), min=0.0,
+                                    description="Stock size (mm)")
+    program_zero: EnumProperty(name="Program Zero", items=[
+        ("WORLD", "World Origin", "G-code coordinates are Blender's world coordinates"),
+        ("STOCK_CORNER", "Stock Corner", "X/Y zero at the stock's lowest corner, Z zero at its top"),
+        ("STOCK_TOP", "Stock Top", "X/Y at the world origin, Z zero at the stock's top")], default="WORLD")
+    safe_z: _mm("Safe Height", 5.0, "Rapid moves between passes happen at this height above the stock top")
+    clearance_z: _mm("Clearance Height", 20.0, "Tool changes and start/end at this height above the stock top")
+    post: StringProperty(name="Post", default="linuxcnc", description="G-code dialect")
+    gcode_units: EnumProperty(name="Units", items=[("MM", "Millimetres", "G21"), ("INCH", "Inches", "G20")])
+    output_path: StringProperty(name="Output", default="//intaglio.ngc", subtype="FILE_PATH")
+
+    tools: CollectionProperty(type=IntaglioTool)
+    active_tool: IntProperty(name="Active Tool", default=0)
+    operations: CollectionProperty(type=IntaglioOperation)
+    active_operation: IntProperty(name="Active Operation", default=0)
+
+
+CLASSES = (IntaglioTool, IntaglioSource, IntaglioOperation, IntaglioJob)
+
+
+def register():
+    for cls in CLASSES:
+        bpy.utils.register_class(cls)
+    bpy.types.Scene.intaglio = PointerProperty(type=IntaglioJob)
+
+
+def unregister():
+    del bpy.types.Scene.intaglio
+    for cls in reversed(CLASSES):
+        bpy.utils.unregister_class(cls)

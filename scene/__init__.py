@@ -1,0 +1,1 @@
+"""bpy <-> numpy adapters: the only place that converts scene units to mm."""

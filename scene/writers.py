@@ -1,0 +1,98 @@
+"""Results back into the scene: toolpath curve objects and stock meshes.
+
+Toolpaths live in the "Toolpaths" collection, one curve object per
+operation, tagged with the operation's name and replaced on recompute.
+Points are written with foreach_set (no per-point Python loops).
+"""
+from __future__ import annotations
+
+import bpy
+import numpy as np
+
+from .units import mm_per_blender_unit
+
+TOOLPATH_COLLECTION = "Toolpaths"
+SIMULATION_COLLECTION = "Simulation"
+TAG = "intaglio_operation"  # custom property naming the operation an object shows
+
+
+def _collection(scene, name: str):
+    coll = bpy.data.collections.get(name)
+    if coll is None:
+        coll = bpy.data.collections.new(name)
+    if coll.name not in scene.collection.children:
+        scene.collection.children.link(coll)
+    return coll
+
+
+def _remove_tagged(coll, tag_value: str) -> None:
+    for obj in list(coll.objects):
+        if obj.get(TAG) == tag_value:
+            data = obj.data
+            bpy.data.objects.remove(obj, do_unlink=True)
+            if data is not None and data.users == 0:
+                if isinstance(data, bpy.types.Curve):
+                    bpy.data.curves.remove(data)
+                elif isinstance(data, bpy.types.Mesh):
+                    bpy.data.meshes.remove(data)
+
+
+def find_toolpath_object(scene, operation_name: str):
+    coll = bpy.data.collections.get(TOOLPATH_COLLECTION)
+    if coll is None:
+        return None
+    for obj in coll.objects:
+        if obj.get(TAG) == operation_name:
+            return obj
+    return None
+
+
+def write_toolpath(scene, operation_name: str, passes: list[np.ndarray]):
+    """One curve object with a POLY spline per pass; points in mm -> scene units.
+
+    Replaces the object an earlier compute of the same operation made.
+    """
+    scale = 1.0 / mm_per_blender_unit(scene)
+    coll = _collection(scene, TOOLPATH_COLLECTION)
+    _remove_tagged(coll, operation_name)
+    curve = bpy.data.curves.new(f"{operation_name} toolpath", "CURVE")
+    curve.dimensions = "3D"
+    for pts in passes:
+        pts = np.asarray(pts, dtype=np.float64)
+        spline = curve.splines.new("POLY")
+        spline.points.add(len(pts) - 1)
+        co = np.ones((len(pts), 4), dtype=np.float64)
+        co[:, :3] = pts * scale
+        spline.points.foreach_set("co", co.ravel())
+    obj = bpy.data.objects.new(f"{operation_name} toolpath", curve)
+    obj[TAG] = operation_name
+    coll.objects.link(obj)
+    return obj
+
+
+def write_mesh(scene, name: str, vertices_mm: np.ndarray, triangles: np.ndarray,
+               point_colors: np.ndarray | None = None, collection: str = SIMULATION_COLLECTION):
+    """A mesh object from (V, 3) mm vertices and (T, 3) triangles, replacing one of the same name."""
+    scale = 1.0 / mm_per_blender_unit(scene)
+    coll = _collection(scene, collection)
+    _remove_tagged(coll, name)
+    verts = np.ascontiguousarray(vertices_mm, dtype=np.float64) * scale
+    tris = np.ascontiguousarray(triangles, dtype=np.int32)
+    mesh = bpy.data.meshes.new(name)
+    mesh.vertices.add(len(verts))
+    mesh.vertices.foreach_set("co", verts.astype(np.float32).ravel())
+    mesh.loops.add(3 * len(tris))
+    mesh.loops.foreach_set("vertex_index", tris.ravel())
+    mesh.polygons.add(len(tris))
+    mesh.polygons.foreach_set("loop_start", np.arange(0, 3 * len(tris), 3, dtype=np.int32))
+    mesh.update(calc_edges=True)
+    mesh.validate(verbose=False)
+    if point_colors is not None:
+        attr = mesh.color_attributes.new("deviation", "FLOAT_COLOR", "POINT")
+        rgba = np.ones((len(verts), 4), dtype=np.float32)
+        rgba[:, :3] = np.asarray(point_colors, dtype=np.float32)[:, :3]
+        attr.data.foreach_set("color", rgba.ravel())
+    obj = bpy.data.objects.new(name, mesh)
+    obj[TAG] = name
+    coll.objects.link(obj)
+    return obj

@@ -1,0 +1,68 @@
+import bpy
+
+ADDON_MODULE = "bl_ext.intaglio_dev.intaglio"
+OPERATORS = ("compute", "compute_all", "tool_add", "tool_remove", "operation_add", "operation_remove",
+             "operation_move", "sources_from_selection", "stock_fit")
+PANELS = ("INTAGLIO_PT_job", "INTAGLIO_PT_tools", "INTAGLIO_PT_operations")
+
+
+def _registered_operator(name: str) -> bool:
+    # bpy.ops.intaglio.X always resolves; get_rna_type fails for unregistered ones.
+    try:
+        getattr(bpy.ops.intaglio, name).get_rna_type()
+        return True
+    except KeyError:
+        return False
+
+
+def test_enable_registers_everything(addon, scene):
+    assert hasattr(bpy.types.Scene, "intaglio")
+    for name in OPERATORS:
+        assert _registered_operator(name), name
+    for panel in PANELS:
+        assert hasattr(bpy.types, panel), panel
+    assert len(scene.intaglio.tools) == 0
+
+
+def test_disable_unregisters_and_enable_restores(addon, scene):
+    assert bpy.ops.preferences.addon_disable(module=ADDON_MODULE) == {"FINISHED"}
+    try:
+        assert not hasattr(bpy.types.Scene, "intaglio")
+        for name in OPERATORS:
+            assert not _registered_operator(name), name
+        for panel in PANELS:
+            assert not hasattr(bpy.types, panel), panel
+    finally:
+        assert bpy.ops.preferences.addon_enable(module=ADDON_MODULE) == {"FINISHED"}
+    assert hasattr(bpy.types.Scene, "intaglio")
+    assert all(_registered_operator(n) for n in OPERATORS)
+
+
+def test_panels_draw_without_errors(addon, scene):
+    """Drawing needs a UI; the bpy module has none, so check draw() through a fake layout."""
+    job = scene.intaglio
+    bpy.ops.intaglio.tool_add(kind="BULL")
+    bpy.ops.intaglio.operation_add(kind="RASTER")
+
+    class Layout:
+        use_property_split = False
+
+        def __getattr__(self, name):
+            def record(*args, **kwargs):
+                if name == "prop" and len(args) >= 2:
+                    owner, prop = args[0], args[1]
+                    assert prop in owner.bl_rna.properties, f"{type(owner).__name__} has no property {prop}"
+                return Layout()
+            return record
+
+    for panel_name in PANELS:
+        panel_cls = getattr(bpy.types, panel_name)
+
+        class Ctx:
+            pass
+
+        ctx = Ctx()
+        ctx.scene = scene
+        fake = type("P", (), {"layout": Layout()})()
+        panel_cls.draw(fake, ctx)
+    assert job.operations[0].tool_name == job.tools[0].name
