@@ -1,0 +1,181 @@
+"""The demo job, run by `make demo`.
+
+Installs the built extension zip into a fresh, temporary Blender user folder
+(so the engine comes from the zip's own wheel), builds a scene with a
+generated relief and a text object, runs every available operation kind
+through the add-on's operators, and writes demo.blend, demo.ngc and demo.png.
+
+    python examples/demo.py --zip dist/intaglio-0.1.0.zip --out out
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+
+def relief_arrays(size_x=100.0, size_y=80.0, step=0.5, depth=8.0):
+    """A smooth relief below z = 0: ripples, a dome and a ridge (mm)."""
+    import numpy as np
+
+    nx, ny = int(size_x / step) + 1, int(size_y / step) + 1
+    x = np.linspace(0.0, size_x, nx)
+    y = np.linspace(0.0, size_y, ny)
+    X, Y = np.meshgrid(x, y, indexing="xy")
+    cx, cy = size_x * 0.5, size_y * 0.5
+    r = np.hypot(X - cx, Y - cy)
+    dome = np.exp(-((r / (0.25 * size_x)) ** 2))
+    ripples = 0.15 * np.cos(r / 3.0) * np.exp(-r / (0.4 * size_x))
+    ridge = 0.35 * np.exp(-(((X - 0.8 * size_x) / 6.0) ** 2)) * np.sin(math.pi * Y / size_y)
+    Z = -depth + depth * np.clip(dome + ripples + ridge, 0.0, 1.0) * 0.9
+    verts = np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
+    idx = np.arange(nx * ny).reshape(ny, nx)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, 1:].ravel(), idx[1:, :-1].ravel()
+    tris = np.concatenate([np.column_stack([a, b, c]), np.column_stack([a, c, d])]).astype(np.int32)
+    return verts, tris
+
+
+def mesh_object(bpy, name, verts, tris):
+    import numpy as np
+
+    mesh = bpy.data.meshes.new(name)
+    mesh.vertices.add(len(verts))
+    mesh.vertices.foreach_set("co", verts.astype(np.float32).ravel())
+    mesh.loops.add(3 * len(tris))
+    mesh.loops.foreach_set("vertex_index", tris.ravel())
+    mesh.polygons.add(len(tris))
+    mesh.polygons.foreach_set("loop_start", np.arange(0, 3 * len(tris), 3, dtype=np.int32))
+    mesh.update(calc_edges=True)
+    obj = bpy.data.objects.new(name, mesh)
+    bpy.context.scene.collection.objects.link(obj)
+    return obj
+
+
+def build_scene(bpy):
+    scene = bpy.context.scene
+    scene.unit_settings.system = "METRIC"
+    scene.unit_settings.scale_length = 0.001  # 1 Blender unit = 1 mm, as CNC users like it
+    scene.unit_settings.length_unit = "MILLIMETERS"
+    relief = mesh_object(bpy, "Relief", *relief_arrays())
+    bpy.ops.object.text_add(location=(0.0, -30.0, 0.0))
+    text = bpy.context.active_object
+    text.name = "Lettering"
+    text.data.body = "Intaglio & 8"
+    text.data.size = 14.0
+    return relief, text
+
+
+def setup_job(bpy, relief, text):
+    from importlib import import_module
+
+    ops_mod = import_module("bl_ext.user_default.intaglio.cam.operations")
+    job = bpy.context.scene.intaglio
+    job.stock_mode = "FROM_SOURCES"
+    job.stock_margin = 3.0
+    bpy.ops.intaglio.tool_add(kind="BALL")
+    ball = job.tools[-1]
+    ball.name, ball.number, ball.diameter = "Ball 3 mm", 1, 3.0
+    bpy.ops.intaglio.tool_add(kind="V")
+    vbit = job.tools[-1]
+    vbit.name, vbit.number, vbit.diameter, vbit.angle = "V-bit 60", 2, 12.0, 60.0
+    bpy.ops.intaglio.tool_add(kind="FLAT")
+    flat = job.tools[-1]
+    flat.name, flat.number, flat.diameter = "Flat 3 mm", 3, 3.0
+
+    planned = []
+    for kind_id, kind in ops_mod.KINDS.items():
+        reason = ops_mod.unavailable_reason(kind_id)
+        if reason:
+            print(f"demo: skipping {kind.label}: {reason}")
+            continue
+        bpy.ops.object.select_all(action="DESELECT")
+        source = relief if kind.source == "MESH" else text
+        source.select_set(True)
+        bpy.context.view_layer.objects.active = source
+        bpy.ops.intaglio.operation_add(kind=kind_id)
+        op = job.operations[-1]
+        op.tool_name = {"MESH": "Ball 3 mm", "CURVE": "V-bit 60" if kind_id == "VCARVE" else "Flat 3 mm"}[kind.source]
+        op.stepover = 0.6
+        op.sampling = 0.3
+        planned.append(op.name)
+    return planned
+
+
+def render(bpy, out_png: Path):
+    import numpy as np
+
+    scene = bpy.context.scene
+    for obj in bpy.data.collections["Toolpaths"].objects if "Toolpaths" in bpy.data.collections else []:
+        obj.data.bevel_depth = 0.12  # give the curves thickness so the render shows them
+        obj.color = (0.9, 0.2, 0.1, 1.0)
+    for name in ("Relief", "Lettering"):
+        if name in bpy.data.objects:
+            bpy.data.objects[name].color = (0.75, 0.72, 0.65, 1.0)
+    pts = np.array([o.matrix_world @ __import__("mathutils").Vector(c) for o in scene.objects
+                    if o.type in {"MESH", "FONT"} for c in o.bound_box])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    centre = (lo + hi) / 2
+    cam_data = bpy.data.cameras.new("Demo camera")
+    cam_data.type = "ORTHO"
+    cam_data.ortho_scale = float(max(hi[0] - lo[0], (hi[1] - lo[1]) * 4.0 / 3.0)) * 1.1
+    cam_data.clip_end = 10000.0
+    cam = bpy.data.objects.new("Demo camera", cam_data)
+    scene.collection.objects.link(cam)
+    cam.location = (centre[0], centre[1] - 110.0, 240.0)
+    cam.rotation_euler = (math.radians(25.0), 0.0, 0.0)
+    scene.camera = cam
+    scene.render.engine = "BLENDER_WORKBENCH"
+    scene.display.shading.light = "STUDIO"
+    scene.display.shading.color_type = "OBJECT"
+    scene.render.resolution_x, scene.render.resolution_y = 1200, 900
+    scene.render.filepath = str(out_png)
+    bpy.ops.render.render(write_still=True)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--zip", required=True, type=Path, help="the extension zip from `make dist`")
+    parser.add_argument("--out", default=Path("out"), type=Path, help="folder for demo.blend/.ngc/.png")
+    args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+
+    user = tempfile.mkdtemp(prefix="intaglio-demo-user-")
+    os.environ["BLENDER_USER_RESOURCES"] = user  # a fresh Blender user folder, before bpy loads
+    import bpy
+
+    bpy.ops.wm.read_homefile(use_empty=True)
+    result = bpy.ops.extensions.package_install_files(filepath=str(args.zip.resolve()), repo="user_default",
+                                                      enable_on_install=True)
+    if result != {"FINISHED"} or not hasattr(bpy.types.Scene, "intaglio"):
+        sys.exit(f"demo: installing {args.zip} failed ({result})")
+    import intaglio_native
+
+    if not Path(intaglio_native.__file__).resolve().is_relative_to(Path(user).resolve()):
+        sys.exit(f"demo: the engine was loaded from {intaglio_native.__file__}, not from the zip's wheel")
+    print(f"demo: engine {intaglio_native.__version__} from the bundled wheel ({intaglio_native.__file__})")
+
+    relief, text = build_scene(bpy)
+    planned = setup_job(bpy, relief, text)
+    if planned:
+        result = bpy.ops.intaglio.compute_all()
+        if result != {"FINISHED"}:
+            sys.exit(f"demo: Compute All failed ({result})")
+    ngc = args.out / "demo.ngc"
+    if hasattr(bpy.ops.intaglio, "export_gcode") and planned:
+        bpy.context.scene.intaglio.post = "linuxcnc"
+        result = bpy.ops.intaglio.export_gcode(filepath=str(ngc.resolve()))
+        if result != {"FINISHED"}:
+            sys.exit(f"demo: G-code export failed ({result})")
+    else:
+        print("demo: no G-code written: " + ("no operation kind is available yet" if not planned
+                                             else "the G-code export has not landed yet"))
+    render(bpy, (args.out / "demo.png").resolve())
+    bpy.ops.wm.save_as_mainfile(filepath=str((args.out / "demo.blend").resolve()))
+    print(f"demo: operations {planned}; wrote {', '.join(sorted(p.name for p in args.out.iterdir()))}")
+
+
+if __name__ == "__main__":
+    main()
