@@ -1,0 +1,144 @@
+"""Operators: list editing, sources, and clear errors that leave the scene unchanged."""
+import bpy
+import pytest
+
+
+def _state(scene):
+    """What an operator must not change when it fails."""
+    return (sorted(o.name for o in bpy.data.objects), sorted(c.name for c in bpy.data.collections),
+            sorted(c.name for c in bpy.data.curves))
+
+
+def _select_only(*objects):
+    bpy.ops.object.select_all(action="DESELECT")
+    for o in objects:
+        o.select_set(True)
+    if objects:
+        bpy.context.view_layer.objects.active = objects[0]
+
+
+def test_tool_library_add_remove(scene, run_op):
+    job = scene.intaglio
+    for kind in ("FLAT", "BALL", "BULL", "V"):
+        assert run_op("tool_add", kind=kind)[0] == {"FINISHED"}
+    assert [t.kind for t in job.tools] == ["FLAT", "BALL", "BULL", "V"]
+    assert len({t.name for t in job.tools}) == 4
+    assert [t.number for t in job.tools] == [1, 2, 3, 4]
+    job.active_tool = 1
+    assert run_op("tool_remove")[0] == {"FINISHED"}
+    assert [t.kind for t in job.tools] == ["FLAT", "BULL", "V"]
+
+
+def test_tool_in_use_is_not_removed(scene, run_op):
+    job = scene.intaglio
+    run_op("tool_add", kind="BALL")
+    run_op("operation_add", kind="RASTER")
+    job.active_tool = 0
+    result, message = run_op("tool_remove")
+    assert result == {"ERROR"} and "is used by Raster finish" in message
+    assert len(job.tools) == 1
+
+
+def test_operation_add_takes_matching_selection(scene, run_op):
+    bpy.ops.mesh.primitive_cube_add()
+    cube = bpy.context.active_object
+    bpy.ops.object.text_add()
+    text = bpy.context.active_object
+    _select_only(cube, text)
+    run_op("tool_add", kind="BALL")
+    assert run_op("operation_add", kind="RASTER")[0] == {"FINISHED"}
+    assert run_op("operation_add", kind="RASTER")[0] == {"FINISHED"}
+    job = scene.intaglio
+    assert [s.object for s in job.operations[0].sources] == [cube]
+    assert job.operations[0].tool_name == job.tools[0].name
+    assert [op.name for op in job.operations] == ["Raster finish", "Raster finish 2"]
+    job.active_operation = 1
+    assert run_op("operation_move", direction="UP")[0] == {"FINISHED"}
+    assert job.operations[0].name == "Raster finish 2" and job.active_operation == 0
+    assert run_op("operation_remove")[0] == {"FINISHED"}
+    assert [op.name for op in job.operations] == ["Raster finish"]
+
+
+def test_sources_from_empty_selection_is_an_error(scene, run_op):
+    run_op("operation_add", kind="RASTER")
+    _select_only()
+    before = _state(scene)
+    result, message = run_op("sources_from_selection")
+    assert result == {"ERROR"} and "nothing is selected" in message
+    assert _state(scene) == before
+
+
+def test_sources_must_match_the_kind(scene, run_op):
+    run_op("operation_add", kind="RASTER")
+    bpy.ops.object.text_add()
+    text = bpy.context.active_object
+    text.name = "Sign"
+    _select_only(text)
+    result, message = run_op("sources_from_selection")
+    assert result == {"ERROR"} and "needs mesh objects; not usable: Sign" in message
+    assert len(scene.intaglio.operations[0].sources) == 0
+
+
+def test_compute_without_operations_is_greyed_out_with_a_reason(scene):
+    with pytest.raises(RuntimeError, match="Add an operation first"):
+        bpy.ops.intaglio.compute()
+    with pytest.raises(RuntimeError, match="No enabled operations"):
+        bpy.ops.intaglio.compute_all()
+
+
+def _raster_job(scene, run_op, **tool):
+    bpy.ops.mesh.primitive_plane_add(size=0.05)  # 50 mm at the default 1 BU = 1 m
+    plane = bpy.context.active_object
+    _select_only(plane)
+    run_op("tool_add", kind=tool.pop("kind", "BALL"))
+    for k, v in tool.items():
+        setattr(scene.intaglio.tools[0], k, v)
+    run_op("operation_add", kind="RASTER")
+    op = scene.intaglio.operations[0]
+    op.stepover, op.sampling = 2.0, 1.0
+    return plane, op
+
+
+def test_zero_size_tool_is_an_error_and_scene_unchanged(scene, run_op):
+    _raster_job(scene, run_op, diameter=0.0)
+    before = _state(scene)
+    result, message = run_op("compute")
+    assert result == {"ERROR"}
+    assert "diameter must be positive" in message and "Raster finish" in message
+    assert _state(scene) == before and "Toolpaths" not in bpy.data.collections
+
+
+def test_corner_radius_above_radius_is_an_error(scene, run_op):
+    _raster_job(scene, run_op, kind="BULL", diameter=4.0, corner_radius=3.0)
+    result, message = run_op("compute")
+    assert result == {"ERROR"} and "larger than the cutter radius" in message
+
+
+def test_non_mesh_source_is_an_error_naming_it(scene, run_op):
+    _, op = _raster_job(scene, run_op)
+    bpy.ops.object.text_add()
+    text = bpy.context.active_object
+    text.name = "Label"
+    op.sources.add().object = text
+    before = _state(scene)
+    result, message = run_op("compute")
+    assert result == {"ERROR"} and "'Label' is a font object, not a mesh" in message
+    assert _state(scene) == before
+
+
+def test_missing_tool_is_an_error(scene, run_op):
+    _, op = _raster_job(scene, run_op)
+    op.tool_name = "Gone"
+    result, message = run_op("compute")
+    assert result == {"ERROR"} and "uses tool 'Gone', which is not in the tool library" in message
+
+
+def test_compute_writes_a_toolpath_and_recompute_replaces(scene, run_op):
+    plane, op = _raster_job(scene, run_op)
+    assert run_op("compute")[0] == {"FINISHED"}
+    objs = list(bpy.data.collections["Toolpaths"].objects)
+    assert len(objs) == 1 and objs[0]["intaglio_operation"] == "Raster finish"
+    assert len(objs[0].data.splines) > 0
+    # A second compute replaces, never duplicates.
+    assert run_op("compute")[0] == {"FINISHED"}
+    assert len(bpy.data.collections["Toolpaths"].objects) == 1
