@@ -35,7 +35,8 @@ class _ComputeBase:
         for prepared, toolpath in results:
             if toolpath.is_empty():
                 self.report({"WARNING"}, f"operation '{prepared.name}' produced no toolpath")
-            writers.write_toolpath(context.scene, prepared.name, [p.points for p in toolpath.passes])
+            writers.write_toolpath(context.scene, prepared.name, [p.points for p in toolpath.passes],
+                                   [p.linked for p in toolpath.passes])
         total = sum(t.point_count for _, t in results)
         self.report({"INFO"}, f"computed {len(results)} operation(s), {total} points")
 

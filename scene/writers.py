@@ -14,6 +14,7 @@ from .units import mm_per_blender_unit
 TOOLPATH_COLLECTION = "Toolpaths"
 SIMULATION_COLLECTION = "Simulation"
 TAG = "intaglio_operation"  # custom property naming the operation an object shows
+LINKED = "intaglio_linked"  # per-spline flags: 1 = reached at feed from the previous spline's end
 
 
 def _collection(scene, name: str):
@@ -47,10 +48,12 @@ def find_toolpath_object(scene, operation_name: str):
     return None
 
 
-def write_toolpath(scene, operation_name: str, passes: list[np.ndarray]):
+def write_toolpath(scene, operation_name: str, passes: list[np.ndarray], linked: list[bool] | None = None):
     """One curve object with a POLY spline per pass; points in mm -> scene units.
 
-    Replaces the object an earlier compute of the same operation made.
+    Replaces the object an earlier compute of the same operation made. The
+    passes' `linked` flags are kept on the object so the G-code export can
+    rebuild the Toolpath from what the user sees (edits included).
     """
     scale = 1.0 / mm_per_blender_unit(scene)
     coll = _collection(scene, TOOLPATH_COLLECTION)
@@ -66,8 +69,29 @@ def write_toolpath(scene, operation_name: str, passes: list[np.ndarray]):
         spline.points.foreach_set("co", co.ravel())
     obj = bpy.data.objects.new(f"{operation_name} toolpath", curve)
     obj[TAG] = operation_name
+    obj[LINKED] = [int(bool(x)) for x in (linked if linked is not None else [False] * len(passes))]
     coll.objects.link(obj)
     return obj
+
+
+def read_toolpath_passes(scene, obj) -> list[tuple[np.ndarray, bool]]:
+    """(points (N, 3) mm, linked) for each spline of a toolpath curve object, in world space."""
+    scale = mm_per_blender_unit(scene)
+    m = np.array(obj.matrix_world, dtype=np.float64)
+    flags = list(obj.get(LINKED, []))
+    passes = []
+    for i, spline in enumerate(obj.data.splines):
+        if spline.type == "POLY":
+            co = np.empty(len(spline.points) * 4)
+            spline.points.foreach_get("co", co)
+            pts = co.reshape(-1, 4)[:, :3]
+        else:  # a user converted it: take the control points
+            co = np.empty(len(spline.bezier_points) * 3)
+            spline.bezier_points.foreach_get("co", co)
+            pts = co.reshape(-1, 3)
+        pts = (pts @ m[:3, :3].T + m[:3, 3]) * scale
+        passes.append((pts, bool(flags[i]) if i < len(flags) else False))
+    return passes
 
 
 def write_mesh(scene, name: str, vertices_mm: np.ndarray, triangles: np.ndarray,
