@@ -49,10 +49,13 @@ def job_stock(context, ops) -> tuple[np.ndarray, np.ndarray]:
     bounds = scene_mesh.world_bounds_mm(list(objects.values()), context.evaluated_depsgraph_get(), context.scene)
     lo, hi = bounds
     m = job.stock_margin
+    # The margin is added around in XY only: the stock top is the objects' top, so
+    # depths of 2D operations count down from the outlines' plane and a relief's
+    # highest point is the stock surface.
     lo = lo - np.array([m, m, 0.0])
-    hi = hi + np.array([m, m, m])
+    hi = hi + np.array([m, m, 0.0])
     if hi[2] - lo[2] <= 0:
-        hi[2] = lo[2] + max(m, 1.0)  # flat outlines: give the stock some thickness above them
+        lo[2] = hi[2] - max(m, 1.0)  # flat outlines: give the stock some thickness below them
     return lo, hi
 
 

@@ -196,8 +196,10 @@ class INTAGLIO_OT_stock_fit(bpy.types.Operator):
         job = context.scene.intaglio
         lo, hi = scene_mesh.world_bounds_mm(objects, context.evaluated_depsgraph_get(), context.scene)
         m = job.stock_margin
-        lo = lo - (m, m, 0.0)
-        hi = hi + (m, m, m)
+        lo = lo - (m, m, 0.0)  # XY only, as for the stock taken from the objects
+        hi = hi + (m, m, 0.0)
+        if hi[2] - lo[2] <= 0:
+            lo[2] = hi[2] - max(m, 1.0)
         job.stock_mode = "EXPLICIT"
         job.stock_origin = tuple(lo)
         job.stock_size = tuple(hi - lo)
