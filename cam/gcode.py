@@ -1,0 +1,647 @@
+"""G-code export: a job's toolpaths, in order, as one program for a controller.
+
+Public API (bpy-free; all lengths in mm in the toolpaths' frame):
+
+    settings = JobSettings(post="linuxcnc", units="MM", clearance_z=15.0,
+                           program_zero=(x0, y0, z0), entry=RAMP)
+    text = program_text(toolpaths, settings)           # -> str
+    info = write_program("out/demo.ngc", toolpaths, settings)  # -> ProgramInfo
+    POSTS["grbl"].extension                              # "nc"
+
+`toolpaths` is a sequence of cam.toolpath.Toolpath, each with its Tool. The
+program is:
+
+* a header: comments (job name, post, units, program zero, the tool list),
+  then the modal set-up (G21/G20, G90 absolute, G17 XY plane, G94 feed per
+  minute, G91.1 incremental arc centres, G40/G49/G80 cancels) and, for
+  LinuxCNC, `G64 P<blend_tolerance>` (or G61 exact path when it is None);
+* for each toolpath: a comment with its name; when its tool differs from the
+  loaded one a tool change at clearance_z (spindle stopped, `T<n> M6` and
+  `G43 H<n>` where the post has a tool changer; for grbl a comment naming the
+  tool and an `M0` pause for the operator, see cam.posts), `S<rpm> M3`, an
+  optional `G4` dwell; then per pass: rapid (G0) to safe_z, across to above
+  the pass start, entry (plunge straight down at the plunge feed, or ramp
+  down at ramp_angle along the start of the pass, see below), the cut at the
+  tool's feed with lines and arcs fitted within arc_tolerance, and a rapid
+  retract to safe_z; a pass marked `linked` is reached by a straight feed
+  move from the previous pass's end instead. After the toolpath the tool goes
+  up to clearance_z;
+* the end: clearance_z, M5, an optional rapid to end_position, M2 or M30.
+
+Heights: clearance_z (job level) is used at the start, the end, tool changes
+and between toolpaths; each toolpath's own safe_z for the rapids between its
+passes. Both are in the same world frame as the toolpath points; every
+coordinate written is the world coordinate minus program_zero (x, y, z), and
+in inches (÷ 25.4, feeds in inch/min) when units="INCH".
+
+Numbers have at most 4 decimals in mm and 5 in inches (feeds 1 and 3), are
+never written in exponent form, and never as "-0".
+
+Ramp entry: the tool descends from safe_z (or from ramp_height above the
+pass start, reached at the plunge feed) to the pass start by going back and
+forth along the first part of the pass at no more than ramp_angle degrees
+from horizontal, never below the pass itself, at the plunge feed, ending
+exactly at the pass start. A pass with no horizontal extent (a single point
+or a vertical line) is entered by plunging instead (counted in
+ProgramInfo.ramp_fallbacks).
+
+Errors (bad settings, an empty job, a tool without feeds, a non-finite
+point, a pass above its safe height, two tools sharing a T number, an
+unwritable path) raise ValueError or OSError naming the problem; write_program
+builds the whole text first and then writes it to a temporary file in the
+target folder, renamed over the target only when complete, so a failed
+export never leaves a partial file.
+"""
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from .arcfit import fit_polyline
+from .posts import POSTS, Post, get_post
+from .toolpath import Toolpath
+from .tools import Tool
+
+__all__ = [
+    "PLUNGE",
+    "RAMP",
+    "ENTRIES",
+    "UNITS",
+    "POSTS",
+    "Post",
+    "JobSettings",
+    "ProgramInfo",
+    "build_program",
+    "program_text",
+    "write_program",
+    "format_number",
+]
+
+PLUNGE = "PLUNGE"
+RAMP = "RAMP"
+ENTRIES = (PLUNGE, RAMP)
+UNITS = ("MM", "INCH")
+MM_PER_INCH = 25.4
+
+
+@dataclass
+class JobSettings:
+    """Job-level export settings (lengths in mm, world frame)."""
+
+    post: str = "linuxcnc"  # a key of POSTS
+    units: str = "MM"  # "MM" (G21) or "INCH" (G20)
+    clearance_z: float = 10.0  # start, end, tool changes, between toolpaths
+    program_zero: tuple[float, float, float] = (0.0, 0.0, 0.0)  # world point that becomes X0 Y0 Z0
+    use_arcs: bool = True  # fit G2/G3 arcs to the polylines
+    merge_lines: bool = True  # merge collinear runs into one G1
+    arc_tolerance: float = 0.005  # mm: max distance of the fitted path from the polylines
+    entry: str = PLUNGE  # PLUNGE or RAMP
+    ramp_angle: float = 3.0  # degrees from horizontal
+    ramp_height: float | None = None  # mm above the pass start where ramping starts; None: from safe_z
+    blend_tolerance: float | None = 0.01  # LinuxCNC G64 P (mm); None writes G61 (exact path)
+    tool_change_pause: bool = True  # posts without a tool changer: M0 at each tool change
+    spindle_dwell: float = 0.0  # seconds of G4 after spindle start
+    end_position: tuple[float, float] | None = None  # world XY to rapid to at the end (at clearance_z)
+    program_name: str = "Intaglio job"
+
+    def validate(self) -> Post:
+        """Check every field; return the post. ValueError names the field."""
+        post = get_post(self.post)
+        units = _norm_units(self.units)
+
+        def finite(name: str, v) -> float:
+            try:
+                f = float(v)
+            except (TypeError, ValueError):
+                raise ValueError(f"job setting {name} must be a number, got {v!r}") from None
+            if not math.isfinite(f):
+                raise ValueError(f"job setting {name} is not a finite number ({v!r})")
+            return f
+
+        finite("clearance_z", self.clearance_z)
+        try:
+            zero = list(self.program_zero)
+        except TypeError:
+            raise ValueError(f"job setting program_zero must be (x, y, z), got {self.program_zero!r}") from None
+        if len(zero) != 3:
+            raise ValueError(f"job setting program_zero must be (x, y, z), got {self.program_zero!r}")
+        for axis, v in zip("xyz", zero):
+            finite(f"program_zero.{axis}", v)
+        tol = finite("arc_tolerance", self.arc_tolerance)
+        q = _quantum_mm(units)
+        if tol < 10 * q:
+            raise ValueError(
+                f"job setting arc_tolerance must be at least {10 * q:g} mm (10 output digits' worth), got {tol:g} mm"
+            )
+        if str(self.entry).upper() not in ENTRIES:
+            raise ValueError(f"job setting entry must be one of {', '.join(ENTRIES)}, got {self.entry!r}")
+        a = finite("ramp_angle", self.ramp_angle)
+        if str(self.entry).upper() == RAMP and not (0 < a <= 90):
+            raise ValueError(f"job setting ramp_angle must be between 0 and 90 degrees, got {a:g}")
+        if self.ramp_height is not None and finite("ramp_height", self.ramp_height) <= 0:
+            raise ValueError(f"job setting ramp_height must be positive (or None), got {self.ramp_height:g} mm")
+        if self.blend_tolerance is not None and finite("blend_tolerance", self.blend_tolerance) <= 0:
+            raise ValueError(f"job setting blend_tolerance must be positive (or None), got {self.blend_tolerance:g} mm")
+        if finite("spindle_dwell", self.spindle_dwell) < 0:
+            raise ValueError(f"job setting spindle_dwell must not be negative, got {self.spindle_dwell:g} s")
+        if self.end_position is not None:
+            try:
+                ep = list(self.end_position)
+            except TypeError:
+                ep = []
+            if len(ep) != 2:
+                raise ValueError(f"job setting end_position must be (x, y) or None, got {self.end_position!r}")
+            for axis, v in zip("xy", ep):
+                finite(f"end_position.{axis}", v)
+        return post
+
+
+@dataclass
+class ProgramInfo:
+    """What an export wrote, for the operator's report."""
+
+    post: str
+    units: str
+    path: str | None = None
+    line_count: int = 0
+    byte_count: int = 0
+    toolpath_count: int = 0
+    skipped_toolpaths: list[str] = field(default_factory=list)  # empty ones, named in comments
+    tool_changes: int = 0
+    rapid_moves: int = 0
+    line_moves: int = 0
+    arc_moves: int = 0
+    input_points: int = 0
+    ramp_fallbacks: int = 0
+    feed_length: float = 0.0  # mm
+    rapid_length: float = 0.0  # mm (from the first known position on)
+
+
+def format_number(value: float, decimals: int) -> str:
+    """Fixed-point text with at most `decimals` decimals: no exponent, no
+    trailing zeros, no "-0"."""
+    v = float(value)
+    if not math.isfinite(v):
+        raise ValueError(f"cannot write the non-finite number {value!r} to G-code")
+    s = f"{v:.{decimals}f}"
+    if "." in s:
+        s = s.rstrip("0").rstrip(".")
+    if s in ("-0", "", "-"):
+        s = "0"
+    return s
+
+
+def _norm_units(units) -> str:
+    u = str(units).strip().upper()
+    if u in ("MM", "MILLIMETER", "MILLIMETERS", "MILLIMETRE", "MILLIMETRES", "METRIC", "G21"):
+        return "MM"
+    if u in ("INCH", "INCHES", "IN", "IMPERIAL", "G20"):
+        return "INCH"
+    raise ValueError(f"job setting units must be MM or INCH, got {units!r}")
+
+
+def _decimals(units: str) -> int:
+    return 4 if units == "MM" else 5
+
+
+def _quantum_mm(units: str) -> float:
+    """Half of the last written digit, in mm: the largest rounding error."""
+    return 0.5 * 10.0 ** -_decimals(units) * (1.0 if units == "MM" else MM_PER_INCH)
+
+
+def _comment(text: str, limit: int | None) -> str:
+    clean = "".join(ch if 32 <= ord(ch) < 127 else "?" for ch in str(text))
+    clean = clean.replace("(", "[").replace(")", "]").strip()
+    line = f"({clean})"
+    if limit is not None and len(line) > limit:
+        line = f"({clean[: max(0, limit - 2)]})"
+    return line
+
+
+def _tool_summary(tool: Tool) -> str:
+    d = format_number(tool.diameter, 3)
+    extra = ""
+    if tool.kind == "BULL":
+        extra = f" r{format_number(tool.corner_radius, 3)}"
+    elif tool.kind == "V":
+        extra = f" {format_number(tool.angle, 2)}deg"
+    return f"T{tool.number} {tool.kind} D{d}{extra} mm '{tool.name}'"
+
+
+def _check_job(toolpaths, settings: JobSettings, post: Post) -> list:
+    if isinstance(toolpaths, Toolpath):
+        raise ValueError("export needs a list of toolpaths, got a single Toolpath (wrap it in a list)")
+    try:
+        tps = list(toolpaths)
+    except TypeError:
+        raise ValueError(f"export needs a list of toolpaths, got {type(toolpaths).__name__}") from None
+    if not tps:
+        raise ValueError("the job is empty: there are no toolpaths to export")
+    for k, tp in enumerate(tps):
+        if not hasattr(tp, "passes") or not hasattr(tp, "tool"):
+            raise ValueError(f"job item {k} is not a Toolpath (got {type(tp).__name__})")
+    if all(not tp.passes for tp in tps):
+        names = ", ".join(f"'{tp.name}'" for tp in tps)
+        raise ValueError(f"the job is empty: every toolpath ({names}) has no passes")
+    numbers: dict[int, Tool] = {}
+    clearance = float(settings.clearance_z)
+    for tp in tps:
+        if not tp.passes:
+            continue
+        where = f"toolpath '{tp.name}'"
+        tool = tp.tool
+        if not isinstance(tool, Tool):
+            raise ValueError(f"{where} has no Tool (got {type(tool).__name__})")
+        try:
+            tool.validate()
+            tool.validate_feeds()
+        except ValueError as e:
+            raise ValueError(f"{where}: {e}") from None
+        if post.tool_changer:
+            if tool.number <= 0:
+                raise ValueError(
+                    f"{where}: tool '{tool.name}' has number {tool.number}; {post.label} needs a positive T number "
+                    "(T0 means an empty spindle)"
+                )
+            other = numbers.setdefault(int(tool.number), tool)
+            if other != tool:
+                raise ValueError(
+                    f"{where}: tools '{other.name}' and '{tool.name}' are different but share the number T{tool.number}"
+                )
+        safe = float(tp.safe_z)
+        if not math.isfinite(safe):
+            raise ValueError(f"{where}: safe_z is not a finite number")
+        if safe > clearance + 1e-9:
+            raise ValueError(
+                f"{where}: its safe height {safe:g} mm is above the job's clearance height {clearance:g} mm"
+            )
+        for p_i, ps in enumerate(tp.passes):
+            pts = np.asarray(ps.points, dtype=np.float64)
+            if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) == 0:
+                raise ValueError(f"{where} pass {p_i}: points must be a non-empty (N, 3) array, got shape {pts.shape}")
+            ok = np.isfinite(pts).all(axis=1)
+            if not ok.all():
+                raise ValueError(f"{where} pass {p_i} point {int(np.flatnonzero(~ok)[0])} is not finite")
+            top = float(pts[:, 2].max())
+            if top > safe + 1e-9:
+                raise ValueError(
+                    f"{where} pass {p_i} rises to z={top:g} mm, above the toolpath's safe height {safe:g} mm"
+                )
+    return tps
+
+
+class _Writer:
+    def __init__(self, settings: JobSettings, post: Post):
+        self.s = settings
+        self.post = post
+        self.units = _norm_units(settings.units)
+        self.k = 1.0 if self.units == "MM" else 1.0 / MM_PER_INCH
+        self.dec = _decimals(self.units)
+        self.fdec = 1 if self.units == "MM" else 3
+        self.zero = np.array([float(v) for v in settings.program_zero])
+        self.lines: list[str] = []
+        self.pos: list[float | None] = [None, None, None]  # rounded output coordinates
+        self.world: np.ndarray | None = None  # last position in world mm (for lengths)
+        self.motion: str | None = None
+        self.feed: str | None = None
+        self.info = ProgramInfo(post=post.name, units=self.units)
+        self.fit_tol = float(settings.arc_tolerance) - 2.0 * _quantum_mm(self.units)
+        self.limit = post.max_line_length
+
+    # -- output primitives -------------------------------------------------
+    def out(self, line: str) -> None:
+        self.lines.append(line)
+
+    def comment(self, text: str) -> None:
+        self.out(_comment(text, self.limit))
+
+    def num(self, v: float) -> str:
+        return format_number(v, self.dec)
+
+    def conv(self, axis: int, world: float) -> float:
+        return round((world - self.zero[axis]) * self.k, self.dec)
+
+    def forget_position(self) -> None:
+        self.pos = [None, None, None]
+        self.world = None
+        self.motion = None
+
+    def _feed_word(self, feed_mm: float | None) -> str:
+        if feed_mm is None:
+            return ""
+        f = format_number(feed_mm * self.k, self.fdec)
+        if f == self.feed:
+            return ""
+        self.feed = f
+        return f" F{f}"
+
+    def _track(self, target_world: np.ndarray, rapid: bool, length: float | None = None) -> None:
+        if self.world is not None and None not in self.pos:
+            d = float(np.linalg.norm(target_world - self.world)) if length is None else length
+            if rapid:
+                self.info.rapid_length += d
+            else:
+                self.info.feed_length += d
+        self.world = target_world
+
+    def move(self, code: str, x=None, y=None, z=None, feed_mm=None) -> None:
+        """G0/G1 to the given world coordinates (None: keep the axis)."""
+        words = []
+        new = list(self.pos)
+        for axis, (letter, v) in enumerate(zip("XYZ", (x, y, z))):
+            if v is None:
+                continue
+            o = self.conv(axis, float(v))
+            if self.pos[axis] is None or o != self.pos[axis]:
+                words.append(f"{letter}{self.num(o)}")
+            new[axis] = o
+        if not words:
+            return
+        target = self._world_of(x, y, z)
+        self._track(target, rapid=(code == "G0"))
+        self.pos = new
+        prefix = code if code != self.motion else ""
+        self.motion = code
+        line = prefix + ("" if not prefix else " ") + " ".join(words)
+        if code != "G0":
+            line += self._feed_word(feed_mm)
+        self.out(line)
+        if code == "G0":
+            self.info.rapid_moves += 1
+        else:
+            self.info.line_moves += 1
+
+    def _world_of(self, x, y, z) -> np.ndarray:
+        base = self.world if self.world is not None else np.array([np.nan, np.nan, np.nan])
+        return np.array([base[0] if x is None else float(x), base[1] if y is None else float(y),
+                         base[2] if z is None else float(z)])
+
+    def arc(self, end: np.ndarray, center: tuple[float, float], ccw: bool, sweep: float, start: np.ndarray,
+            feed_mm: float) -> None:
+        ox, oy, oz = (self.conv(a, float(end[a])) for a in range(3))
+        if None in self.pos:
+            raise AssertionError("an arc needs a known start position")
+        if ox == self.pos[0] and oy == self.pos[1]:
+            # the chord vanished in rounding: a line keeps the path (the arc is shorter than a digit)
+            self.move("G1", end[0], end[1], end[2], feed_mm)
+            return
+        cx = self.conv(0, center[0])
+        cy = self.conv(1, center[1])
+        i = cx - self.pos[0]
+        j = cy - self.pos[1]
+        code = "G3" if ccw else "G2"
+        words = [f"X{self.num(ox)}", f"Y{self.num(oy)}"]
+        if oz != self.pos[2]:
+            words.append(f"Z{self.num(oz)}")
+        words += [f"I{self.num(i)}", f"J{self.num(j)}"]
+        prefix = code if code != self.motion else ""
+        self.motion = code
+        r = math.hypot(start[0] - center[0], start[1] - center[1])
+        length = math.hypot(r * sweep, float(end[2] - start[2]))
+        self._track(np.asarray(end, dtype=np.float64).copy(), rapid=False, length=length)
+        self.pos = [ox, oy, oz]
+        line = prefix + ("" if not prefix else " ") + " ".join(words) + self._feed_word(feed_mm)
+        self.out(line)
+        self.info.arc_moves += 1
+
+    # -- paths ---------------------------------------------------------------
+    def feed_path(self, pts: np.ndarray, feed_mm: float) -> None:
+        """Feed along pts (the tool is at pts[0]) with fitted lines and arcs."""
+        if len(pts) < 2:
+            return
+        fitted = fit_polyline(
+            pts,
+            self.fit_tol,
+            arcs=bool(self.s.use_arcs),
+            helical=self.post.helical_arcs,
+            merge_lines=bool(self.s.merge_lines),
+        )
+        P = fitted.points
+        starts = fitted.starts()
+        for k in range(fitted.element_count):
+            e = P[fitted.ends[k]]
+            if fitted.is_arc[k]:
+                self.arc(e, tuple(fitted.centers[k]), bool(fitted.ccw[k]), float(fitted.sweeps[k]), P[starts[k]],
+                         feed_mm)
+            else:
+                self.move("G1", e[0], e[1], e[2], feed_mm)
+
+
+def _ramp_points(pts: np.ndarray, z_top: float, angle_deg: float) -> np.ndarray | None:
+    """The ramp from (start xy, z_top) down to pts[0], back and forth along the
+    start of the pass, never below it; None if the pass has no XY extent."""
+    z_start = float(pts[0, 2])
+    drop = z_top - z_start
+    xy = pts[:, :2]
+    seg = np.linalg.norm(np.diff(xy, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    total = float(s[-1])
+    if total < 1e-3:
+        return None
+    need = drop / math.tan(math.radians(angle_deg)) if angle_deg < 90 else 0.0
+    if need <= 0:
+        return None
+    leg = min(total, 0.5 * need)
+    trips = max(1, int(math.ceil(need / (2.0 * leg) - 1e-9)))
+    m = int(np.searchsorted(s, leg, side="left"))  # s[m] >= leg
+    m = min(m, len(s) - 1)
+    if s[m] - leg > 1e-12 and m > 0:
+        f = (leg - s[m - 1]) / (s[m] - s[m - 1])
+        tip = pts[m - 1] + f * (pts[m] - pts[m - 1])
+        portion = np.vstack([pts[:m], tip[None]])
+        ps = np.concatenate([s[:m], [leg]])
+    else:
+        portion = pts[: m + 1]
+        ps = s[: m + 1]
+    out_leg = portion
+    back_leg = portion[::-1]
+    out_s = ps
+    back_s = leg - ps[::-1]
+    chunks = [np.array([[pts[0, 0], pts[0, 1], z_top]])]
+    total_w = 2.0 * trips * leg
+    w0 = 0.0
+    for _ in range(trips):
+        for legpts, legs in ((out_leg, out_s), (back_leg, back_s)):
+            w = w0 + legs[1:]
+            zl = z_top - drop * (w / total_w)
+            z = np.maximum(zl, legpts[1:, 2])
+            chunks.append(np.column_stack([legpts[1:, :2], z]))
+            w0 += leg
+    ramp = np.concatenate(chunks)
+    ramp[-1] = pts[0]
+    return ramp
+
+
+def build_program(toolpaths: Sequence[Toolpath], settings: JobSettings | None = None) -> tuple[str, ProgramInfo]:
+    """The program text and its summary (see the module doc)."""
+    settings = settings if settings is not None else JobSettings()
+    post = settings.validate()
+    tps = _check_job(toolpaths, settings, post)
+    w = _Writer(settings, post)
+    units = w.units
+    clear = float(settings.clearance_z)
+    entry = str(settings.entry).upper()
+    lim = post.max_line_length
+
+    if post.percent_delimiters:
+        w.out("%")
+    w.comment(f"{settings.program_name}")
+    w.comment(f"Intaglio G-code for {post.label}, units {units.lower()}")
+    z0 = settings.program_zero
+    w.comment(f"program zero at world X{format_number(z0[0], 4)} Y{format_number(z0[1], 4)} "
+              f"Z{format_number(z0[2], 4)} mm")
+    seen: list[Tool] = []
+    for tp in tps:
+        if tp.passes and tp.tool not in seen:
+            seen.append(tp.tool)
+    for tool in seen:
+        w.comment(_tool_summary(tool))
+    unit_g = "G21" if units == "MM" else "G20"
+    if post.name == "grbl":
+        w.out(f"{unit_g} G90 G17 G94 G91.1")
+        w.out("G40 G49")
+    else:
+        w.out(f"{unit_g} G90 G17 G94 G91.1 G40 G49 G80")
+    if post.path_blending:
+        if settings.blend_tolerance is None:
+            w.out("G61")
+        else:
+            w.out(f"G64 P{w.num(float(settings.blend_tolerance) * w.k)}")
+
+    current: Tool | None = None
+    spindle_on = False
+    for tp in tps:
+        w.info.toolpath_count += 1
+        if not tp.passes:
+            w.info.skipped_toolpaths.append(tp.name)
+            w.comment(f"toolpath '{tp.name}' is empty: skipped")
+            continue
+        tool = tp.tool
+        w.move("G0", z=clear)
+        w.comment(f"toolpath '{tp.name}'" + (f" ({tp.kind})" if tp.kind else ""))
+        if tool != current:
+            first = current is None
+            if spindle_on:
+                w.out("M5")
+                spindle_on = False
+            if post.tool_changer:
+                w.out(f"T{tool.number} M6")
+                if post.tool_length_offset:
+                    w.out(f"G43 H{tool.number}")
+                w.forget_position()
+            else:
+                w.comment(("load " if first else "tool change: load ") + _tool_summary(tool))
+                if not first and settings.tool_change_pause:
+                    w.comment("zero Z on the new tool, then cycle start")
+                    w.out("M0")
+                    w.forget_position()
+            if tool.spindle_rpm > 0:
+                w.out(f"S{int(round(tool.spindle_rpm))} M3")
+                spindle_on = True
+                if settings.spindle_dwell > 0:
+                    w.out(f"G4 P{format_number(settings.spindle_dwell, 2)}")
+            w.info.tool_changes += 0 if first else 1
+            current = tool
+            w.move("G0", z=clear)
+        safe = float(tp.safe_z)
+        prev_end: np.ndarray | None = None
+        for p_i, ps in enumerate(tp.passes):
+            pts = np.asarray(ps.points, dtype=np.float64)
+            w.info.input_points += len(pts)
+            start = pts[0]
+            if ps.linked and prev_end is not None:
+                w.move("G1", start[0], start[1], start[2], tool.feed)
+            else:
+                if prev_end is not None:
+                    w.move("G0", z=safe)
+                w.move("G0", start[0], start[1])
+                w.move("G0", z=safe)
+                ramp = None
+                if entry == RAMP and safe - float(start[2]) > 2 * _quantum_mm(units):
+                    z_top = safe
+                    if settings.ramp_height is not None:
+                        z_top = min(safe, float(start[2]) + float(settings.ramp_height))
+                    ramp = _ramp_points(pts, z_top, float(settings.ramp_angle))
+                    if ramp is None:
+                        w.info.ramp_fallbacks += 1
+                    elif z_top < safe:
+                        w.move("G1", z=z_top, feed_mm=tool.plunge_feed)
+                if ramp is not None:
+                    w.feed_path(ramp, tool.plunge_feed)
+                w.move("G1", start[0], start[1], start[2], tool.plunge_feed)
+            w.feed_path(pts, tool.feed)
+            prev_end = pts[-1]
+        w.move("G0", z=clear)
+
+    w.move("G0", z=clear)
+    if spindle_on:
+        w.out("M5")
+    if settings.end_position is not None:
+        w.move("G0", float(settings.end_position[0]), float(settings.end_position[1]))
+    w.out(post.program_end)
+    if post.percent_delimiters:
+        w.out("%")
+    if lim is not None:
+        for n, line in enumerate(w.lines, 1):
+            if len(line) > lim:
+                raise ValueError(f"line {n} is longer than {post.label}'s {lim} characters: {line[:40]}...")
+    text = "\n".join(w.lines) + "\n"
+    w.info.line_count = len(w.lines)
+    w.info.byte_count = len(text.encode("ascii"))
+    return text, w.info
+
+
+def program_text(toolpaths: Sequence[Toolpath], settings: JobSettings | None = None) -> str:
+    """The whole program as text (see the module doc)."""
+    return build_program(toolpaths, settings)[0]
+
+
+def write_program(path: str | os.PathLike, toolpaths: Sequence[Toolpath],
+                  settings: JobSettings | None = None) -> ProgramInfo:
+    """Write the program to `path` atomically; return its ProgramInfo.
+
+    The text is built first (ValueError for a bad job leaves the disk
+    untouched), then written to a temporary file in the same folder and
+    renamed over `path`. OSError names the path when it cannot be written."""
+    target = os.path.abspath(os.fspath(path))
+    text, info = build_program(toolpaths, settings)
+    folder = os.path.dirname(target)
+    if os.path.isdir(target):
+        raise IsADirectoryError(21, f"cannot write G-code to {target}: it is a folder", target)
+    if not os.path.isdir(folder):
+        raise FileNotFoundError(2, f"cannot write G-code to {target}: the folder {folder} does not exist", folder)
+    mode = 0o644
+    try:
+        mode = os.stat(target).st_mode & 0o777
+    except OSError:
+        pass
+    try:
+        fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(target) + ".", suffix=".part", dir=folder)
+    except OSError as e:
+        raise type(e)(e.errno, f"cannot write G-code to {target}: {e.strerror}", folder) from None
+    try:
+        with os.fdopen(fd, "w", encoding="ascii", newline="\n") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, mode)
+        os.replace(tmp, target)
+    except OSError as e:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise type(e)(e.errno, f"cannot write G-code to {target}: {e.strerror}", target) from None
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    info.path = target
+    return info
