@@ -23,6 +23,7 @@
 #include "cutters/cutter.hpp"
 #include "dropcutter/dropcutter.hpp"
 #include "geometry/surface.hpp"
+#include "simulation/stock.hpp"
 
 namespace py = pybind11;
 using namespace intaglio;
@@ -291,6 +292,140 @@ PYBIND11_MODULE(intaglio_native, m) {
     // ==== offset ====
 
     // ==== simulation ====
+    {
+        auto to_arrays = [](const SimMesh& mesh) {
+            py::ssize_t nv = py::ssize_t(mesh.vertices.size() / 3), nt = py::ssize_t(mesh.triangles.size() / 3);
+            py::array_t<double> v({nv, py::ssize_t(3)});
+            py::array_t<std::int32_t> t({nt, py::ssize_t(3)});
+            std::copy(mesh.vertices.begin(), mesh.vertices.end(), v.mutable_data());
+            std::copy(mesh.triangles.begin(), mesh.triangles.end(), t.mutable_data());
+            return py::make_tuple(v, t);
+        };
+        auto token_of = [](const py::object& cancel) {
+            std::shared_ptr<CancelToken> token;
+            if (!cancel.is_none()) token = cancel.cast<std::shared_ptr<CancelToken>>();
+            return token;
+        };
+        auto vec3_of = [](const py::object& o, const char* what) {
+            DoubleArray a = DoubleArray::ensure(o);
+            if (!a || a.size() != 3) throw InputError(std::string(what) + " must be 3 numbers (x, y, z)");
+            const double* d = a.data();
+            return Vec3{d[0], d[1], d[2]};
+        };
+        py::class_<Stock, std::shared_ptr<Stock>>(
+            m, "Stock",
+            "Stock-removal simulator: a narrow-band signed distance field of the remaining material in\n"
+            "sparse 8^3 bricks (values only near the surface), cut by the exact swept volumes of linear\n"
+            "cutter moves, contoured by manifold dual contouring. Not safe to use from two threads at once.")
+        .def(py::init([vec3_of](const py::object& lo, const py::object& hi, double resolution) {
+                 return std::make_shared<Stock>(vec3_of(lo, "min_corner"), vec3_of(hi, "max_corner"), resolution);
+             }),
+             py::arg("min_corner"), py::arg("max_corner"), py::arg("resolution"),
+             "A box of material from min_corner to max_corner (mm); resolution is the cell size in mm.")
+        .def(
+            "cut",
+            [token_of](Stock& s, const CutterShape& cutter, const py::array& path_in, int threads,
+                       const py::object& progress_cb, const py::object& cancel) {
+                DoubleArray path = DoubleArray::ensure(path_in);
+                if (!path) throw InputError("cut: path must be an array of numbers");
+                require_shape(path, "path", 3);
+                const double* p = path.data();
+                std::size_t n = std::size_t(path.shape(0));
+                Progress progress;
+                run_with_progress(progress, progress_cb, token_of(cancel), [&]() {
+                    s.cut(cutter, p, n, threads, &progress);
+                    return 0;
+                });
+            },
+            py::arg("cutter"), py::arg("path"), py::arg("threads") = 0, py::arg("progress") = py::none(),
+            py::arg("cancel") = py::none(),
+            "Remove what the cutter sweeps while its tip moves linearly through path (K, 3) points (mm);\n"
+            "one point cuts the cutter at rest. The shaft reaches up without end. A cancelled cut leaves\n"
+            "the stock partly cut. Same bits at any thread count.")
+        .def(
+            "mesh",
+            [to_arrays, token_of](const Stock& s, double simplify, int threads, const py::object& progress_cb,
+                                  const py::object& cancel) {
+                Progress progress;
+                SimMesh mesh = run_with_progress(progress, progress_cb, token_of(cancel),
+                                                 [&]() { return s.mesh_dual(simplify, threads, &progress); });
+                return to_arrays(mesh);
+            },
+            py::arg("simplify") = 0.0, py::arg("threads") = 0, py::arg("progress") = py::none(),
+            py::arg("cancel") = py::none(),
+            "Dual-contour the remaining material: returns (vertices (N,3) float64, triangles (M,3) int32),\n"
+            "a closed, oriented (counter-clockwise seen from outside) manifold. simplify > 0 merges octree\n"
+            "cells (up to 8^3) while the merged quadratic error function's residual stays below simplify\n"
+            "(mm^2) and the merge keeps the topology.")
+        .def(
+            "mesh_marching_cubes",
+            [to_arrays, token_of](const Stock& s, int threads, const py::object& progress_cb,
+                                  const py::object& cancel) {
+                Progress progress;
+                SimMesh mesh = run_with_progress(progress, progress_cb, token_of(cancel),
+                                                 [&]() { return s.mesh_marching_cubes(threads, &progress); });
+                return to_arrays(mesh);
+            },
+            py::arg("threads") = 0, py::arg("progress") = py::none(), py::arg("cancel") = py::none(),
+            "Marching cubes on the same field and the same exact edge crossings (for comparison).")
+        .def(
+            "removed_volume",
+            [](const Stock& s, int threads) {
+                SimMesh mesh;
+                {
+                    py::gil_scoped_release release;
+                    mesh = s.mesh_dual(0.0, threads, nullptr);
+                }
+                double vol = 0;
+                const auto& v = mesh.vertices;
+                for (std::size_t t = 0; t < mesh.triangles.size(); t += 3) {
+                    const double* a = &v[3 * std::size_t(mesh.triangles[t])];
+                    const double* b = &v[3 * std::size_t(mesh.triangles[t + 1])];
+                    const double* c = &v[3 * std::size_t(mesh.triangles[t + 2])];
+                    vol += a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
+                           a[2] * (b[0] * c[1] - b[1] * c[0]);
+                }
+                Vec3 d = s.hi() - s.lo();
+                return d.x * d.y * d.z - vol / 6.0;
+            },
+            py::arg("threads") = 0,
+            "Stock box volume minus the volume enclosed by the dual-contoured mesh (mm^3).")
+        .def_property_readonly("resolution", &Stock::resolution)
+        .def_property_readonly("min_corner", [](const Stock& s) { return py::make_tuple(s.lo().x, s.lo().y, s.lo().z); })
+        .def_property_readonly("max_corner", [](const Stock& s) { return py::make_tuple(s.hi().x, s.hi().y, s.hi().z); })
+        .def_property_readonly("move_count", &Stock::move_count, "Linear moves cut so far.")
+        .def_property_readonly("stored_brick_count", &Stock::stored_brick_count,
+                               "Bricks of 8^3 corners that hold values (near the surface).")
+        .def_property_readonly("memory_bytes", &Stock::memory_bytes, "Approximate memory of the field and moves.")
+        .def("__repr__", [](const Stock& s) {
+            return "<intaglio_native.Stock h=" + std::to_string(s.resolution()) + " mm, " +
+                   std::to_string(s.move_count()) + " moves, " + std::to_string(s.stored_brick_count()) +
+                   " stored bricks>";
+        });
+        m.def(
+            "deviation",
+            [token_of](const py::array& points_in, const Surface& surface, int threads, const py::object& progress_cb,
+                       const py::object& cancel) {
+                DoubleArray pts = DoubleArray::ensure(points_in);
+                if (!pts) throw InputError("deviation: points must be an array of numbers");
+                require_shape(pts, "points", 3);
+                const double* p = pts.data();
+                std::size_t n = std::size_t(pts.shape(0));
+                Progress progress;
+                std::vector<double> d = run_with_progress(progress, progress_cb, token_of(cancel), [&]() {
+                    return signed_deviation(surface, p, n, threads, &progress);
+                });
+                py::array_t<double> out(py::ssize_t(d.size()));
+                std::copy(d.begin(), d.end(), out.mutable_data());
+                return out;
+            },
+            py::arg("points"), py::arg("surface"), py::arg("threads") = 0, py::arg("progress") = py::none(),
+            py::arg("cancel") = py::none(),
+            "Signed distance (N,) from each point (N,3) to the nearest triangle of surface: positive where\n"
+            "the point is outside/above the model (material left over), negative inside/below it (a gouge).\n"
+            "Inside means an odd number of model crossings on the vertical ray up from the point, which also\n"
+            "suits open height-field models.");
+    }
 
     (void)&run_with_progress<std::function<int()>>;
 }

@@ -1,0 +1,279 @@
+#include "simulation/stock.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "common/errors.hpp"
+
+namespace intaglio {
+
+namespace {
+
+std::string num(double v) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%g", v);
+    return buf;
+}
+
+const char* axis_name(int a) { return a == 0 ? "x" : (a == 1 ? "y" : "z"); }
+
+double comp(const Vec3& v, int a) { return a == 0 ? v.x : (a == 1 ? v.y : v.z); }
+
+constexpr double kSqrt3 = 1.7320508075688772;
+constexpr std::size_t kMaxBricks = std::size_t(1) << 24;  // 16M bricks = 8.6G corners
+
+}  // namespace
+
+Stock::Stock(Vec3 lo, Vec3 hi, double resolution) : lo_(lo), hi_(hi), h_(resolution) {
+    if (!is_finite(lo)) throw InputError("stock min corner is not finite");
+    if (!is_finite(hi)) throw InputError("stock max corner is not finite");
+    for (int a = 0; a < 3; ++a) {
+        if (!(comp(hi, a) > comp(lo, a)))
+            throw InputError(std::string("stock max ") + axis_name(a) + " (" + num(comp(hi, a)) +
+                             ") must be greater than its min (" + num(comp(lo, a)) + ")");
+    }
+    if (!std::isfinite(resolution) || resolution <= 0)
+        throw InputError("stock resolution must be a positive number of mm, got " + num(resolution));
+    band_ = 2.0 * h_;
+    // Corners start 2.5 cells outside the stock (half a cell off so the stock faces
+    // do not fall on grid planes) and end at least 2.5 cells beyond it.
+    origin_ = lo - Vec3{2.5 * h_, 2.5 * h_, 2.5 * h_};
+    std::size_t total = 1;
+    for (int a = 0; a < 3; ++a) {
+        double need = std::ceil((comp(hi, a) - comp(lo, a)) / h_ + 5.0) + 1.0;
+        double bricks = std::ceil(need / kBrick);
+        if (bricks * kBrick > 2e9) throw InputError("stock is too large for resolution " + num(resolution));
+        nb_[a] = int(bricks);
+        nc_[a] = nb_[a] * kBrick;
+        total *= std::size_t(nb_[a]);
+        if (total > kMaxBricks)
+            throw InputError("stock " + num(comp(hi, 0) - comp(lo, 0)) + " x " + num(comp(hi, 1) - comp(lo, 1)) +
+                             " x " + num(comp(hi, 2) - comp(lo, 2)) + " mm at resolution " + num(resolution) +
+                             " mm needs too many cells; use a coarser resolution");
+    }
+    bricks_.resize(total);
+    air_.assign(total, 0);
+    parallel_for(total, 64, 0, nullptr, [&](std::size_t begin, std::size_t end) {
+        for (std::size_t b = begin; b < end; ++b) {
+            int bi = int(b % std::size_t(nb_[0]));
+            int bj = int((b / std::size_t(nb_[0])) % std::size_t(nb_[1]));
+            int bk = int(b / (std::size_t(nb_[0]) * std::size_t(nb_[1])));
+            Vec3 c = corner_position(bi * kBrick, bj * kBrick, bk * kBrick) + Vec3{3.5, 3.5, 3.5} * h_;
+            double hd = 3.5 * kSqrt3 * h_;
+            double f = box_distance(lo_, hi_, c, nullptr);
+            if (f > hd + band_) { air_[b] = 1; continue; }
+            if (f < -(hd + band_)) { air_[b] = 0; continue; }
+            auto br = std::make_unique<Brick>();
+            for (int k = 0; k < kBrick; ++k)
+                for (int j = 0; j < kBrick; ++j)
+                    for (int i = 0; i < kBrick; ++i) {
+                        Vec3 p = corner_position(bi * kBrick + i, bj * kBrick + j, bk * kBrick + k);
+                        double v = std::clamp(box_distance(lo_, hi_, p, nullptr), -band_, band_);
+                        br->value[local(i, j, k)] = float(v);
+                        br->prim[local(i, j, k)] = -1;
+                    }
+            bricks_[b] = std::move(br);
+            collapse_if_uniform(b);
+        }
+    });
+}
+
+bool Stock::collapse_if_uniform(std::size_t b) {
+    Brick* br = bricks_[b].get();
+    if (!br) return true;
+    float first = br->value[0];
+    if (first != float(band_) && first != float(-band_)) return false;
+    for (int l = 1; l < kBrickCorners; ++l)
+        if (br->value[l] != first) return false;
+    air_[b] = first > 0 ? 1 : 0;
+    bricks_[b].reset();
+    return true;
+}
+
+std::size_t Stock::stored_brick_count() const {
+    std::size_t n = 0;
+    for (const auto& b : bricks_) n += b ? 1 : 0;
+    return n;
+}
+
+std::size_t Stock::memory_bytes() const {
+    return stored_brick_count() * sizeof(Brick) + bricks_.size() * (sizeof(void*) + 1) + moves_.size() * sizeof(Move);
+}
+
+double Stock::primitive_field(std::int32_t prim, Vec3 p, Vec3* grad) const {
+    if (prim < 0) return box_distance(lo_, hi_, p, grad);
+    const Move& m = moves_[std::size_t(prim)];
+    double d = cutters_[m.cutter].sweep_distance(m.a, m.b, p, INFINITY, grad);
+    if (grad) *grad = -*grad;
+    return -d;
+}
+
+void Stock::update_block(Brick& br, int bi, int bj, int bk, int i0, int j0, int k0, int size, std::uint32_t mi) {
+    const Move& m = moves_[mi];
+    const SweepCutter& cutter = cutters_[m.cutter];
+    const double half = 0.5 * (size - 1);
+    Vec3 c = corner_position(bi * kBrick + i0, bj * kBrick + j0, bk * kBrick + k0) + Vec3{half, half, half} * h_;
+    double hd = half * kSqrt3 * h_;
+    double d = cutter.sweep_distance(m.a, m.b, c, hd + band_, nullptr);
+    if (d >= hd + band_) return;  // no corner of the block comes within the band
+    if (d <= -(hd + band_)) {     // the whole block is deep inside the sweep
+        for (int k = k0; k < k0 + size; ++k)
+            for (int j = j0; j < j0 + size; ++j)
+                for (int i = i0; i < i0 + size; ++i) {
+                    int l = local(i, j, k);
+                    if (br.value[l] != float(band_)) {
+                        br.value[l] = float(band_);
+                        br.prim[l] = std::int32_t(mi);
+                    }
+                }
+        return;
+    }
+    if (size > 2) {
+        int s = size / 2;
+        for (int dz = 0; dz < 2; ++dz)
+            for (int dy = 0; dy < 2; ++dy)
+                for (int dx = 0; dx < 2; ++dx)
+                    update_block(br, bi, bj, bk, i0 + dx * s, j0 + dy * s, k0 + dz * s, s, mi);
+        return;
+    }
+    for (int k = k0; k < k0 + size; ++k)
+        for (int j = j0; j < j0 + size; ++j)
+            for (int i = i0; i < i0 + size; ++i) {
+                int l = local(i, j, k);
+                double tau = -double(br.value[l]);
+                if (tau <= -band_) continue;  // already as far into the air as we keep
+                Vec3 p = corner_position(bi * kBrick + i, bj * kBrick + j, bk * kBrick + k);
+                double dv = cutter.sweep_distance(m.a, m.b, p, tau, nullptr);
+                if (dv < tau) {
+                    br.value[l] = float(std::min(-dv, band_));
+                    br.prim[l] = std::int32_t(mi);
+                }
+            }
+}
+
+void Stock::cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t count) {
+    int bi = int(b % std::size_t(nb_[0]));
+    int bj = int((b / std::size_t(nb_[0])) % std::size_t(nb_[1]));
+    int bk = int(b / (std::size_t(nb_[0]) * std::size_t(nb_[1])));
+    Vec3 c = corner_position(bi * kBrick, bj * kBrick, bk * kBrick) + Vec3{3.5, 3.5, 3.5} * h_;
+    const double hd = 3.5 * kSqrt3 * h_;
+    for (std::size_t q = 0; q < count; ++q) {
+        std::uint32_t mi = moves[q];
+        Brick* br = bricks_[b].get();
+        if (!br) {
+            if (air_[b]) return;
+            const Move& m = moves_[mi];
+            double d = cutters_[m.cutter].sweep_distance(m.a, m.b, c, hd + band_, nullptr);
+            if (d >= hd + band_) continue;
+            if (d <= -(hd + band_)) {
+                air_[b] = 1;
+                return;
+            }
+            auto fresh = std::make_unique<Brick>();
+            std::fill(std::begin(fresh->value), std::end(fresh->value), float(-band_));
+            std::fill(std::begin(fresh->prim), std::end(fresh->prim), -2);
+            bricks_[b] = std::move(fresh);
+            br = bricks_[b].get();
+        }
+        update_block(*br, bi, bj, bk, 0, 0, 0, kBrick, mi);
+    }
+    collapse_if_uniform(b);
+}
+
+void Stock::cut(const CutterShape& shape, const double* points, std::size_t n, int threads, Progress* progress) {
+    if (n == 0) throw InputError("cut path needs at least one point");
+    for (std::size_t i = 0; i < 3 * n; ++i)
+        if (!std::isfinite(points[i]))
+            throw InputError("cut path point " + std::to_string(i / 3) + " has a non-finite " +
+                             axis_name(int(i % 3)) + " coordinate");
+    if (!(shape.radius > 0)) throw InputError("cutter radius must be positive");
+    // Reuse the cutter slot if the same shape was seen before.
+    std::uint32_t ci = std::uint32_t(cutters_.size());
+    for (std::size_t i = 0; i < cutters_.size(); ++i) {
+        const CutterShape& s = cutters_[i].shape();
+        if (s.kind == shape.kind && s.radius == shape.radius && s.corner_radius == shape.corner_radius &&
+            s.half_angle == shape.half_angle) {
+            ci = std::uint32_t(i);
+            break;
+        }
+    }
+    if (ci == cutters_.size()) cutters_.emplace_back(shape);
+    const std::size_t first = moves_.size();
+    const std::size_t count = n == 1 ? 1 : n - 1;
+    if (first + count > std::size_t(INT32_MAX)) throw InputError("too many moves for one stock");
+    moves_.reserve(first + count);
+    for (std::size_t i = 0; i < count; ++i) {
+        std::size_t j = n == 1 ? 0 : i + 1;
+        moves_.push_back({{points[3 * i], points[3 * i + 1], points[3 * i + 2]},
+                          {points[3 * j], points[3 * j + 1], points[3 * j + 2]},
+                          ci});
+    }
+    if (progress) progress->set_total(count);
+
+    const double R = cutters_[ci].radius();
+    const std::size_t nbricks = bricks_.size();
+    std::vector<std::uint32_t> start(nbricks + 1);
+    std::vector<std::uint32_t> list;
+    std::vector<std::uint32_t> touched;
+    constexpr std::size_t kMoveChunk = 8192;
+    for (std::size_t c0 = first; c0 < first + count; c0 += kMoveChunk) {
+        if (progress) progress->throw_if_cancelled();
+        std::size_t c1 = std::min(first + count, c0 + kMoveChunk);
+        // Bucket the moves by the bricks their sweep (plus the band) can reach.
+        auto brick_range = [&](const Move& m, int lo[3], int hi[3]) {
+            double mn[3] = {std::min(m.a.x, m.b.x) - R - band_, std::min(m.a.y, m.b.y) - R - band_,
+                            std::min(m.a.z, m.b.z) - band_};
+            double mx[3] = {std::max(m.a.x, m.b.x) + R + band_, std::max(m.a.y, m.b.y) + R + band_, INFINITY};
+            for (int a = 0; a < 3; ++a) {
+                double o = comp(origin_, a);
+                double l = std::floor((mn[a] - o) / h_ / kBrick);
+                double u = std::floor((mx[a] - o) / h_ / kBrick);
+                lo[a] = int(std::clamp(l, 0.0, double(nb_[a] - 1)));
+                hi[a] = int(std::clamp(u, -1.0, double(nb_[a] - 1)));
+                if (l > nb_[a] - 1 || u < 0) hi[a] = -1;
+            }
+        };
+        std::fill(start.begin(), start.end(), 0u);
+        for (int pass = 0; pass < 2; ++pass) {
+            if (pass == 1) {
+                std::uint32_t sum = 0;
+                for (std::size_t b = 0; b <= nbricks; ++b) {
+                    std::uint32_t cnt = start[b];
+                    start[b] = sum;
+                    sum += cnt;
+                }
+                list.resize(sum);
+            }
+            std::vector<std::uint32_t> fill;
+            if (pass == 1) fill.assign(start.begin(), start.end() - 1);
+            for (std::size_t mi = c0; mi < c1; ++mi) {
+                int lo[3], hi[3];
+                brick_range(moves_[mi], lo, hi);
+                for (int bk = lo[2]; bk <= hi[2]; ++bk)
+                    for (int bj = lo[1]; bj <= hi[1]; ++bj)
+                        for (int bi = lo[0]; bi <= hi[0]; ++bi) {
+                            std::size_t b = brick_index(bi, bj, bk);
+                            if (!bricks_[b] && air_[b]) continue;
+                            if (pass == 0) ++start[b];
+                            else list[fill[b]++] = std::uint32_t(mi);
+                        }
+            }
+        }
+        touched.clear();
+        for (std::size_t b = 0; b < nbricks; ++b)
+            if (start[b + 1] > start[b]) touched.push_back(std::uint32_t(b));
+        parallel_for(touched.size(), 4, threads, nullptr, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t t = begin; t < end; ++t) {
+                if (progress) progress->throw_if_cancelled();
+                std::size_t b = touched[t];
+                cut_brick(b, list.data() + start[b], start[b + 1] - start[b]);
+            }
+        });
+        if (progress) progress->advance(c1 - c0);
+    }
+    if (progress) progress->throw_if_cancelled();
+}
+
+}  // namespace intaglio

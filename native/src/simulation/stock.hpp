@@ -1,0 +1,128 @@
+// The fast stock-removal simulator: a narrow-band signed distance field of the
+// remaining material, stored sparsely and adaptively, cut by exact swept
+// volumes and contoured into a watertight manifold mesh.
+//
+// Field. f(p) = max(box(p), -min_i d_i(p)) clamped to [-band, band], where
+// box is the stock's signed distance and d_i the signed distance to the
+// solid swept by move i (sweep.hpp). f < 0 is material, f >= 0 air. The
+// domain is a grid of corners (spacing h = resolution) cut into bricks of
+// 8x8x8 corners. Bricks far from the surface hold no values: they are
+// uniform material or uniform air (their implied value is -band or +band).
+// Only bricks the surface passes near store values, so the field is fine
+// only near the surface. Each stored corner also remembers which primitive
+// (the box or a move) decides its value; contouring re-evaluates those
+// primitives to find exact edge crossings and normals.
+//
+// Cutting. Moves are bucketed by the bricks their swept solid can reach;
+// bricks are then processed in parallel, each applying its own moves in
+// order. Within a brick a move descends an implicit octree (8^3 -> 4^3 ->
+// 2^3 -> corners), skipping a block when the sweep's distance at its centre
+// proves it can change no corner, or filling it with air when the block is
+// entirely inside. The result does not depend on the thread count.
+//
+// Meshing. Dual contouring with one vertex per connected surface component
+// of a cell (so cells with several sheets stay manifold), placed at the
+// minimiser of the component's quadratic error function; optional octree
+// simplification merges the eight children's QEFs inside a brick (2^3, 4^3,
+// 8^3 cells) while the QEF residual stays under `simplify` (mm^2) and the
+// topology-safety tests of Ju et al. hold. Marching cubes on the same field
+// and crossings is available for comparison.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "common/parallel.hpp"
+#include "cutters/cutter.hpp"
+#include "geometry/surface.hpp"
+#include "geometry/vec.hpp"
+#include "simulation/sweep.hpp"
+
+namespace intaglio {
+
+struct SimMesh {
+    std::vector<double> vertices;        // 3 per vertex
+    std::vector<std::int32_t> triangles;  // 3 per triangle, counter-clockwise seen from the air
+};
+
+class Stock {
+public:
+    static constexpr int kBrick = 8;  // corners per brick edge
+    static constexpr int kBrickCorners = kBrick * kBrick * kBrick;
+
+    Stock(Vec3 lo, Vec3 hi, double resolution);
+
+    // Cut with a cutter whose tip moves linearly through points (n x 3).
+    void cut(const CutterShape& cutter, const double* points, std::size_t n, int threads, Progress* progress);
+
+    SimMesh mesh_dual(double simplify, int threads, Progress* progress) const;
+    SimMesh mesh_marching_cubes(int threads, Progress* progress) const;
+
+    Vec3 lo() const { return lo_; }
+    Vec3 hi() const { return hi_; }
+    double resolution() const { return h_; }
+    std::size_t move_count() const { return moves_.size(); }
+    std::size_t stored_brick_count() const;
+    std::size_t memory_bytes() const;
+    // Corner counts per axis of the grid.
+    int corners(int axis) const { return nc_[axis]; }
+
+    // --- used by the meshing code ---
+    struct Brick {
+        float value[kBrickCorners];
+        std::int32_t prim[kBrickCorners];  // -1 the stock box, >= 0 a move, -2 unknown
+    };
+    float value(int i, int j, int k) const {
+        std::size_t b = brick_index(i >> 3, j >> 3, k >> 3);
+        const Brick* br = bricks_[b].get();
+        if (!br) return air_[b] ? band_ : -band_;
+        return br->value[local(i & 7, j & 7, k & 7)];
+    }
+    std::int32_t prim(int i, int j, int k) const {
+        const Brick* br = bricks_[brick_index(i >> 3, j >> 3, k >> 3)].get();
+        return br ? br->prim[local(i & 7, j & 7, k & 7)] : -2;
+    }
+    Vec3 corner_position(int i, int j, int k) const {
+        return {origin_.x + h_ * i, origin_.y + h_ * j, origin_.z + h_ * k};
+    }
+    std::size_t brick_index(int bi, int bj, int bk) const {
+        return (std::size_t(bk) * std::size_t(nb_[1]) + std::size_t(bj)) * std::size_t(nb_[0]) + std::size_t(bi);
+    }
+    static int local(int i, int j, int k) { return (k * kBrick + j) * kBrick + i; }
+    const Brick* brick(std::size_t b) const { return bricks_[b].get(); }
+    int bricks_along(int axis) const { return nb_[axis]; }
+    std::size_t brick_total() const { return bricks_.size(); }
+    double band() const { return band_; }
+
+    // The primitives' own signed distance (positive = air side of the primitive,
+    // i.e. the field value that primitive alone gives) and its gradient.
+    double primitive_field(std::int32_t prim, Vec3 p, Vec3* grad) const;
+
+private:
+    struct Move {
+        Vec3 a, b;
+        std::uint32_t cutter;
+    };
+    void cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t count);
+    void update_block(Brick& br, int bi, int bj, int bk, int i0, int j0, int k0, int size, std::uint32_t m);
+    bool collapse_if_uniform(std::size_t b);
+
+    Vec3 lo_, hi_, origin_;
+    double h_ = 0, band_ = 0;
+    int nb_[3] = {0, 0, 0};
+    int nc_[3] = {0, 0, 0};
+    std::vector<std::unique_ptr<Brick>> bricks_;
+    std::vector<std::uint8_t> air_;  // for bricks without storage: 1 air, 0 material
+    std::vector<SweepCutter> cutters_;
+    std::vector<Move> moves_;
+};
+
+// Signed deviation of points from a target surface: the distance to the
+// nearest triangle, positive where the point is outside/above the model
+// (material left over), negative inside/below it (a gouge). Inside is decided
+// by the parity of the model's crossings of a vertical ray going up from the
+// point, which also works for open height-field surfaces.
+std::vector<double> signed_deviation(const Surface& surface, const double* points, std::size_t n, int threads,
+                                     Progress* progress);
+
+}  // namespace intaglio

@@ -1,0 +1,216 @@
+#include "simulation/sweep.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace intaglio {
+
+SweepCutter::SweepCutter(const CutterShape& shape) : shape_(shape) {
+    R_ = shape.radius;
+    switch (shape.kind) {
+        case CutterKind::Flat: r_ = 0; break;
+        case CutterKind::Ball: r_ = shape.radius; ball_ = true; break;
+        case CutterKind::Bull: r_ = shape.corner_radius; break;
+        case CutterKind::V:
+            v_ = true;
+            r_ = 0;
+            sin_a_ = std::sin(shape.half_angle);
+            cos_a_ = std::cos(shape.half_angle);
+            hc_ = R_ * cos_a_ / sin_a_;
+            break;
+    }
+    if (!v_) {
+        rho0_ = std::max(0.0, R_ - r_);
+        if (rho0_ == 0.0) ball_ = true;  // a bull with r = R is a ball
+    }
+}
+
+double SweepCutter::profile(double rho, double z, double& g_rho, double& g_z) const {
+    if (!v_) {
+        double a = rho - rho0_, b = r_ - z;
+        if (a <= 0 && b <= 0) {
+            if (a > b) {
+                g_rho = 1; g_z = 0;
+                return a;
+            }
+            g_rho = 0; g_z = -1;
+            return b;
+        }
+        double ax = std::max(a, 0.0), bx = std::max(b, 0.0);
+        double n = std::hypot(ax, bx);
+        g_rho = ax / n;
+        g_z = -bx / n;
+        return n;
+    }
+    double s1 = rho * cos_a_ - z * sin_a_, s2 = rho - R_;
+    if (s1 <= 0 && s2 <= 0) {
+        if (s1 > s2) {
+            g_rho = cos_a_; g_z = -sin_a_;
+            return s1;
+        }
+        g_rho = 1; g_z = 0;
+        return s2;
+    }
+    // Outside: nearest point on the cone segment (apex to rim) or the shaft line above the rim.
+    double l2 = R_ * R_ + hc_ * hc_;
+    double s = std::clamp((rho * R_ + z * hc_) / l2, 0.0, 1.0);
+    double c1r = s * R_, c1z = s * hc_;
+    double d1 = std::hypot(rho - c1r, z - c1z);
+    double c2z = std::max(z, hc_);
+    double d2 = std::hypot(rho - R_, z - c2z);
+    double cr = c1r, cz = c1z, d = d1;
+    if (d2 < d1) { cr = R_; cz = c2z; d = d2; }
+    if (d > 0) {
+        g_rho = (rho - cr) / d;
+        g_z = (z - cz) / d;
+    } else {
+        g_rho = 1; g_z = 0;
+    }
+    return d;
+}
+
+double SweepCutter::distance(Vec3 q, Vec3* grad) const {
+    double rho = std::hypot(q.x, q.y);
+    double gr = 0, gz = 0;
+    double g = profile(rho, q.z, gr, gz);
+    if (grad) {
+        if (rho > 0) *grad = {gr * q.x / rho, gr * q.y / rho, gz};
+        else *grad = {0, 0, gz != 0 ? gz : 1.0};
+    }
+    return g - r_;
+}
+
+double SweepCutter::ball_sweep(Vec3 a, Vec3 v, Vec3 p, Vec3* grad) const {
+    // Distance from p to the half-strip {a + (0,0,R) + t v + s z : t in [0,1], s >= 0}, minus R.
+    Vec3 c = p - a - Vec3{0, 0, r_};
+    double uu = v.x * v.x + v.y * v.y;
+    Vec3 diff;
+    if (!(uu > 1e-24)) {
+        double zlow = std::min(0.0, v.z);
+        diff = {c.x, c.y, c.z - std::max(c.z, zlow)};
+    } else {
+        double L = std::sqrt(uu);
+        double hx = v.x / L, hy = v.y / L;
+        double s = c.x * hx + c.y * hy;
+        double dn = -c.x * hy + c.y * hx;
+        double zp = c.z;
+        double cs = s, cz = zp;
+        bool inside = s >= 0 && s <= L && zp * L >= s * v.z;
+        if (!inside) {
+            double tau = std::clamp((s * L + zp * v.z) / (uu + v.z * v.z), 0.0, 1.0);
+            double bs = tau * L, bz = tau * v.z;
+            double best = (s - bs) * (s - bs) + (zp - bz) * (zp - bz);
+            cs = bs; cz = bz;
+            double lz = std::max(zp, 0.0);
+            double dl = s * s + (zp - lz) * (zp - lz);
+            if (dl < best) { best = dl; cs = 0; cz = lz; }
+            double rz = std::max(zp, v.z);
+            double dr = (s - L) * (s - L) + (zp - rz) * (zp - rz);
+            if (dr < best) { cs = L; cz = rz; }
+        }
+        double ds = s - cs, dz = zp - cz;
+        diff = {ds * hx - dn * hy, ds * hy + dn * hx, dz};
+    }
+    double dist = norm(diff);
+    if (grad) {
+        if (dist > 0) *grad = diff / dist;
+        else *grad = {0, 0, 1};
+    }
+    return dist - r_;
+}
+
+double SweepCutter::sweep_distance(Vec3 a, Vec3 b, Vec3 p, double tau, Vec3* grad) const {
+    Vec3 v = b - a;
+    if (ball_) return ball_sweep(a, v, p, grad);
+    const Vec3 q0 = p - a;
+    const double uu = v.x * v.x + v.y * v.y;
+    auto F = [&](double t, double& dF) {
+        double qx = q0.x - t * v.x, qy = q0.y - t * v.y, z = q0.z - t * v.z;
+        double rho = std::hypot(qx, qy);
+        double gr = 0, gz = 0;
+        double g = profile(rho, z, gr, gz);
+        double drho = rho > 0 ? -(qx * v.x + qy * v.y) / rho : 0.0;
+        dF = gr * drho - gz * v.z;
+        return g;
+    };
+    double t;
+    if (!(uu > 1e-24)) {
+        t = v.z > 0 ? 0.0 : 1.0;  // the tip's lowest point reaches deepest
+    } else {
+        double t0 = std::clamp((q0.x * v.x + q0.y * v.y) / uu, 0.0, 1.0);
+        if (v.z == 0) {
+            t = t0;
+        } else {
+            // Before t0 (v.z < 0) or after it (v.z > 0) the axis nears and the tip sinks
+            // (or the reverse), so F is monotone there: the minimum lies on the other side.
+            double lo = v.z < 0 ? t0 : 0.0, hi = v.z < 0 ? 1.0 : t0;
+            double dlo, dhi;
+            double flo = F(lo, dlo);
+            if (dlo >= 0 || hi <= lo) {
+                t = lo;
+            } else {
+                double fhi = F(hi, dhi);
+                if (dhi <= 0) {
+                    t = hi;
+                } else {
+                    // Convex F: tangents at both ends bound the minimum from below; the
+                    // secant on F' picks the next point, bisection when it stalls.
+                    double width_before = hi - lo;
+                    t = flo < fhi ? lo : hi;
+                    for (int it = 0; it < 200; ++it) {
+                        double best = std::min(flo, fhi);
+                        double tx = (fhi - flo + dlo * lo - dhi * hi) / (dlo - dhi);
+                        tx = std::clamp(tx, lo, hi);
+                        double lb = std::min(best, flo + dlo * (tx - lo));
+                        if (lb - r_ >= tau) return lb - r_;
+                        t = flo < fhi ? lo : hi;
+                        if (best - lb <= 1e-12 || hi - lo <= 1e-15) break;
+                        double tm;
+                        if ((it % 3) == 2 && hi - lo > 0.5 * width_before) {
+                            tm = 0.5 * (lo + hi);
+                        } else {
+                            tm = lo - dlo * (hi - lo) / (dhi - dlo);
+                            double guard = 1e-3 * (hi - lo);
+                            tm = std::clamp(tm, lo + guard, hi - guard);
+                        }
+                        if ((it % 3) == 2) width_before = hi - lo;
+                        double dm;
+                        double fm = F(tm, dm);
+                        if (dm == 0) {
+                            t = tm;
+                            break;
+                        }
+                        if (dm < 0) { lo = tm; flo = fm; dlo = dm; }
+                        else { hi = tm; fhi = fm; dhi = dm; }
+                    }
+                }
+            }
+        }
+    }
+    Vec3 q = q0 - v * t;
+    return distance(q, grad);
+}
+
+double box_distance(Vec3 lo, Vec3 hi, Vec3 p, Vec3* grad) {
+    Vec3 c = (lo + hi) * 0.5, h = (hi - lo) * 0.5;
+    double d[3] = {std::fabs(p.x - c.x) - h.x, std::fabs(p.y - c.y) - h.y, std::fabs(p.z - c.z) - h.z};
+    double s[3] = {p.x >= c.x ? 1.0 : -1.0, p.y >= c.y ? 1.0 : -1.0, p.z >= c.z ? 1.0 : -1.0};
+    if (d[0] > 0 || d[1] > 0 || d[2] > 0) {
+        double o[3] = {std::max(d[0], 0.0), std::max(d[1], 0.0), std::max(d[2], 0.0)};
+        double n = std::sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]);
+        if (grad) *grad = {s[0] * o[0] / n, s[1] * o[1] / n, s[2] * o[2] / n};
+        return n;
+    }
+    int k = 0;
+    if (d[1] > d[k]) k = 1;
+    if (d[2] > d[k]) k = 2;
+    if (grad) {
+        *grad = {0, 0, 0};
+        if (k == 0) grad->x = s[0];
+        else if (k == 1) grad->y = s[1];
+        else grad->z = s[2];
+    }
+    return d[k];
+}
+
+}  // namespace intaglio
