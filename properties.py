@@ -11,6 +11,7 @@ from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProp
                        IntProperty, PointerProperty, StringProperty)
 
 from .cam import operations
+from .cam.posts import POSTS
 from .cam.tools import Tool
 
 CUTTER_ITEMS = [
@@ -111,7 +112,7 @@ class IntaglioJob(bpy.types.PropertyGroup):
     stock_mode: EnumProperty(name="Stock", items=[
         ("FROM_SOURCES", "From Objects", "The bounds of the operations' objects plus a margin"),
         ("EXPLICIT", "Explicit", "A box given by its corner and size")], default="FROM_SOURCES")
-    stock_margin: _mm("Margin", 2.0, "Margin added around the objects' bounds (XY) and above them", 0.0)
+    stock_margin: _mm("Margin", 2.0, "Margin added around the objects' bounds in X and Y (the stock top is the objects' top)", 0.0)
     stock_origin: FloatVectorProperty(name="Corner", size=3, default=(0.0, 0.0, -20.0),
                                       description="Lowest corner of the stock (mm)")
     stock_size: FloatVectorProperty(name="Size", size=3, default=(100.0, 100.0, 20.0), min=0.0,
@@ -122,7 +123,8 @@ class IntaglioJob(bpy.types.PropertyGroup):
         ("STOCK_TOP", "Stock Top", "X/Y at the world origin, Z zero at the stock's top")], default="WORLD")
     safe_z: _mm("Safe Height", 5.0, "Rapid moves between passes happen at this height above the stock top")
     clearance_z: _mm("Clearance Height", 20.0, "Tool changes and start/end at this height above the stock top")
-    post: StringProperty(name="Post", default="linuxcnc", description="G-code dialect")
+    post: EnumProperty(name="Post", description="G-code dialect of the machine's controller",
+                       items=[(key, post.label, post.description) for key, post in POSTS.items()])
     gcode_units: EnumProperty(name="Units", items=[("MM", "Millimetres", "G21"), ("INCH", "Inches", "G20")])
     output_path: StringProperty(name="Output", default="//intaglio.ngc", subtype="FILE_PATH")
 

@@ -1,9 +1,9 @@
 """Operators: one module per family of user actions."""
 import bpy
 
-from . import compute, lists
+from . import compute, export, lists
 
-CLASSES = (*lists.CLASSES, *compute.CLASSES)
+CLASSES = (*lists.CLASSES, *compute.CLASSES, *export.CLASSES)
 
 
 def register():

@@ -46,6 +46,7 @@ class INTAGLIO_PT_job(_IntaglioPanel, bpy.types.Panel):
         layout.prop(job, "post")
         layout.prop(job, "gcode_units")
         layout.prop(job, "output_path")
+        layout.operator("intaglio.export_gcode", icon="EXPORT")
 
 
 class INTAGLIO_PT_tools(_IntaglioPanel, bpy.types.Panel):

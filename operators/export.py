@@ -1,0 +1,106 @@
+"""Export the job's enabled operations, in order, as one G-code program."""
+from __future__ import annotations
+
+import os
+
+import bpy
+from bpy.props import StringProperty
+from bpy_extras.io_utils import ExportHelper
+
+from ..cam.toolpath import Pass, Toolpath
+from ..scene import writers
+from . import gather
+
+
+def program_zero(job, stock) -> tuple[float, float, float]:
+    lo, hi = stock
+    if job.program_zero == "STOCK_CORNER":
+        return (float(lo[0]), float(lo[1]), float(hi[2]))
+    if job.program_zero == "STOCK_TOP":
+        return (0.0, 0.0, float(hi[2]))
+    return (0.0, 0.0, 0.0)
+
+
+def job_toolpaths(context) -> tuple[list[Toolpath], tuple]:
+    """The enabled operations' toolpaths as shown in the scene. Raises ValueError naming what is missing."""
+    job = context.scene.intaglio
+    ops = [op for op in job.operations if op.enabled]
+    if not ops:
+        raise ValueError("the job has no enabled operations to export")
+    stock = gather.job_stock(context, ops)
+    toolpaths = []
+    for op in ops:
+        obj = writers.find_toolpath_object(context.scene, op.name)
+        if obj is None:
+            raise ValueError(f"operation '{op.name}' has no toolpath yet: compute it first")
+        tool_item = gather.find_tool(job, op.tool_name)
+        if tool_item is None:
+            raise ValueError(f"operation '{op.name}' uses tool '{op.tool_name}', which is not in the tool library")
+        tool = tool_item.to_tool()
+        tool.validate_feeds()
+        passes = [Pass(points, linked) for points, linked in writers.read_toolpath_passes(context.scene, obj)
+                  if len(points)]
+        toolpaths.append(Toolpath(name=op.name, tool=tool, passes=passes, safe_z=float(stock[1][2] + job.safe_z),
+                                  kind=op.kind))
+    return toolpaths, stock
+
+
+def job_settings(job, stock):
+    from ..cam import gcode
+
+    return gcode.JobSettings(post=job.post, units=job.gcode_units, clearance_z=float(stock[1][2] + job.clearance_z),
+                             program_zero=program_zero(job, stock), program_name=bpy.path.display_name(
+                                 bpy.data.filepath) or "Intaglio job")
+
+
+class INTAGLIO_OT_export_gcode(bpy.types.Operator, ExportHelper):
+    """Write the enabled operations' toolpaths as one G-code program"""
+
+    bl_idname = "intaglio.export_gcode"
+    bl_label = "Export G-code"
+    bl_options = {"REGISTER"}
+
+    filename_ext = ".ngc"
+    filter_glob: StringProperty(default="*.ngc;*.nc;*.tap;*.gcode", options={"HIDDEN"})
+
+    @classmethod
+    def poll(cls, context):
+        if not any(op.enabled for op in context.scene.intaglio.operations):
+            cls.poll_message_set("No enabled operations to export")
+            return False
+        return True
+
+    def invoke(self, context, event):
+        from ..cam import gcode
+
+        job = context.scene.intaglio
+        post = gcode.POSTS.get(job.post)
+        if post is not None:
+            self.filename_ext = "." + post.extension
+        if not self.filepath:
+            self.filepath = bpy.path.abspath(job.output_path) if job.output_path else "intaglio.ngc"
+        return ExportHelper.invoke(self, context, event)
+
+    def execute(self, context):
+        from ..cam import gcode
+
+        job = context.scene.intaglio
+        path = bpy.path.abspath(self.filepath or job.output_path)
+        if not path:
+            self.report({"ERROR"}, "no output file given")
+            return {"CANCELLED"}
+        if job.post not in gcode.POSTS:
+            self.report({"ERROR"}, f"unknown post '{job.post}' (available: {', '.join(gcode.POSTS)})")
+            return {"CANCELLED"}
+        try:
+            toolpaths, stock = job_toolpaths(context)
+            info = gcode.write_program(path, toolpaths, job_settings(job, stock))
+        except (ValueError, OSError) as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"wrote {os.path.basename(path)}: {info.line_count} lines, "
+                              f"{info.toolpath_count} toolpath(s), {info.tool_changes} tool change(s)")
+        return {"FINISHED"}
+
+
+CLASSES = (INTAGLIO_OT_export_gcode,)
