@@ -1,0 +1,183 @@
+"""intaglio_native.drop_cutter against opencamlib (PyPI `opencamlib`), all four cutters.
+
+ocl's conventions: CylCutter(diameter, length), BallCutter(diameter, length),
+BullCutter(diameter, corner radius, length), ConeCutter(diameter, half angle
+in radians, length above the cone). Results must agree to 1e-6 mm.
+
+Where ocl is known to be wrong the test says so and trusts the independent
+no-gouge check instead (see test_dropcutter.py for that check on its own):
+- ConeCutter.facetDrop tries the tip contact first and, when the tip lands
+  inside the facet, never tries the base-circle contact (`result = result ||
+  ...`), so on facets steeper than the cone it leaves the cutter too low: it
+  gouges. Every disagreement on a V cutter must be such a case: ocl lower than
+  us, with a surface point provably above ocl's cone.
+- ConeCutter subtracts its total length (cone height + the length argument)
+  instead of the cone height in that base-circle contact and in its edge
+  hyperbola, so any length argument other than 0 makes it gouge by up to
+  that length; we pass 0 (our own length never changes a drop).
+"""
+from __future__ import annotations
+
+import importlib.util
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+import intaglio_native as ig
+
+ocl = pytest.importorskip("opencamlib")
+
+FIXTURES = Path(__file__).resolve().parents[1] / "fixtures"
+
+
+def _load(name: str):
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, FIXTURES / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+ref = _load("dropcutter_reference")
+TOL = 1e-6
+
+
+def pair(kind: str, d: float, corner: float = 0.0, angle: float = 90.0):
+    """(our cutter, ocl's equivalent)."""
+    if kind == "flat":
+        return ig.FlatCutter(d, 20.0), ocl.CylCutter(d, 20.0)
+    if kind == "ball":
+        return ig.BallCutter(d, 20.0), ocl.BallCutter(d, 20.0)
+    if kind == "bull":
+        return ig.BullCutter(d, corner, 20.0), ocl.BullCutter(d, corner, 20.0)
+    return ig.VCutter(d, angle, 20.0), ocl.ConeCutter(d, math.radians(angle / 2.0), 0.0)
+
+
+def ocl_triangle_drop(cutter, tri: np.ndarray, xy: np.ndarray, floor: float) -> np.ndarray:
+    t = ocl.Triangle(*(ocl.Point(*map(float, p)) for p in tri))
+    out = np.empty(len(xy))
+    for i, (x, y) in enumerate(xy):
+        cl = ocl.CLPoint(float(x), float(y), floor)
+        cutter.dropCutter(cl, t)
+        out[i] = cl.z
+    return out
+
+
+def ocl_batch_drop(cutter, V: np.ndarray, T: np.ndarray, xy: np.ndarray, floor: float) -> np.ndarray:
+    stl = ocl.STLSurf()
+    for a, b, c in T:
+        stl.addTriangle(ocl.Triangle(ocl.Point(*V[a]), ocl.Point(*V[b]), ocl.Point(*V[c])))
+    bdc = ocl.BatchDropCutter()
+    bdc.setThreads(2)
+    bdc.setSTL(stl)
+    bdc.setCutter(cutter)
+    for x, y in xy:
+        bdc.appendPoint(ocl.CLPoint(float(x), float(y), floor))
+    bdc.run()
+    return np.array([p.z for p in bdc.getCLPoints()])
+
+
+coord = st.floats(-5.0, 5.0, allow_nan=False, allow_infinity=False)
+
+
+@st.composite
+def triangles(draw):
+    p = np.array([[draw(coord), draw(coord), draw(coord)] for _ in range(3)])
+    style = draw(st.sampled_from(["any", "steep", "near_vertical", "level"]))
+    if style == "steep":
+        p[:, 2] *= draw(st.floats(3.0, 30.0))
+    elif style == "near_vertical":
+        eps = draw(st.floats(1e-4, 1e-2))
+        p[1, :2] = p[0, :2] + eps * np.array([draw(st.floats(-1, 1)), draw(st.floats(-1, 1))])
+        p[1, 2] = p[0, 2] + draw(st.floats(2.0, 10.0))
+    elif style == "level":
+        p[:, 2] = p[0, 2]
+    return p
+
+
+def _check_v_disagreements(ours, theirs, cutter, V, T, xy):
+    """Where ocl's cone disagrees: ocl is lower and gouges (surface above its cone), ours does not."""
+    bad = np.abs(ours - theirs) > TOL
+    if not bad.any():
+        return 0
+    assert np.all(theirs[bad] < ours[bad]), "ocl higher than us on a V cutter: not the known ocl bug"
+    near = ref.triangles_near(V, T, xy[bad], cutter.radius)
+    grid = ref.SampleGrid(ref.dense_samples(V, near, 0.02), cutter.radius)
+    ocl_depth = ref.gouge_depths(cutter, grid, xy[bad], theirs[bad])
+    our_depth = ref.gouge_depths(cutter, grid, xy[bad], ours[bad])
+    # ocl's cutter is inside the material by about the difference; dense sampling
+    # resolves that to within a sample spacing's worth of profile height
+    assert np.all(ocl_depth > 0.5 * (ours[bad] - theirs[bad]) - 0.05)
+    assert np.all(our_depth <= 1e-9)
+    return int(bad.sum())
+
+
+@pytest.mark.parametrize("kind", ["flat", "ball", "bull", "v"])
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(tri=triangles(), d=st.floats(0.5, 12.0), corner_frac=st.floats(0.02, 1.0),
+       angle=st.floats(20.0, 160.0), seed=st.integers(0, 2**31))
+def test_random_triangles_match_ocl(kind, tri, d, corner_frac, angle, seed):
+    ours_c, ocl_c = pair(kind, d, corner_frac * d / 2, angle)
+    T = np.array([[0, 1, 2]])
+    assume(ig.Surface(tri, T).triangle_count == 1)
+    rng = np.random.default_rng(seed)
+    xy = np.concatenate([rng.uniform(-5 - d / 2, 5 + d / 2, (15, 2)), tri[:, :2] + 1e-3])
+    floor = -1000.0
+    ours = ig.drop_cutter(ig.Surface(tri, T), ours_c, xy, floor=floor)
+    theirs = ocl_triangle_drop(ocl_c, tri, xy, floor)
+    if kind == "v":
+        _check_v_disagreements(ours, theirs, ours_c, tri, T, xy)
+    else:
+        diff = np.abs(ours - theirs)
+        assert diff.max() <= TOL, f"differs from ocl by {diff.max():.3g} mm at {xy[int(np.argmax(diff))]}"
+
+
+def test_v_cutter_disagreements_are_ocl_gouges():
+    """A fixed case of ocl's cone bug, so the V comparison above is known to exercise it."""
+    tri = np.array([[-2.2286666512801, 0.5031825170074171, 0.09622640822874638],
+                    [-0.010135476929851173, -0.7553641536792242, 0.12689388213594954],
+                    [4.666623953878382, -0.4192043951388076, 0.5656557443392898]])
+    ours_c, ocl_c = pair("v", 6.0, angle=90.0)
+    xy = np.array([[1.4438466678592459, -2.9997799208158646]])
+    ours = ig.drop_cutter(ig.Surface(tri, np.array([[0, 1, 2]])), ours_c, xy, floor=-100.0)
+    theirs = ocl_triangle_drop(ocl_c, tri, xy, -100.0)
+    assert theirs[0] < ours[0] - 0.1
+    assert _check_v_disagreements(ours, theirs, ours_c, tri, np.array([[0, 1, 2]]), xy) == 1
+
+
+@pytest.mark.parametrize("kind", ["flat", "ball", "bull", "v"])
+def test_relief_matches_ocl(kind):
+    V, T = ref.relief(31, size=30.0, amplitude=1.5)  # 1800 triangles over 30 x 30 mm
+    ours_c, ocl_c = pair(kind, 6.0, 1.0, 60.0)
+    rng = np.random.default_rng(5)
+    xy = rng.uniform(-2.0, 32.0, (250, 2))
+    floor = -50.0
+    ours = ig.drop_cutter(ig.Surface(V, T), ours_c, xy, floor=floor)
+    theirs = ocl_batch_drop(ocl_c, V, T, xy, floor)
+    if kind == "v":
+        _check_v_disagreements(ours, theirs, ours_c, V, T, xy)
+    else:
+        np.testing.assert_allclose(ours, theirs, rtol=0, atol=TOL)
+
+
+@pytest.mark.parametrize("kind", ["flat", "ball", "bull", "v"])
+def test_suzanne_matches_ocl(kind):
+    with np.load(FIXTURES / "suzanne.npz") as data:
+        V, T = data["vertices"], data["triangles"]
+    ours_c, ocl_c = pair(kind, 4.0, 0.5, 60.0)
+    xs, ys = np.meshgrid(np.linspace(-30, 30, 31), np.linspace(-22, 22, 23))
+    xy = np.stack([xs.ravel(), ys.ravel()], axis=1) + 0.0123  # off the symmetry plane
+    floor = -30.0
+    ours = ig.drop_cutter(ig.Surface(V, T), ours_c, xy, floor=floor)
+    theirs = ocl_batch_drop(ocl_c, V, T, xy, floor)
+    if kind == "v":
+        _check_v_disagreements(ours, theirs, ours_c, V, T, xy)
+    else:
+        np.testing.assert_allclose(ours, theirs, rtol=0, atol=TOL)
