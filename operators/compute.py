@@ -6,32 +6,24 @@ import bpy
 from ..cam import operations
 from ..scene import writers
 from . import gather, runner
+from .background import BackgroundOperator
 
 
-def _engine_cancelled(exc: BaseException) -> bool:
-    try:
-        import intaglio_native
-        return isinstance(exc, (runner.Cancelled, intaglio_native.Cancelled))
-    except ImportError:
-        return isinstance(exc, runner.Cancelled)
-
-
-class _ComputeBase:
-    bl_options = {"REGISTER", "UNDO"}
-    _timer = None
-    _run: runner.BackgroundRun | None = None
+class _ComputeBase(BackgroundOperator):
+    busy_text = "computing"
 
     def selected_operations(self, context):
         raise NotImplementedError
 
-    def _prepare(self, context):
+    def prepare(self, context):
         ops = self.selected_operations(context)
         if not ops:
             raise ValueError("there are no enabled operations to compute")
         stock = gather.job_stock(context, ops)
-        return [gather.prepare(context, op, stock) for op in ops]
+        prepared = [gather.prepare(context, op, stock) for op in ops]
+        return (lambda progress, cancel: runner.compute_all(prepared, progress, cancel)), self.emit
 
-    def _emit(self, context, results):
+    def emit(self, context, results):
         for prepared, toolpath in results:
             if toolpath.is_empty():
                 self.report({"WARNING"}, f"operation '{prepared.name}' produced no toolpath")
@@ -39,63 +31,6 @@ class _ComputeBase:
                                    [p.linked for p in toolpath.passes])
         total = sum(t.point_count for _, t in results)
         self.report({"INFO"}, f"computed {len(results)} operation(s), {total} points")
-
-    def execute(self, context):
-        try:
-            prepared = self._prepare(context)
-            results = runner.compute_all(prepared)
-        except ValueError as exc:
-            self.report({"ERROR"}, str(exc))
-            return {"CANCELLED"}
-        self._emit(context, results)
-        return {"FINISHED"}
-
-    def invoke(self, context, event):
-        try:
-            prepared = self._prepare(context)
-        except ValueError as exc:
-            self.report({"ERROR"}, str(exc))
-            return {"CANCELLED"}
-        self._run = runner.BackgroundRun(prepared)
-        self._run.start()
-        wm = context.window_manager
-        self._timer = wm.event_timer_add(0.1, window=context.window)
-        wm.progress_begin(0, 100)
-        wm.modal_handler_add(self)
-        return {"RUNNING_MODAL"}
-
-    def _finish(self, context):
-        wm = context.window_manager
-        if self._timer is not None:
-            wm.event_timer_remove(self._timer)
-            self._timer = None
-        wm.progress_end()
-        context.workspace.status_text_set(None)
-
-    def modal(self, context, event):
-        run = self._run
-        if event.type == "ESC":
-            run.cancel.cancel()
-            context.workspace.status_text_set("Intaglio: cancelling...")
-            return {"RUNNING_MODAL"}
-        if event.type != "TIMER":
-            return {"PASS_THROUGH"}
-        if not run.done:
-            context.window_manager.progress_update(int(run.fraction * 100))
-            context.workspace.status_text_set(f"Intaglio: computing {run.fraction * 100:.0f}%  (Esc to cancel)")
-            return {"RUNNING_MODAL"}
-        self._finish(context)
-        if run.error is not None:
-            if _engine_cancelled(run.error):
-                self.report({"WARNING"}, "computation cancelled; the scene is unchanged")
-            elif isinstance(run.error, ValueError):
-                self.report({"ERROR"}, str(run.error))
-            else:
-                print(run.trace)
-                self.report({"ERROR"}, f"internal error: {run.error!r} (details in the system console)")
-            return {"CANCELLED"}
-        self._emit(context, run.results)
-        return {"FINISHED"}
 
 
 class INTAGLIO_OT_compute(_ComputeBase, bpy.types.Operator):

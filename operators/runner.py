@@ -59,10 +59,13 @@ def compute_all(prepared, progress=None, cancel: CancelFlag | None = None):
 
 
 class BackgroundRun:
-    """compute_all on a worker thread; the modal operator polls it."""
+    """work(progress, cancel) on a worker thread; the modal operator polls it.
 
-    def __init__(self, prepared):
-        self.prepared = prepared
+    `work` must not touch bpy: it gets plain data gathered beforehand.
+    """
+
+    def __init__(self, work):
+        self.work = work
         self.cancel = CancelFlag()
         self.fraction = 0.0
         self.results = None
@@ -78,7 +81,7 @@ class BackgroundRun:
 
     def _run(self):
         try:
-            self.results = compute_all(self.prepared, self._progress, self.cancel)
+            self.results = self.work(self._progress, self.cancel)
         except BaseException as exc:  # reported on the main thread
             self.error = exc
             self.trace = traceback.format_exc()
