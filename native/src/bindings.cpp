@@ -226,7 +226,7 @@ PYBIND11_MODULE(intaglio_native, m) {
     // ==== dropcutter ====
     {
         // Shared by drop_cutter and drop_cutter_contacts.
-        auto drop_call = [](const Surface& surface, const CutterShape& cutter, const py::array& xy_in, double floor,
+        auto drop_call = [](const Surface& surface, const CutterShape& cutter, const py::object& xy_in, double floor,
                             int threads, const py::object& progress_cb, const py::object& cancel, bool contacts) {
             DoubleArray xy = DoubleArray::ensure(xy_in);
             if (!xy) throw InputError("drop_cutter: xy must be an array of numbers");
@@ -254,7 +254,7 @@ PYBIND11_MODULE(intaglio_native, m) {
         };
         m.def(
             "drop_cutter",
-            [drop_call](const Surface& surface, const CutterShape& cutter, const py::array& xy, double floor,
+            [drop_call](const Surface& surface, const CutterShape& cutter, const py::object& xy, double floor,
                         int threads, const py::object& progress, const py::object& cancel) {
                 return drop_call(surface, cutter, xy, floor, threads, progress, cancel, false);
             },
@@ -268,7 +268,7 @@ PYBIND11_MODULE(intaglio_native, m) {
             "False to cancel; cancel is a CancelToken. Same bits at any thread count.");
         m.def(
             "drop_cutter_contacts",
-            [drop_call](const Surface& surface, const CutterShape& cutter, const py::array& xy, double floor,
+            [drop_call](const Surface& surface, const CutterShape& cutter, const py::object& xy, double floor,
                         int threads, const py::object& progress, const py::object& cancel) {
                 return drop_call(surface, cutter, xy, floor, threads, progress, cancel, true);
             },
