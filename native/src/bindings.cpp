@@ -24,6 +24,8 @@
 #include "dropcutter/dropcutter.hpp"
 #include "geometry/surface.hpp"
 #include "simulation/stock.hpp"
+#include "waterline/push_cutter.hpp"
+#include "waterline/waterline.hpp"
 
 namespace py = pybind11;
 using namespace intaglio;
@@ -286,6 +288,88 @@ PYBIND11_MODULE(intaglio_native, m) {
     }
 
     // ==== waterline ====
+    {
+        m.def(
+            "waterline",
+            [](const Surface& surface, const CutterShape& cutter, double z, double sampling, double tolerance,
+               int threads, const py::object& progress_cb, const py::object& cancel) {
+                std::shared_ptr<CancelToken> token;
+                if (!cancel.is_none()) token = cancel.cast<std::shared_ptr<CancelToken>>();
+                Progress progress;
+                auto loops = run_with_progress(progress, progress_cb, token, [&]() {
+                    return waterline::waterline_loops(surface, cutter, z, sampling, tolerance, threads, &progress);
+                });
+                py::list out;
+                for (const auto& loop : loops) {
+                    py::array_t<double> a({py::ssize_t(loop.size()), py::ssize_t(3)});
+                    auto r = a.mutable_unchecked<2>();
+                    for (std::size_t k = 0; k < loop.size(); ++k) {
+                        r(py::ssize_t(k), 0) = loop[k].x;
+                        r(py::ssize_t(k), 1) = loop[k].y;
+                        r(py::ssize_t(k), 2) = z;
+                    }
+                    out.append(a);
+                }
+                return out;
+            },
+            py::arg("surface"), py::arg("cutter"), py::arg("z"), py::arg("sampling"), py::arg("tolerance") = 0.01,
+            py::arg("threads") = 0, py::arg("progress") = py::none(), py::arg("cancel") = py::none(),
+            "Waterline loops of the cutter with its tip at height z (mm): a list of (L, 3) float64 arrays of\n"
+            "tip positions, each a closed loop (first point not repeated), simple, no two crossing. Loops run\n"
+            "counter-clockwise around the regions the cutter must stay out of (the drop-cutter height there\n"
+            "is above z) and clockwise around holes in them. sampling: spacing of the initial X and Y fibers;\n"
+            "tolerance: the chord error the adaptive refinement aims for (fibers are inserted down to\n"
+            "max(tolerance, sampling/64) apart). threads=0 uses all cores; progress(fraction) may return\n"
+            "False to cancel; cancel is a CancelToken. Same result at any thread count.");
+        m.def(
+            "waterline_stats",
+            [](const Surface& surface, const CutterShape& cutter, double z, double sampling, double tolerance,
+               int threads) {
+                waterline::WaterlineStats st;
+                {
+                    py::gil_scoped_release release;
+                    waterline::waterline_loops(surface, cutter, z, sampling, tolerance, threads, nullptr, &st);
+                }
+                py::dict d;
+                d["x_fibers"] = st.x_fibers;
+                d["y_fibers"] = st.y_fibers;
+                d["rounds"] = st.rounds;
+                d["node_disagreements"] = st.node_disagreements;
+                d["dropped_pairs"] = st.dropped_pairs;
+                return d;
+            },
+            py::arg("surface"), py::arg("cutter"), py::arg("z"), py::arg("sampling"), py::arg("tolerance") = 0.01,
+            py::arg("threads") = 0,
+            "Diagnostics of a waterline call: fiber counts of the final grid, refinement rounds, grid nodes\n"
+            "where X and Y fibers disagreed by rounding, crossing pairs dropped at the finest spacing.");
+        m.def(
+            "waterline_fiber",
+            [](const Surface& surface, const CutterShape& cutter, double z, const std::string& axis,
+               double coordinate) {
+                if (axis != "X" && axis != "Y" && axis != "x" && axis != "y")
+                    throw InputError("waterline_fiber: axis must be 'X' or 'Y', got '" + axis + "'");
+                if (!std::isfinite(z) || !std::isfinite(coordinate))
+                    throw InputError("waterline_fiber: z and coordinate must be finite");
+                std::vector<waterline::Interval> iv;
+                {
+                    py::gil_scoped_release release;
+                    iv = waterline::fiber_intervals(
+                        surface, cutter, (axis == "X" || axis == "x") ? waterline::FiberAxis::X : waterline::FiberAxis::Y,
+                        coordinate, z);
+                }
+                py::array_t<double> a({py::ssize_t(iv.size()), py::ssize_t(2)});
+                auto r = a.mutable_unchecked<2>();
+                for (std::size_t k = 0; k < iv.size(); ++k) {
+                    r(py::ssize_t(k), 0) = iv[k].lo;
+                    r(py::ssize_t(k), 1) = iv[k].hi;
+                }
+                return a;
+            },
+            py::arg("surface"), py::arg("cutter"), py::arg("z"), py::arg("axis"), py::arg("coordinate"),
+            "Push-cutter along one fiber: axis 'X' is the line y = coordinate, 'Y' the line x = coordinate,\n"
+            "at tip height z. Returns (K, 2) sorted disjoint intervals [lo, hi] of the fiber where the cutter\n"
+            "would cut into the surface (drop-cutter height above z).");
+    }
 
     // ==== voronoi ====
 
