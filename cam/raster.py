@@ -1,0 +1,374 @@
+"""Raster finish: parallel drop-cutter passes over a mesh.
+
+Entry points
+------------
+raster_finish(surface, tool, *, stepover, angle=0.0, pattern="ZIGZAG", sampling=0.2,
+              tolerance=0.01, min_spacing=None, stock=None, boundary=None,
+              stock_to_leave=0.0, min_z=None, max_z=None, safe_z=None,
+              name="Raster finish", threads=0, progress=None, cancel=None) -> Toolpath
+
+raster_operation(inputs, tool, params, progress=None, cancel=None) -> Toolpath
+    The cam.operations.compute() adapter: inputs is an OperationInputs
+    (vertices, triangles, boundary loops, stock box), params the operation's
+    settings (stepover, sampling, tolerance, raster_angle, pattern,
+    stock_to_leave, limit_depth, min_z, max_z).
+
+How a raster is made
+--------------------
+1. Region: the cutter location (the tool's axis) stays inside the stock
+   rectangle (xmin, ymin, xmax, ymax) and, when boundary loops are given,
+   inside them (even-odd: a loop inside another is a hole). Without either,
+   the surface's XY bounds are the stock.
+2. Lines: in a frame turned by `angle` degrees from +X, parallel lines
+   `stepover` apart (evenly spread so the first and last lie on the region's
+   extremes, never more than stepover apart) are cut by the region's outline
+   into intervals: a line that leaves the region and comes back becomes
+   several passes, the part outside is cut off (slivers shorter than
+   min_spacing, at corners, are dropped).
+3. Sampling: each interval is sampled at most `sampling` apart, both ends
+   included, and the cutter is dropped there (one engine call for all).
+4. Refinement: for every segment between neighbouring samples the cutter is
+   dropped at the midpoint; if the tip there is more than `tolerance` off the
+   straight line between the ends, the midpoint is inserted and both halves
+   are checked again, until every segment is within tolerance or its halves
+   would be shorter than `min_spacing` (default sampling / 32).
+5. Heights: stock to leave uses the grown cutter of cam.cutters.offset_cutter
+   (the tool's tip is lifted above the grown cutter's drop height); then
+   min_z and max_z clamp the tip (min_z also serves as the floor under the
+   cutter where no triangle is; default floor: the surface's lowest point).
+   max_z lowers the tip where the model is higher: use it for a band below a
+   height, knowing the model above it is cut flat there.
+6. Order: zig-zag reverses every other line (and the order of its passes);
+   one-way runs all passes along +angle. Passes are not linked: the tool
+   retracts to safe_z between passes.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+import intaglio_native as ig
+
+from .cutters import offset_cutter
+from .toolpath import Pass, Toolpath
+from .tools import Tool
+
+PATTERNS = ("ZIGZAG", "ONE_WAY")
+
+# Lines exactly on the region's extremes are nudged this far inside, so a
+# line along an outline edge still meets the region.
+_EDGE_NUDGE = 1e-7
+
+
+def _finite(name: str, value: float, positive: bool = False) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"raster: {name} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"raster: {name} must be finite, got {v}")
+    if positive and v <= 0:
+        raise ValueError(f"raster: {name} must be positive, got {v:g} mm")
+    return v
+
+
+def _as_loops(boundary: Sequence[np.ndarray] | None) -> list[np.ndarray]:
+    loops = []
+    if boundary is None:
+        return loops
+    if isinstance(boundary, np.ndarray) and boundary.ndim == 2:
+        boundary = [boundary]
+    for i, loop in enumerate(boundary):
+        a = np.asarray(loop, dtype=np.float64)
+        if a.ndim != 2 or a.shape[1] != 2:
+            raise ValueError(f"raster: boundary loop {i} must have shape (K, 2), got {a.shape}")
+        if not np.isfinite(a).all():
+            bad = int(np.flatnonzero(~np.isfinite(a).all(axis=1))[0])
+            raise ValueError(f"raster: boundary loop {i} point {bad} is not finite")
+        if len(a) > 1 and np.array_equal(a[0], a[-1]):
+            a = a[:-1]  # closed explicitly: the closing edge is implied anyway
+        if len(a) < 3:
+            raise ValueError(f"raster: boundary loop {i} has {len(a)} distinct points; a closed loop needs 3")
+        loops.append(a)
+    return loops
+
+
+def _rotate(xy: np.ndarray, c: float, s: float) -> np.ndarray:
+    """World XY -> raster frame (u along the passes, v across)."""
+    return np.stack([xy[:, 0] * c + xy[:, 1] * s, -xy[:, 0] * s + xy[:, 1] * c], axis=1)
+
+
+def _unrotate(u: np.ndarray, v: float, c: float, s: float) -> np.ndarray:
+    return np.stack([u * c - v * s, u * s + v * c], axis=1)
+
+
+def _crossings(edges_a: np.ndarray, edges_b: np.ndarray, v: float) -> np.ndarray:
+    """Sorted u of the crossings of line v with edges a->b (half-open in v: even-odd safe)."""
+    va, vb = edges_a[:, 1], edges_b[:, 1]
+    hit = (va > v) != (vb > v)
+    if not hit.any():
+        return np.empty(0)
+    a, b = edges_a[hit], edges_b[hit]
+    t = (v - a[:, 1]) / (b[:, 1] - a[:, 1])
+    return np.sort(a[:, 0] + t * (b[:, 0] - a[:, 0]))
+
+
+def _intervals(crossings: np.ndarray) -> list[tuple[float, float]]:
+    return [(float(crossings[i]), float(crossings[i + 1])) for i in range(0, len(crossings) - 1, 2)]
+
+
+def _intersect(a: list[tuple[float, float]], b: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    out, i, j = [], 0, 0
+    while i < len(a) and j < len(b):
+        lo, hi = max(a[i][0], b[j][0]), min(a[i][1], b[j][1])
+        if lo < hi:
+            out.append((lo, hi))
+        if a[i][1] < b[j][1]:
+            i += 1
+        else:
+            j += 1
+    return out
+
+
+class _Progress:
+    """Maps the engine calls' fractions onto one 0..1 for the caller."""
+
+    def __init__(self, callback: Callable[[float], Any] | None):
+        self.callback = callback
+        self.base, self.span = 0.0, 0.6
+
+    def stage(self) -> Callable[[float], Any] | None:
+        if self.callback is None:
+            return None
+        base, span, cb = self.base, self.span, self.callback
+        self.base, self.span = base + span, (1.0 - base - span) * 0.5
+        return lambda f: cb(base + span * f)
+
+
+def raster_finish(
+    surface: ig.Surface | tuple[np.ndarray, np.ndarray],
+    tool: Tool,
+    *,
+    stepover: float,
+    angle: float = 0.0,
+    pattern: str = "ZIGZAG",
+    sampling: float = 0.2,
+    tolerance: float = 0.01,
+    min_spacing: float | None = None,
+    stock: Sequence[float] | None = None,
+    boundary: Sequence[np.ndarray] | None = None,
+    stock_to_leave: float = 0.0,
+    min_z: float | None = None,
+    max_z: float | None = None,
+    safe_z: float | None = None,
+    name: str = "Raster finish",
+    threads: int = 0,
+    progress: Callable[[float], Any] | None = None,
+    cancel: Any = None,
+) -> Toolpath:
+    """Raster-finish `surface` with `tool`; see the module docstring for the method.
+
+    surface: an intaglio_native.Surface, or (vertices (N,3), triangles (M,3)) arrays in mm.
+    stepover: mm between passes (> 0). angle: pass direction, degrees from +X.
+    pattern: "ZIGZAG" (alternate directions) or "ONE_WAY".
+    sampling: largest mm between drop points along a pass (> 0).
+    tolerance: mm the straight moves may be off the dropped heights (> 0).
+    min_spacing: smallest mm between points refinement inserts (default sampling / 32).
+    stock: (xmin, ymin, xmax, ymax) rectangle the cutter axis stays in (default: surface bounds).
+    boundary: closed (K, 2) loops the cutter axis stays inside (even-odd), clipped by stock if both.
+    stock_to_leave: mm of material left on the model (>= 0).
+    min_z, max_z: clamp the tip height (None: no clamp; the floor is then the surface's lowest point).
+    safe_z: rapid height recorded in the toolpath (default 5 mm above the highest cut point);
+        it must be above every cut point.
+    threads, progress, cancel: as for intaglio_native.drop_cutter (progress is 0..1 over the whole job).
+    Returns a Toolpath (kind "RASTER") whose passes hold (N, 3) cutter-tip points in mm; it is
+    empty when the region misses the lines entirely. Raises ValueError naming bad input;
+    intaglio_native.Cancelled when cancelled.
+    """
+    if pattern not in PATTERNS:
+        raise ValueError(f"raster: unknown pattern {pattern!r} (expected one of {', '.join(PATTERNS)})")
+    stepover = _finite("stepover", stepover, positive=True)
+    sampling = _finite("sampling", sampling, positive=True)
+    tolerance = _finite("tolerance", tolerance, positive=True)
+    angle = _finite("angle", angle)
+    min_spacing = sampling / 32.0 if min_spacing is None else _finite("min_spacing", min_spacing, positive=True)
+    stock_to_leave = _finite("stock_to_leave", stock_to_leave)
+    if stock_to_leave < 0:
+        raise ValueError(f"raster: stock_to_leave must not be negative, got {stock_to_leave:g} mm")
+    if min_z is not None:
+        min_z = _finite("min_z", min_z)
+    if max_z is not None:
+        max_z = _finite("max_z", max_z)
+    if min_z is not None and max_z is not None and min_z > max_z:
+        raise ValueError(f"raster: min_z {min_z:g} mm is above max_z {max_z:g} mm")
+
+    if not isinstance(surface, ig.Surface):
+        vertices, triangles = surface
+        surface = ig.Surface(np.asarray(vertices, dtype=np.float64), np.asarray(triangles))
+    if surface.triangle_count == 0:
+        raise ValueError("raster: the surface has no usable triangles")
+    cutter, lift = offset_cutter(tool, stock_to_leave)
+    bounds = surface.bounds
+
+    if stock is None:
+        stock = (bounds[0, 0], bounds[0, 1], bounds[1, 0], bounds[1, 1])
+    stock = tuple(_finite("stock", v) for v in stock)
+    if len(stock) != 4:
+        raise ValueError(f"raster: stock must be (xmin, ymin, xmax, ymax), got {len(stock)} numbers")
+    xmin, ymin, xmax, ymax = stock
+    if not (xmin < xmax and ymin < ymax):
+        raise ValueError(f"raster: stock rectangle ({xmin:g}, {ymin:g})-({xmax:g}, {ymax:g}) is empty")
+    loops = _as_loops(boundary)
+
+    c, s = math.cos(math.radians(angle)), math.sin(math.radians(angle))
+    rect = _rotate(np.array([[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax]]), c, s)
+    rect_edges = (rect, np.roll(rect, -1, axis=0))
+    if loops:
+        rloops = [_rotate(loop, c, s) for loop in loops]
+        loop_a = np.concatenate(rloops)
+        loop_b = np.concatenate([np.roll(r, -1, axis=0) for r in rloops])
+        allpts = np.concatenate([rect, loop_a])
+        vlo = max(rect[:, 1].min(), loop_a[:, 1].min())
+        vhi = min(rect[:, 1].max(), loop_a[:, 1].max())
+    else:
+        allpts = rect
+        vlo, vhi = rect[:, 1].min(), rect[:, 1].max()
+    scale = max(1.0, float(np.abs(allpts).max()))
+
+    toolpath = Toolpath(name=name, tool=tool, passes=[], safe_z=5.0, kind="RASTER")
+    if not vlo < vhi:
+        return toolpath
+    n_lines = max(1, math.ceil((vhi - vlo) / stepover - 1e-9))
+    vs = np.linspace(vlo, vhi, n_lines + 1)
+    nudge = _EDGE_NUDGE * scale
+    vs[0] += nudge
+    vs[-1] -= nudge
+
+    # passes as (line index, v, u samples)
+    passes: list[tuple[int, float, np.ndarray]] = []
+    for li, v in enumerate(vs):
+        ivs = _intervals(_crossings(*rect_edges, v))
+        if loops:
+            ivs = _intersect(ivs, _intervals(_crossings(loop_a, loop_b, v)))
+        for u0, u1 in ivs:
+            if u1 - u0 < min_spacing:
+                continue  # a sliver at a corner: nothing to cut along
+            n = max(1, math.ceil((u1 - u0) / sampling - 1e-9))
+            passes.append((li, float(v), np.linspace(u0, u1, n + 1)))
+    if not passes:
+        return toolpath
+
+    floor = (min_z if min_z is not None else float(bounds[0, 2])) - lift
+    stages = _Progress(progress)
+
+    def heights(points_xy: np.ndarray) -> np.ndarray:
+        z = ig.drop_cutter(surface, cutter, points_xy, floor=floor, threads=threads,
+                           progress=stages.stage(), cancel=cancel) + lift
+        if min_z is not None:
+            z = np.maximum(z, min_z)
+        if max_z is not None:
+            z = np.minimum(z, max_z)
+        return z
+
+    # initial samples, all passes in one engine call
+    xy = np.concatenate([_unrotate(u, v, c, s) for _, v, u in passes])
+    z_all = heights(xy)
+    us, zs, offs = [], [], 0
+    for _, _, u in passes:
+        us.append(u)
+        zs.append(z_all[offs:offs + len(u)])
+        offs += len(u)
+
+    # adaptive refinement, one engine call per round over all passes
+    check = [np.ones(len(u) - 1, dtype=bool) for u in us]  # segments still to check
+    for i, u in enumerate(us):
+        check[i] &= (np.diff(u) * 0.5) >= min_spacing
+    while any(ch.any() for ch in check):
+        mids, owners = [], []
+        for i, (u, ch) in enumerate(zip(us, check)):
+            if ch.any():
+                k = np.flatnonzero(ch)
+                mids.append(_unrotate(0.5 * (u[k] + u[k + 1]), passes[i][1], c, s))
+                owners.append((i, k))
+        zm_all = heights(np.concatenate(mids))
+        offs = 0
+        for i, k in owners:
+            u, z = us[i], zs[i]
+            zm = zm_all[offs:offs + len(k)]
+            offs += len(k)
+            off = np.abs(zm - 0.5 * (z[k] + z[k + 1])) > tolerance
+            new_check = np.zeros(len(u) - 1, dtype=bool)
+            if off.any():
+                ins = k[off]
+                um = 0.5 * (u[ins] + u[ins + 1])
+                us[i] = np.insert(u, ins + 1, um)
+                zs[i] = np.insert(z, ins + 1, zm[off])
+                # both halves of every split segment are checked next round
+                half_ok = (0.5 * (u[ins + 1] - u[ins]) * 0.5) >= min_spacing
+                new_check = np.zeros(len(us[i]) - 1, dtype=bool)
+                pos = ins + np.arange(len(ins))  # index of the left half after insertion
+                new_check[pos] = half_ok
+                new_check[pos + 1] = half_ok
+            check[i] = new_check
+
+    # order
+    out: list[Pass] = []
+    line_of = [li for li, _, _ in passes]
+    start = 0
+    while start < len(passes):
+        li = line_of[start]
+        end = start
+        while end < len(passes) and line_of[end] == li:
+            end += 1
+        group = []
+        for i in range(start, end):
+            pts = np.column_stack([_unrotate(us[i], passes[i][1], c, s), zs[i]])
+            group.append(pts)
+        if pattern == "ZIGZAG" and li % 2 == 1:
+            group = [g[::-1] for g in reversed(group)]
+        out.extend(Pass(points=g) for g in group)
+        start = end
+    toolpath.passes = out
+    top = max(float(p.points[:, 2].max()) for p in out)
+    if safe_z is None:
+        toolpath.safe_z = top + 5.0
+    else:
+        safe_z = _finite("safe_z", safe_z)
+        if safe_z <= top:
+            raise ValueError(f"raster: safe_z {safe_z:g} mm is not above the highest cut point {top:g} mm")
+        toolpath.safe_z = safe_z
+    return toolpath
+
+
+def raster_operation(inputs: Any, tool: Tool, params: dict[str, Any],
+                     progress: Callable[[float], Any] | None = None, cancel: Any = None) -> Toolpath:
+    """cam.operations.compute() entry point for the RASTER kind.
+
+    inputs: OperationInputs (vertices, triangles, boundary loops, stock_min/stock_max; a stock box
+    with no XY extent means "the surface's bounds"). params: stepover, sampling, tolerance,
+    raster_angle, pattern, stock_to_leave, limit_depth, min_z, max_z (missing keys get
+    raster_finish's defaults; min_z/max_z apply only when limit_depth is true).
+    """
+    lo = np.asarray(inputs.stock_min, dtype=np.float64)
+    hi = np.asarray(inputs.stock_max, dtype=np.float64)
+    stock = (lo[0], lo[1], hi[0], hi[1]) if (hi[0] > lo[0] and hi[1] > lo[1]) else None
+    limit = bool(params.get("limit_depth", False))
+    return raster_finish(
+        (inputs.vertices, inputs.triangles),
+        tool,
+        stepover=params.get("stepover", 0.5),
+        angle=params.get("raster_angle", 0.0),
+        pattern=params.get("pattern", "ZIGZAG"),
+        sampling=params.get("sampling", 0.2),
+        tolerance=params.get("tolerance", 0.01),
+        stock=stock,
+        boundary=list(inputs.boundary) or None,
+        stock_to_leave=params.get("stock_to_leave", 0.0),
+        min_z=params.get("min_z") if limit else None,
+        max_z=params.get("max_z") if limit else None,
+        name=params.get("name", "Raster finish"),
+        progress=progress,
+        cancel=cancel,
+    )
