@@ -10,7 +10,7 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 // Intervals shorter than this (mm) are tangencies, not cuts.
-constexpr double kMinInterval = 1e-9;
+constexpr double kMinInterval = 1e-7;
 
 struct Reach {
     double lo = kInf, hi = -kInf;
@@ -82,9 +82,9 @@ int solve_quadratic(double a, double b, double c, double roots[2]) {
     }
     double s = std::sqrt(disc);
     double q = -0.5 * (b + (b >= 0 ? s : -s));
-    if (q == 0) {
-        roots[0] = 0;
-        return 1;
+    if (q == 0) {  // b = 0 and c = 0: a double root at 0
+        roots[0] = roots[1] = 0;
+        return 2;
     }
     roots[0] = q / a;
     roots[1] = c / q;
