@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <atomic>
 #include <cstdio>
 #include <string>
 
@@ -110,13 +111,24 @@ double Stock::primitive_field(std::int32_t prim, Vec3 p, Vec3* grad) const {
     return -d;
 }
 
-void Stock::update_block(Brick& br, int bi, int bj, int bk, int i0, int j0, int k0, int size, std::uint32_t mi) {
-    const Move& m = moves_[mi];
-    const SweepCutter& cutter = cutters_[m.cutter];
+// dist(p, tau) is the move's signed distance at p, or any value >= tau when it is at least tau.
+template <class Dist>
+void Stock::update_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, int size, std::uint32_t mi,
+                         const Dist& dist) {
+    if (size <= 4) {  // nothing to do where every corner is already as far into the air as we keep
+        const float air = float(band_);
+        bool all_air = true;
+        for (int k = k0; k < k0 + size && all_air; ++k)
+            for (int j = j0; j < j0 + size && all_air; ++j) {
+                const float* row = br.value + local(i0, j, k);
+                for (int i = 0; i < size; ++i) all_air &= row[i] >= air;
+            }
+        if (all_air) return;
+    }
     const double half = 0.5 * (size - 1);
-    Vec3 c = corner_position(bi * kBrick + i0, bj * kBrick + j0, bk * kBrick + k0) + Vec3{half, half, half} * h_;
+    Vec3 c = corner0 + Vec3{i0 + half, j0 + half, k0 + half} * h_;
     double hd = half * kSqrt3 * h_;
-    double d = cutter.sweep_distance(m.a, m.b, c, hd + band_, nullptr);
+    double d = dist(c, hd + band_);
     if (d >= hd + band_) return;  // no corner of the block comes within the band
     if (d <= -(hd + band_)) {     // the whole block is deep inside the sweep
         for (int k = k0; k < k0 + size; ++k)
@@ -135,17 +147,20 @@ void Stock::update_block(Brick& br, int bi, int bj, int bk, int i0, int j0, int 
         for (int dz = 0; dz < 2; ++dz)
             for (int dy = 0; dy < 2; ++dy)
                 for (int dx = 0; dx < 2; ++dx)
-                    update_block(br, bi, bj, bk, i0 + dx * s, j0 + dy * s, k0 + dz * s, s, mi);
+                    update_block(br, corner0, i0 + dx * s, j0 + dy * s, k0 + dz * s, s, mi, dist);
         return;
     }
+    // The move can raise a corner's value to at most hd - d (Lipschitz).
+    const float most = float(hd - d);
     for (int k = k0; k < k0 + size; ++k)
         for (int j = j0; j < j0 + size; ++j)
             for (int i = i0; i < i0 + size; ++i) {
                 int l = local(i, j, k);
-                double tau = -double(br.value[l]);
-                if (tau <= -band_) continue;  // already as far into the air as we keep
-                Vec3 p = corner_position(bi * kBrick + i, bj * kBrick + j, bk * kBrick + k);
-                double dv = cutter.sweep_distance(m.a, m.b, p, tau, nullptr);
+                float cur = br.value[l];
+                if (cur >= most || cur >= float(band_)) continue;
+                double tau = -double(cur);
+                Vec3 p = corner0 + Vec3{double(i), double(j), double(k)} * h_;
+                double dv = dist(p, tau);
                 if (dv < tau) {
                     br.value[l] = float(std::min(-dv, band_));
                     br.prim[l] = std::int32_t(mi);
@@ -157,15 +172,21 @@ void Stock::cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t cou
     int bi = int(b % std::size_t(nb_[0]));
     int bj = int((b / std::size_t(nb_[0])) % std::size_t(nb_[1]));
     int bk = int(b / (std::size_t(nb_[0]) * std::size_t(nb_[1])));
-    Vec3 c = corner_position(bi * kBrick, bj * kBrick, bk * kBrick) + Vec3{3.5, 3.5, 3.5} * h_;
+    const Vec3 corner0 = corner_position(bi * kBrick, bj * kBrick, bk * kBrick);
+    const Vec3 c = corner0 + Vec3{3.5, 3.5, 3.5} * h_;
     const double hd = 3.5 * kSqrt3 * h_;
     for (std::size_t q = 0; q < count; ++q) {
         std::uint32_t mi = moves[q];
+        const Move& m = moves_[mi];
+        const SweepCutter& cutter = cutters_[m.cutter];
+        BallSweep ball;
+        if (cutter.is_ball()) ball = BallSweep(m.a, m.b, cutter.radius());
+        auto dist_general = [&](Vec3 p, double tau) { return cutter.sweep_distance(m.a, m.b, p, tau, nullptr); };
+        auto dist_ball = [&](Vec3 p, double) { return ball(p); };
         Brick* br = bricks_[b].get();
         if (!br) {
             if (air_[b]) return;
-            const Move& m = moves_[mi];
-            double d = cutters_[m.cutter].sweep_distance(m.a, m.b, c, hd + band_, nullptr);
+            double d = cutter.is_ball() ? ball(c) : dist_general(c, hd + band_);
             if (d >= hd + band_) continue;
             if (d <= -(hd + band_)) {
                 air_[b] = 1;
@@ -177,7 +198,8 @@ void Stock::cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t cou
             bricks_[b] = std::move(fresh);
             br = bricks_[b].get();
         }
-        update_block(*br, bi, bj, bk, 0, 0, 0, kBrick, mi);
+        if (cutter.is_ball()) update_block(*br, corner0, 0, 0, 0, kBrick, mi, dist_ball);
+        else update_block(*br, corner0, 0, 0, 0, kBrick, mi, dist_general);
     }
     collapse_if_uniform(b);
 }

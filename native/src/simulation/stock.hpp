@@ -104,7 +104,9 @@ private:
         std::uint32_t cutter;
     };
     void cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t count);
-    void update_block(Brick& br, int bi, int bj, int bk, int i0, int j0, int k0, int size, std::uint32_t m);
+    template <class Dist>
+    void update_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, int size, std::uint32_t m,
+                      const Dist& dist);
     bool collapse_if_uniform(std::size_t b);
 
     Vec3 lo_, hi_, origin_;

@@ -81,42 +81,7 @@ double SweepCutter::distance(Vec3 q, Vec3* grad) const {
 }
 
 double SweepCutter::ball_sweep(Vec3 a, Vec3 v, Vec3 p, Vec3* grad) const {
-    // Distance from p to the half-strip {a + (0,0,R) + t v + s z : t in [0,1], s >= 0}, minus R.
-    Vec3 c = p - a - Vec3{0, 0, r_};
-    double uu = v.x * v.x + v.y * v.y;
-    Vec3 diff;
-    if (!(uu > 1e-24)) {
-        double zlow = std::min(0.0, v.z);
-        diff = {c.x, c.y, c.z - std::max(c.z, zlow)};
-    } else {
-        double L = std::sqrt(uu);
-        double hx = v.x / L, hy = v.y / L;
-        double s = c.x * hx + c.y * hy;
-        double dn = -c.x * hy + c.y * hx;
-        double zp = c.z;
-        double cs = s, cz = zp;
-        bool inside = s >= 0 && s <= L && zp * L >= s * v.z;
-        if (!inside) {
-            double tau = std::clamp((s * L + zp * v.z) / (uu + v.z * v.z), 0.0, 1.0);
-            double bs = tau * L, bz = tau * v.z;
-            double best = (s - bs) * (s - bs) + (zp - bz) * (zp - bz);
-            cs = bs; cz = bz;
-            double lz = std::max(zp, 0.0);
-            double dl = s * s + (zp - lz) * (zp - lz);
-            if (dl < best) { best = dl; cs = 0; cz = lz; }
-            double rz = std::max(zp, v.z);
-            double dr = (s - L) * (s - L) + (zp - rz) * (zp - rz);
-            if (dr < best) { cs = L; cz = rz; }
-        }
-        double ds = s - cs, dz = zp - cz;
-        diff = {ds * hx - dn * hy, ds * hy + dn * hx, dz};
-    }
-    double dist = norm(diff);
-    if (grad) {
-        if (dist > 0) *grad = diff / dist;
-        else *grad = {0, 0, 1};
-    }
-    return dist - r_;
+    return BallSweep(a, a + v, r_)(p, grad);
 }
 
 double SweepCutter::sweep_distance(Vec3 a, Vec3 b, Vec3 p, double tau, Vec3* grad) const {

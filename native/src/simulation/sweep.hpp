@@ -42,6 +42,7 @@ public:
 
     // Half-width of the footprint and the height of the cutting part.
     double radius() const { return R_; }
+    bool is_ball() const { return ball_; }
     const CutterShape& shape() const { return shape_; }
 
 private:
@@ -54,6 +55,61 @@ private:
     bool v_ = false, ball_ = false;
     double R_ = 0, r_ = 0, rho0_ = 0;  // flat/ball/bull: core radius rho0 = R - r, grown by r
     double sin_a_ = 0, cos_a_ = 1, hc_ = 0;  // V: half angle, height of the cone
+};
+
+// One move of a ball cutter (or a bull with r = R) set up for repeated
+// queries: the distance to the half-strip {a + (0,0,R) + t (b - a) + s z},
+// t in [0, 1], s >= 0, minus R. Exact inside and outside.
+struct BallSweep {
+    Vec3 base{}, v{};
+    double R = 0, L = 0, hx = 0, hy = 0, inv_len2 = 0, zlow = 0;
+    bool vertical = true;
+    BallSweep() = default;
+    BallSweep(Vec3 a, Vec3 b, double radius) : base(a + Vec3{0, 0, radius}), v(b - a), R(radius) {
+        double uu = v.x * v.x + v.y * v.y;
+        vertical = !(uu > 1e-24);
+        zlow = std::fmin(0.0, v.z);
+        if (!vertical) {
+            L = std::sqrt(uu);
+            hx = v.x / L;
+            hy = v.y / L;
+            inv_len2 = 1.0 / (uu + v.z * v.z);
+        }
+    }
+    double operator()(Vec3 p, Vec3* grad = nullptr) const {
+        Vec3 c = p - base;
+        Vec3 diff;
+        if (vertical) {
+            diff = {c.x, c.y, c.z - (c.z > zlow ? c.z : zlow)};
+        } else {
+            double s = c.x * hx + c.y * hy;
+            double dn = -c.x * hy + c.y * hx;
+            double zp = c.z;
+            double cs = s, cz = zp;
+            if (!(s >= 0 && s <= L && zp * L >= s * v.z)) {
+                double tau = (s * L + zp * v.z) * inv_len2;
+                tau = tau < 0 ? 0 : (tau > 1 ? 1 : tau);
+                cs = tau * L;
+                cz = tau * v.z;
+                double best = (s - cs) * (s - cs) + (zp - cz) * (zp - cz);
+                if (s < 0) {
+                    double lz = zp > 0 ? zp : 0.0;
+                    double dl = s * s + (zp - lz) * (zp - lz);
+                    if (dl < best) { cs = 0; cz = lz; }
+                } else if (s > L) {
+                    double rz = zp > v.z ? zp : v.z;
+                    double dr = (s - L) * (s - L) + (zp - rz) * (zp - rz);
+                    if (dr < best) { cs = L; cz = rz; }
+                }
+            }
+            double ds = s - cs, dz = zp - cz;
+            if (!grad) return std::sqrt(ds * ds + dn * dn + dz * dz) - R;
+            diff = {ds * hx - dn * hy, ds * hy + dn * hx, dz};
+        }
+        double dist = std::sqrt(diff.x * diff.x + diff.y * diff.y + diff.z * diff.z);
+        if (grad) *grad = dist > 0 ? diff / dist : Vec3{0, 0, 1};
+        return dist - R;
+    }
 };
 
 // Signed distance to an axis-aligned box (negative inside) and its gradient.

@@ -1,0 +1,432 @@
+"""intaglio_native.Stock: the fast stock-removal simulator.
+
+Checked against peers and invariants, not against itself:
+- manifold3d accepts every mesh (NoError) and our own check finds no
+  non-manifold edge or vertex;
+- the removed volume matches manifold3d's exact boolean simulation
+  (cam.simulate.simulate_exact) within 1 %;
+- the swept-volume distance matches a brute-force minimum over densely
+  sampled cutter positions, and the single-cutter distance matches shapely;
+- a flat cutter's channel keeps its sharp corners within a tenth of a cell
+  (marching cubes on the same field, printed beside it, cannot);
+- simplification at 1e-3 keeps at most a fifth of the triangles;
+- deviation against a target plane and sphere; bad input, cancel, progress,
+  and the same bits at any thread count.
+"""
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import intaglio_native as ig
+
+m3 = pytest.importorskip("manifold3d")
+
+
+# ---------------------------------------------------------------- helpers
+
+def manifold_of(V, T):
+    mesh = m3.Mesh(vert_properties=np.asarray(V, dtype=np.float32), tri_verts=np.asarray(T, dtype=np.uint32))
+    return m3.Manifold(mesh)
+
+
+def assert_valid_manifold(V, T):
+    assert V.dtype == np.float64 and V.ndim == 2 and V.shape[1] == 3
+    assert T.dtype == np.int32 and T.ndim == 2 and T.shape[1] == 3
+    assert len(T) > 0
+    assert T.min() >= 0 and T.max() < len(V)
+    man = manifold_of(V, T)
+    assert man.status() == m3.Error.NoError, man.status()
+    # our own check: every directed edge once, its twin present; one fan per vertex
+    e = np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]])
+    key = e[:, 0].astype(np.int64) * len(V) + e[:, 1]
+    twin = e[:, 1].astype(np.int64) * len(V) + e[:, 0]
+    assert len(np.unique(key)) == len(key), "a directed edge appears twice (non-manifold edge)"
+    assert np.isin(twin, key).all(), "an edge without its twin (hole)"
+    link = {}
+    for a, b, c in T.tolist():
+        for v, f, t in ((a, b, c), (b, c, a), (c, a, b)):
+            link[(v, f)] = t
+    by_vertex = defaultdict(list)
+    for (v, f) in link:
+        by_vertex[v].append(f)
+    for v, starts in by_vertex.items():
+        f0 = starts[0]
+        f, n = f0, 0
+        while True:
+            f = link[(v, f)]
+            n += 1
+            if f == f0 or n > len(starts):
+                break
+        assert n == len(starts), f"vertex {v} has {len(starts)} incident triangles in more than one fan"
+    return man
+
+
+def mesh_volume(V, T):
+    a, b, c = V[T[:, 0]], V[T[:, 1]], V[T[:, 2]]
+    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
+
+
+CUTTERS = {
+    "flat": lambda: ig.FlatCutter(4.0, 12.0),
+    "ball": lambda: ig.BallCutter(4.0, 12.0),
+    "bull": lambda: ig.BullCutter(4.0, 0.8, 12.0),
+    "v": lambda: ig.VCutter(4.0, 70.0, 12.0),
+}
+
+
+def tool_for(name):
+    from cam.tools import Tool
+
+    return {
+        "flat": Tool(kind="FLAT", diameter=4.0, flute_length=12.0),
+        "ball": Tool(kind="BALL", diameter=4.0, flute_length=12.0),
+        "bull": Tool(kind="BULL", diameter=4.0, corner_radius=0.8, flute_length=12.0),
+        "v": Tool(kind="V", diameter=4.0, angle=70.0, flute_length=12.0),
+    }[name]
+
+
+# ---------------------------------------------------------------- the box itself
+
+def test_uncut_stock_is_its_box():
+    s = ig.Stock((1, 2, 3), (11, 7, 6), 0.25)
+    V, T = s.mesh()
+    man = assert_valid_manifold(V, T)
+    assert man.volume() == pytest.approx(10 * 5 * 3, rel=1e-5)
+    np.testing.assert_allclose(V.min(axis=0), (1, 2, 3), atol=1e-9)
+    np.testing.assert_allclose(V.max(axis=0), (11, 7, 6), atol=1e-9)
+    # all 8 box corners are mesh vertices (sharp)
+    for c in np.array(np.meshgrid([1, 11], [2, 7], [3, 6])).T.reshape(-1, 3):
+        assert np.linalg.norm(V - c, axis=1).min() < 1e-9
+    assert s.removed_volume() == pytest.approx(0.0, abs=1e-6)
+
+
+# ---------------------------------------------------------------- the swept-volume distance
+
+def cutter_profile_polygon(c, top=40.0, n=4000):
+    """The cutter's meridian region mirrored about the axis, as a shapely polygon."""
+    from shapely.geometry import Polygon
+
+    R = c.radius
+    if c.kind == "V":
+        half = math.radians(c.angle) / 2
+        hc = R / math.tan(half)
+        right = [(0.0, 0.0), (R, hc), (R, top)]
+    else:
+        r = c.corner_radius if c.kind != "FLAT" else 0.0
+        flat = R - r
+        right = [(0.0, 0.0), (flat, 0.0)]
+        for k in range(1, n + 1):
+            phi = 0.5 * math.pi * k / n
+            right.append((flat + r * math.sin(phi), r - r * math.cos(phi)))
+        right.append((R, top))
+    left = [(-x, z) for x, z in reversed(right)]
+    return Polygon(right + left[:-1])
+
+
+@pytest.mark.parametrize("name", sorted(CUTTERS))
+def test_single_cutter_distance_matches_shapely(name):
+    from shapely.geometry import Point
+
+    c = CUTTERS[name]()
+    poly = cutter_profile_polygon(c)
+    rng = np.random.default_rng(1)
+    pts = rng.uniform([-6, -6, -4], [6, 6, 8], size=(300, 3))
+    tip = np.array([0.5, -0.25, 1.0])
+    d, g = ig.sweep_distance(c, tip, tip, pts)
+    q = pts - tip
+    rho = np.hypot(q[:, 0], q[:, 1])
+    for k in range(len(pts)):
+        ref = poly.exterior.distance(Point(rho[k], q[k, 2]))
+        if not poly.contains(Point(rho[k], q[k, 2])):
+            assert d[k] == pytest.approx(ref, abs=2e-6), (k, pts[k])
+        else:
+            assert d[k] <= 1e-9
+            assert -d[k] <= ref + 2e-6  # depth never overstated
+    assert np.allclose(np.linalg.norm(g, axis=1), 1.0)
+
+
+@settings(max_examples=25, deadline=None)
+@given(name=st.sampled_from(sorted(CUTTERS)),
+       a=st.tuples(*[st.floats(-3, 3)] * 3), b=st.tuples(*[st.floats(-3, 3)] * 3),
+       seed=st.integers(0, 2**31))
+def test_sweep_distance_is_minimum_over_positions(name, a, b, seed):
+    c = CUTTERS[name]()
+    a, b = np.array(a), np.array(b)
+    rng = np.random.default_rng(seed)
+    pts = rng.uniform(-8, 8, size=(60, 3))
+    d, _ = ig.sweep_distance(c, a, b, pts)
+    ts = np.linspace(0, 1, 1501)
+    brute = np.full(len(pts), np.inf)
+    for t in ts:
+        tip = a + t * (b - a)
+        dt, _ = ig.sweep_distance(c, tip, tip, pts)
+        brute = np.minimum(brute, dt)
+    step = np.linalg.norm(b - a) / (len(ts) - 1)
+    # never above the sampled minimum, and below it by at most the sampling gap
+    assert (d <= brute + 1e-9).all()
+    assert (d >= brute - step / 2 - 1e-9).all()
+
+
+# ---------------------------------------------------------------- sharp corners
+
+def channel_stock(h, y0=5.13, depth=1.7):
+    s = ig.Stock((0, 0, 0), (16, 10, 4), h)
+    s.cut(ig.FlatCutter(3.0, 10.0), np.array([[-4.0, y0, 4 - depth], [20.0, y0, 4 - depth]]))
+    creases = [(y0 - 1.5, 4 - depth), (y0 + 1.5, 4 - depth), (y0 - 1.5, 4.0), (y0 + 1.5, 4.0)]
+    return s, creases
+
+
+def crease_error(V, creases, h):
+    """Largest distance, over cells along each crease line, from the line to the
+    mesh vertex nearest to it in that cell's slab (x in [1, 15])."""
+    worst = 0.0
+    for y0, z0 in creases:
+        d = np.hypot(V[:, 1] - y0, V[:, 2] - z0)
+        for x in np.arange(1.0, 15.0, h):
+            sel = (V[:, 0] >= x) & (V[:, 0] < x + h)
+            worst = max(worst, float(d[sel].min()) if sel.any() else np.inf)
+    return worst
+
+
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(y0=st.floats(4.0, 6.0), depth=st.floats(0.6, 2.5), h=st.sampled_from([0.2, 0.25, 0.3]))
+def test_flat_channel_corners_stay_sharp(y0, depth, h):
+    s, creases = channel_stock(h, y0, depth)
+    V, T = s.mesh()
+    assert_valid_manifold(V, T)
+    err = crease_error(V, creases, h)
+    assert err <= 0.1 * h, err
+    # the channel runs right through the stock: exactly a box of material removed
+    assert s.removed_volume() == pytest.approx(16 * 3.0 * depth, rel=1e-6)
+
+
+def test_dual_contouring_against_marching_cubes():
+    h = 0.25
+    s, creases = channel_stock(h)
+    V, T = s.mesh()
+    Vm, Tm = s.mesh_marching_cubes()
+    assert_valid_manifold(Vm, Tm)
+    dc_err, mc_err = crease_error(V, creases, h), crease_error(Vm, creases, h)
+    dc_vol = mesh_volume(V, T)
+    mc_vol = mesh_volume(Vm, Tm)
+    exact = 16 * 10 * 4 - 16 * 3.0 * 1.7
+    print(f"\nchannel at h={h}: dual contouring {len(T)} triangles, corner error {dc_err:.2e} mm, "
+          f"volume error {dc_vol - exact:+.2e} mm^3; marching cubes {len(Tm)} triangles, "
+          f"corner error {mc_err:.2e} mm, volume error {mc_vol - exact:+.2e} mm^3")
+    assert dc_err <= 0.1 * h
+    assert mc_err > dc_err
+    assert abs(dc_vol - exact) <= abs(mc_vol - exact) + 1e-9
+
+
+# ---------------------------------------------------------------- simplification
+
+def test_simplify_keeps_a_fifth_and_the_shape():
+    s = ig.Stock((0, 0, 0), (20, 12, 5), 0.2)
+    # face-mill 0.5 mm off the top, then a pocket channel with a flat cutter
+    rows = []
+    for k, y in enumerate(np.arange(-1.0, 13.5, 2.0)):
+        xs = [-3.0, 23.0] if k % 2 == 0 else [23.0, -3.0]
+        rows += [[xs[0], y, 4.5], [xs[1], y, 4.5]]
+    s.cut(ig.FlatCutter(4.0, 10.0), np.array(rows))
+    s.cut(ig.FlatCutter(4.0, 10.0), np.array([[4.0, 6.0, 2.5], [16.0, 6.0, 2.5]]))
+    V, T = s.mesh()
+    Vs, Ts = s.mesh(simplify=1e-3)
+    assert_valid_manifold(V, T)
+    assert_valid_manifold(Vs, Ts)
+    print(f"\nsimplify 1e-3: {len(T)} -> {len(Ts)} triangles ({len(Ts) / len(T):.3f})")
+    assert len(Ts) <= len(T) / 5
+    assert mesh_volume(Vs, Ts) == pytest.approx(mesh_volume(V, T), rel=2e-3)
+    # the pocket floor and the milled top stay where they were
+    on_floor = np.abs(Vs[:, 2] - 2.5) < 1e-6
+    on_top = np.abs(Vs[:, 2] - 4.5) < 1e-6
+    assert on_floor.any() and on_top.any()
+    assert Vs[:, 2].max() == pytest.approx(4.5, abs=1e-6)
+
+
+# ---------------------------------------------------------------- against manifold3d
+
+def exact_job(name):
+    from cam.toolpath import Pass, Toolpath
+
+    t = tool_for(name)
+    pts = np.array([[2.0, 3.0, 2.2], [9.0, 4.0, 1.6], [13.0, 8.0, 2.4], [6.0, 8.5, 2.0]])
+    return [Toolpath("job", t, [Pass(pts)], safe_z=6.0)]
+
+
+@pytest.mark.parametrize("name", sorted(CUTTERS))
+def test_removed_volume_matches_manifold_booleans(name):
+    from cam.simulate import simulate_exact, simulate_stock
+
+    lo, hi = (0, 0, 0), (15, 11, 4)
+    jobs = exact_job(name)
+    Ve, Te = simulate_exact(lo, hi, jobs, segments=96)
+    exact_removed = 15 * 11 * 4 - manifold_of(Ve, Te).volume()
+    s = simulate_stock(lo, hi, jobs, resolution=0.1)
+    V, T = s.mesh()
+    assert_valid_manifold(V, T)
+    fast_removed = s.removed_volume()
+    print(f"\n{name}: removed {fast_removed:.3f} mm^3 (field) vs {exact_removed:.3f} mm^3 (manifold3d)")
+    assert fast_removed == pytest.approx(exact_removed, rel=0.01)
+
+
+# ---------------------------------------------------------------- random jobs stay manifold
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(name=st.sampled_from(sorted(CUTTERS)), seed=st.integers(0, 2**31), h=st.sampled_from([0.2, 0.3]),
+       simplify=st.sampled_from([0.0, 1e-4, 1e-2]))
+def test_random_jobs_give_manifold_meshes(name, seed, h, simplify):
+    rng = np.random.default_rng(seed)
+    s = ig.Stock((0, 0, 0), (10, 8, 4), h)
+    path = rng.uniform([-1, -1, 1.0], [11, 9, 4.5], size=(int(rng.integers(2, 8)), 3))
+    s.cut(CUTTERS[name](), path)
+    if rng.random() < 0.5:
+        s.cut(CUTTERS[sorted(CUTTERS)[int(rng.integers(4))]](), rng.uniform([-1, -1, 1.0], [11, 9, 4.5], size=(3, 3)))
+    V, T = s.mesh(simplify=simplify)
+    assert_valid_manifold(V, T)
+    Vm, Tm = s.mesh_marching_cubes()
+    assert_valid_manifold(Vm, Tm)
+    assert mesh_volume(V, T) == pytest.approx(mesh_volume(Vm, Tm), rel=0.02, abs=0.5)
+
+
+def test_thin_wall_between_two_cuts_stays_manifold():
+    # a wall thinner than a cell: the sheets meet inside cells
+    for gap in (0.05, 0.12, 0.2, 0.31):
+        s = ig.Stock((0, 0, 0), (12, 10, 4), 0.25)
+        c = ig.FlatCutter(4.0, 10.0)
+        s.cut(c, np.array([[-3.0, 3.0, 1.0], [15.0, 3.0, 1.0]]))
+        s.cut(c, np.array([[-3.0, 7.0 + gap, 1.0], [15.0, 7.0 + gap, 1.0]]))
+        for simp in (0.0, 1e-3):
+            V, T = s.mesh(simplify=simp)
+            assert_valid_manifold(V, T)
+        Vm, Tm = s.mesh_marching_cubes()
+        assert_valid_manifold(Vm, Tm)
+
+
+# ---------------------------------------------------------------- deviation
+
+def grid_plane(z, n=21, size=30.0):
+    x = np.linspace(-size / 2, size / 2, n)
+    X, Y = np.meshgrid(x, x)
+    V = np.column_stack([X.ravel(), Y.ravel(), np.full(X.size, z)])
+    T = []
+    for j in range(n - 1):
+        for i in range(n - 1):
+            a = j * n + i
+            T += [[a, a + 1, a + n + 1], [a, a + n + 1, a + n]]
+    return V, np.array(T)
+
+
+def test_deviation_against_a_plane():
+    V, T = grid_plane(1.0)
+    surf = ig.Surface(V, T)
+    rng = np.random.default_rng(3)
+    pts = rng.uniform([-10, -10, -2], [10, 10, 4], size=(500, 3))
+    d = ig.deviation(pts, surf)
+    np.testing.assert_allclose(d, pts[:, 2] - 1.0, atol=1e-12)
+    # on vertices and edges of the grid too (the parity rule must not double count)
+    pts = np.column_stack([np.repeat(np.linspace(-9, 9, 19), 3), np.tile([0.0, 1.5, -3.0], 19), np.full(57, 0.5)])
+    np.testing.assert_allclose(ig.deviation(pts, surf), -0.5, atol=1e-12)
+
+
+def test_deviation_against_a_sphere():
+    man = m3.Manifold.sphere(5.0, 96)
+    mesh = man.to_mesh64()
+    V = np.asarray(mesh.vert_properties)[:, :3]
+    T = np.asarray(mesh.tri_verts).astype(np.int64)
+    surf = ig.Surface(V, T)
+    rng = np.random.default_rng(4)
+    pts = rng.normal(size=(400, 3))
+    pts *= (rng.uniform(1, 9, size=400) / np.linalg.norm(pts, axis=1))[:, None]
+    d = ig.deviation(pts, surf)
+    r = np.linalg.norm(pts, axis=1)
+    np.testing.assert_allclose(d, r - 5.0, atol=0.02)  # the 96-gon sphere is within 0.02 mm of r = 5
+    assert (np.sign(d) == np.sign(r - 5.0))[np.abs(r - 5.0) > 0.05].all()
+
+
+def test_deviation_of_a_simulated_raster():
+    # ball raster over a plane model at z = 2: the scallops leave material (>= 0), no gouges
+    V, T = grid_plane(2.0, n=11, size=40.0)
+    surf = ig.Surface(V, T)
+    s = ig.Stock((0, 0, 0), (10, 10, 4), 0.1)
+    path = []
+    for k, y in enumerate(np.arange(-1.0, 11.01, 1.0)):
+        xs = np.linspace(-2, 12, 8)
+        path.append(np.column_stack([xs if k % 2 == 0 else xs[::-1], np.full(8, y), np.full(8, 2.0)]))
+    s.cut(ig.BallCutter(3.0, 10.0), np.concatenate(path))
+    Vm, Tm = s.mesh()
+    inner = (Vm[:, 0] > 1) & (Vm[:, 0] < 9) & (Vm[:, 1] > 1) & (Vm[:, 1] < 9) & (Vm[:, 2] > 1) & (Vm[:, 2] < 3)
+    d = ig.deviation(Vm[inner], surf)
+    scallop = 1.5 - math.sqrt(1.5**2 - 0.5**2)  # stepover 1 mm with a 3 mm ball
+    # dual contouring's vertices on a curved groove sit within about h^2 / (8 r) of it
+    assert d.min() >= -0.1**2 / (8 * 1.5) * 1.5
+    assert d.max() == pytest.approx(scallop, abs=0.02)
+    # cut 0.3 mm deeper somewhere: a gouge of -0.3 shows
+    s.cut(ig.FlatCutter(2.0, 10.0), np.array([[5.0, 5.0, 1.7]]))
+    Vm, Tm = s.mesh()
+    inner = (Vm[:, 0] > 1) & (Vm[:, 0] < 9) & (Vm[:, 1] > 1) & (Vm[:, 1] < 9) & (Vm[:, 2] > 1)
+    d = ig.deviation(Vm[inner], surf)
+    assert d.min() == pytest.approx(-0.3, abs=1e-6)  # the flat floor is exact
+
+
+# ---------------------------------------------------------------- API behaviour
+
+def test_bad_input_names_the_problem():
+    with pytest.raises(ValueError, match="max z"):
+        ig.Stock((0, 0, 5), (1, 1, 5), 0.1)
+    with pytest.raises(ValueError, match="resolution"):
+        ig.Stock((0, 0, 0), (1, 1, 1), 0.0)
+    with pytest.raises(ValueError, match="too many cells"):
+        ig.Stock((0, 0, 0), (1000, 1000, 1000), 0.001)
+    with pytest.raises(ValueError, match="min_corner"):
+        ig.Stock((0, 0), (1, 1, 1), 0.1)
+    s = ig.Stock((0, 0, 0), (1, 1, 1), 0.1)
+    with pytest.raises(ValueError, match="point 1 has a non-finite y"):
+        s.cut(ig.BallCutter(1, 2), np.array([[0, 0, 0], [1, np.nan, 0]]))
+    with pytest.raises(ValueError, match=r"path must have shape \(N, 3\)"):
+        s.cut(ig.BallCutter(1, 2), np.zeros((4, 2)))
+    with pytest.raises(ValueError, match="at least one point"):
+        s.cut(ig.BallCutter(1, 2), np.zeros((0, 3)))
+    with pytest.raises(ValueError, match="simplify"):
+        s.mesh(simplify=-1)
+    with pytest.raises(ValueError, match=r"points must have shape"):
+        ig.deviation(np.zeros((3, 2)), ig.Surface(*grid_plane(0.0, n=3)))
+
+
+def test_cancel_and_progress():
+    s = ig.Stock((0, 0, 0), (50, 50, 10), 0.1)
+    path = np.column_stack([np.linspace(0, 50, 20000), 25 + 20 * np.sin(np.linspace(0, 60, 20000)), np.full(20000, 8.0)])
+    tok = ig.CancelToken()
+    tok.cancel()
+    with pytest.raises(ig.Cancelled):
+        s.cut(ig.BallCutter(3, 10), path, cancel=tok)
+    seen = []
+
+    def stop_soon(f):
+        seen.append(f)
+        return len(seen) < 2
+
+    s2 = ig.Stock((0, 0, 0), (50, 50, 10), 0.1)
+    with pytest.raises(ig.Cancelled):
+        s2.cut(ig.BallCutter(3, 10), path, progress=stop_soon)
+    small = ig.Stock((0, 0, 0), (5, 5, 2), 0.2)
+    fractions = []
+    small.cut(ig.BallCutter(2, 5), np.array([[0, 0, 1.0], [5, 5, 1.0]]), progress=lambda f: fractions.append(f))
+    assert fractions and fractions[-1] == 1.0
+
+
+def test_same_bits_at_any_thread_count():
+    rng = np.random.default_rng(7)
+    path = rng.uniform([0, 0, 1], [12, 12, 3], size=(40, 3))
+    out = []
+    for threads in (1, 2, 3):
+        s = ig.Stock((0, 0, 0), (12, 12, 3), 0.2)
+        s.cut(ig.BullCutter(3.0, 0.5, 8.0), path, threads=threads)
+        out.append(s.mesh(simplify=1e-3, threads=threads))
+    for V, T in out[1:]:
+        assert np.array_equal(V, out[0][0]) and np.array_equal(T, out[0][1])
