@@ -1,0 +1,1570 @@
+// Topology-oriented incremental Voronoi diagram of points and segments.
+// See voronoi.hpp for the model and the output; this file is the construction.
+#include "voronoi/voronoi.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstdint>
+#include <limits>
+#include <numeric>
+#include <queue>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include "common/errors.hpp"
+#include "voronoi/predicates.hpp"
+
+namespace intaglio::voronoi {
+
+double curve_param_at_clearance(const Curve& c, double u0, double u1, double t) {
+    const double lo = std::min(u0, u1), hi = std::max(u0, u1);
+    const double tol = 1e-12 * std::max(std::fabs(t), 1e-300);
+    auto inside = [&](double u) -> double {
+        double span = 1e-12 * std::max({std::fabs(lo), std::fabs(hi), 1.0});
+        if (std::isnan(u)) return NAN;
+        if (u < lo - span || u > hi + span) return NAN;
+        return std::clamp(u, lo, hi);
+    };
+    // the clearance is monotone on the edge: check the range first
+    double t0 = std::isfinite(u0) ? curve_clearance(c, u0) : INFINITY;
+    double t1 = std::isfinite(u1) ? curve_clearance(c, u1) : INFINITY;
+    double tmin = std::min(t0, t1), tmax = std::max(t0, t1);
+    if (t < tmin - tol || t > tmax + tol) return NAN;
+    double mid = std::isfinite(lo) && std::isfinite(hi) ? 0.5 * (lo + hi) : (std::isfinite(lo) ? lo + 1 : hi - 1);
+    double sgn = mid >= 0 ? 1.0 : -1.0;
+    switch (c.kind) {
+        case CURVE_LINE: {
+            double s = t * t - c.a * c.a;
+            return inside(sgn * std::sqrt(std::max(s, 0.0)));
+        }
+        case CURVE_PARABOLA: {
+            double s = 2 * c.a * t - c.a * c.a;
+            return inside(sgn * std::sqrt(std::max(s, 0.0)));
+        }
+        default: {
+            if (c.c1 == 0) return std::isfinite(mid) ? mid : lo;  // constant clearance
+            return inside((t - c.c0) / c.c1);
+        }
+    }
+}
+
+namespace {
+
+constexpr double INF = std::numeric_limits<double>::infinity();
+enum : std::int8_t { VK_REG = 0, VK_END = 1, VK_APEX = 2, VK_INF = 3, VK_DEAD = 4, VK_SPLIT = 5 };
+enum : std::int8_t { SK_POINT = 0, SK_SEG = 1, SK_FAR = 2 };
+
+struct Site {
+    std::int8_t kind = SK_POINT;
+    Vec2 a, b, d, n;
+    double len = 0;
+    int pa = -1, pb = -1;  // segment: end point sites
+    int face = -1;
+    int vtx = -1;          // point: its end point vertex once a segment uses it
+    std::vector<int> inc;  // point: segments using it, counter-clockwise
+    std::int8_t okind = SITE_POINT;
+    std::int64_t oindex = -1, oend = -1;
+};
+struct Vert {
+    Vec2 p;
+    double clr = 0;
+    int edge = -1;
+    std::int8_t kind = VK_REG;
+};
+struct HE {
+    int origin = -1, next = -1, prev = -1, face = -1;
+    double u = 0;
+};
+struct Face {
+    int site = -1, edge = -1;
+};
+
+[[noreturn]] void internal(const std::string& what) {
+    throw std::runtime_error("voronoi: internal topology error: " + what);
+}
+
+Vec2 perp(Vec2 v) { return {-v.y, v.x}; }
+inline double len2(Vec2 v) { return std::sqrt(v.x * v.x + v.y * v.y); }
+
+class Builder {
+public:
+    std::vector<Site> S;
+    std::vector<Vert> V;
+    std::vector<HE> E;
+    std::vector<Curve> C;  // per pair
+    std::vector<Face> F;
+    std::vector<int> free_v, free_e;
+    std::vector<unsigned> v_in, v_hs, e_rm, e_inc, f_st;
+    std::vector<double> v_h;
+    std::vector<int> v_tmp, f_cnt, f_exit, f_entry;
+    unsigned epoch = 0;
+    int vinf = -1;
+    double scale = 1;
+    int last_site = 0;
+    std::size_t stat_walk = 0, stat_in = 0, stat_try = 0;
+    bool dbg = false;
+    double pq_h_top = 0;
+    std::vector<int> rejected;
+
+    // ---------------------------------------------------------------- basics
+    int dest(int h) const { return E[h ^ 1].origin; }
+    int ccw_out(int h) const { return E[h].prev ^ 1; }
+
+    int new_vertex(Vec2 p, double clr, std::int8_t kind) {
+        int v;
+        if (!free_v.empty()) {
+            v = free_v.back();
+            free_v.pop_back();
+        } else {
+            v = int(V.size());
+            V.emplace_back();
+            v_in.push_back(0);
+            v_hs.push_back(0);
+            v_h.push_back(0);
+            v_tmp.push_back(-1);
+        }
+        V[v] = Vert{p, clr, -1, kind};
+        v_in[v] = 0;
+        v_hs[v] = 0;
+        return v;
+    }
+    int new_pair() {
+        int h;
+        if (!free_e.empty()) {
+            h = free_e.back();
+            free_e.pop_back();
+        } else {
+            h = int(E.size());
+            E.emplace_back();
+            E.emplace_back();
+            C.emplace_back();
+            e_rm.push_back(0);
+            e_inc.push_back(0);
+        }
+        E[h] = HE{};
+        E[h ^ 1] = HE{};
+        e_rm[h >> 1] = 0;
+        e_inc[h >> 1] = 0;
+        return h;
+    }
+    int new_face(int site) {
+        F.push_back(Face{site, -1});
+        f_st.push_back(0);
+        f_cnt.push_back(0);
+        f_exit.push_back(-1);
+        f_entry.push_back(-1);
+        S[site].face = int(F.size()) - 1;
+        return int(F.size()) - 1;
+    }
+
+    // distance to a site; an open segment only sees points over its interior
+    static double sdist(const Site& s, Vec2 x) {
+        if (s.kind != SK_SEG) return len2(x - s.a);
+        Vec2 w = x - s.a;
+        double t = dot(w, s.d);
+        if (!(t > 0 && t < s.len)) return INF;
+        return std::fabs(dot(w, s.n));
+    }
+    double H(int v, const Site& s) {
+        if (v_hs[v] == epoch) return v_h[v];
+        double h = V[v].kind == VK_REG ? sdist(s, V[v].p) - V[v].clr : INF;
+        v_hs[v] = epoch;
+        v_h[v] = h;
+        return h;
+    }
+
+    static double param_of(const Curve& c, Vec2 x) { return dot(x - c.o, c.d); }
+
+    bool is_endpoint_of(int pt, const Site& seg) const { return seg.pa == pt || seg.pb == pt; }
+
+    // the bisector curve of sites t and s; hint: a point on the wanted piece
+    Curve make_curve(int ti, int si, Vec2 hint) const {
+        const Site& t = S[ti];
+        const Site& s = S[si];
+        Curve c;
+        if (t.kind != SK_SEG && s.kind != SK_SEG) {
+            Vec2 ab = s.a - t.a;
+            double l = norm(ab);
+            c.kind = CURVE_LINE;
+            c.o = (t.a + s.a) * 0.5;
+            c.d = perp(ab) / l;
+            c.a = 0.5 * l;
+            return c;
+        }
+        if (t.kind != SK_SEG || s.kind != SK_SEG) {
+            int pi = t.kind != SK_SEG ? ti : si;
+            const Site& p = S[pi];
+            const Site& g = t.kind != SK_SEG ? s : t;
+            double delta = dot(p.a - g.a, g.n);
+            if (is_endpoint_of(pi, g) || delta == 0) {
+                c.kind = CURVE_LINEAR;
+                c.o = p.a;
+                double side = dot(hint - p.a, g.n);
+                c.d = side >= 0 ? g.n : -g.n;
+                c.c0 = 0;
+                c.c1 = 1;
+                return c;
+            }
+            Vec2 nn = delta > 0 ? g.n : -g.n;
+            delta = std::fabs(delta);
+            c.kind = CURVE_PARABOLA;
+            c.o = p.a - nn * delta;
+            c.d = g.d;
+            c.n = nn;
+            c.a = delta;
+            return c;
+        }
+        // two segments
+        c.kind = CURVE_LINEAR;
+        int shared = -1;
+        if (t.pa == s.pa || t.pa == s.pb) shared = t.pa;
+        if (t.pb == s.pa || t.pb == s.pb) shared = t.pb;
+        double s1 = dot(hint - t.a, t.n) >= 0 ? 1.0 : -1.0;
+        double s2 = dot(hint - s.a, s.n) >= 0 ? 1.0 : -1.0;
+        Vec2 m1 = t.n * s1, m2 = s.n * s2;
+        if (shared >= 0) {
+            Vec2 p = S[shared].a;
+            Vec2 ot = t.pa == shared ? t.b : t.a;
+            Vec2 os = s.pa == shared ? s.b : s.a;
+            if (orient2d(p, ot, os) == 0) {
+                // collinear through the shared end point: the common perpendicular
+                c.o = p;
+                c.d = m1;
+                c.c0 = 0;
+                c.c1 = 1;
+                return c;
+            }
+        }
+        Vec2 nu = m1 - m2;
+        double ln = norm(nu);
+        if (ln < 1e-300) {
+            c.o = hint;
+            c.d = t.d;
+            c.c0 = dot(hint - t.a, m1);
+            c.c1 = 0;
+            return c;
+        }
+        double rhs = dot(t.a, m1) - dot(s.a, m2);
+        Vec2 o = hint - nu * ((dot(hint, nu) - rhs) / (ln * ln));
+        c.o = o;
+        c.d = perp(nu) / ln;
+        c.c0 = dot(o - t.a, m1);
+        c.c1 = dot(c.d, m1);
+        return c;
+    }
+
+    // ---------------------------------------------------------------- setup
+    void init(Vec2 center, double R) {
+        for (int k = 0; k < 3; ++k) {
+            double th = (90.0 + 120.0 * k) * M_PI / 180.0;
+            Site s;
+            s.kind = SK_FAR;
+            s.a = center + Vec2(std::cos(th), std::sin(th)) * R;
+            S.push_back(s);
+        }
+        for (int k = 0; k < 3; ++k) new_face(k);
+        int v0 = new_vertex(center, R, VK_REG);
+        vinf = new_vertex(Vec2(NAN, NAN), INF, VK_INF);
+        int out[3], in[3];
+        for (int k = 0; k < 3; ++k) {
+            int h = new_pair();
+            out[k] = h;
+            in[k] = h ^ 1;
+            int a = k, b = (k + 1) % 3;
+            Curve c = make_curve(a, b, center);
+            C[h >> 1] = c;
+            double th = (150.0 + 120.0 * k) * M_PI / 180.0;
+            Vec2 dir(std::cos(th), std::sin(th));
+            E[h].origin = v0;
+            E[h].u = param_of(c, center);
+            E[h].face = b;
+            E[h ^ 1].origin = vinf;
+            E[h ^ 1].u = dot(dir, c.d) > 0 ? INF : -INF;
+            E[h ^ 1].face = a;
+        }
+        for (int k = 0; k < 3; ++k) {
+            int j = (k + 1) % 3;
+            E[out[k]].next = in[j];
+            E[in[j]].prev = out[k];
+            E[in[j]].next = out[k];
+            E[out[k]].prev = in[j];
+            F[j].edge = out[k];
+        }
+        V[v0].edge = out[0];
+        V[vinf].edge = in[0];
+    }
+
+    // ---------------------------------------------------------------- insertion
+    struct Pin {
+        int site = -1, vtx = -1;
+        bool fresh = false, active = false;
+    };
+    Pin pins[2];
+    bool pin_conn[2] = {false, false};
+    std::vector<int> inlist;
+
+    bool inconf(int h) const { return e_inc[h >> 1] == epoch; }
+    bool is_in(int v) const { return v_in[v] == epoch; }
+    int pin_index(int v) const {
+        for (int k = 0; k < 2; ++k)
+            if (pins[k].active && !pins[k].fresh && pins[k].vtx == v) return k;
+        return -1;
+    }
+    void touch_face(int f) {
+        if (f_st[f] != epoch) {
+            f_st[f] = epoch;
+            f_cnt[f] = 0;
+            f_exit[f] = -1;
+            f_entry[f] = -1;
+        }
+    }
+    int& fcnt(int f) {
+        touch_face(f);
+        return f_cnt[f];
+    }
+    bool vanish_ok(int f) const {
+        int st = F[f].site;
+        for (int k = 0; k < 2; ++k)
+            if (pins[k].active && !pins[k].fresh && pins[k].site == st) return true;
+        return false;
+    }
+
+    int face_size(int f) const {
+        int h0 = F[f].edge, h = h0, n = 0;
+        do {
+            ++n;
+            fprintf(stderr, "      fv %d kind %d in %d at %g %g\n", E[h].origin, V[E[h].origin].kind, is_in(E[h].origin), V[E[h].origin].p.x, V[E[h].origin].p.y);
+            h = E[h].next;
+        } while (h != h0 && n < 1000);
+        return n;
+    }
+    // sign of (distance to site s)^2 - clearance^2 at parameter u of curve c
+    static double conflict_sign(const Curve& c, const Site& s, double u) {
+        Vec2 x = curve_point(c, u);
+        double d2;
+        if (s.kind != SK_SEG) {
+            d2 = norm2(x - s.a);
+        } else {
+            Vec2 w = x - s.a;
+            double t = dot(w, s.d);
+            if (!(t > 0 && t < s.len)) return INF;
+            double dn = dot(w, s.n);
+            d2 = dn * dn;
+        }
+        double c2;
+        if (c.kind == CURVE_LINE) {
+            c2 = c.a * c.a + u * u;
+        } else {
+            double cl = curve_clearance(c, u);
+            c2 = cl * cl;
+        }
+        return d2 - c2;
+    }
+    static void quad_roots(double qa, double qb, double qc, double lo, double hi, std::vector<double>& out) {
+        // qa u^2 + qb u + qc = 0
+        double sc = std::max({std::fabs(qa), std::fabs(qb), std::fabs(qc)});
+        if (sc == 0) return;
+        if (std::fabs(qa) <= 1e-14 * sc) {
+            if (qb != 0) {
+                double r = -qc / qb;
+                if (r > lo && r < hi) out.push_back(r);
+            }
+            return;
+        }
+        double disc = qb * qb - 4 * qa * qc;
+        if (disc < 0) return;
+        double sq = std::sqrt(disc);
+        double q = -0.5 * (qb + (qb >= 0 ? sq : -sq));
+        double r1 = q / qa;
+        double r2 = q != 0 ? qc / q : r1;
+        if (r1 > lo && r1 < hi) out.push_back(r1);
+        if (r2 > lo && r2 < hi) out.push_back(r2);
+    }
+    std::vector<double> roots_;
+    // Is the open edge between its vertices entirely in conflict with segment s?
+    // If not, returns a parameter in a part that is not (else NaN).
+    double edge_gap(int h, const Site& s) {
+        const Curve& c = C[h >> 1];
+        double lo = std::min(E[h].u, E[h ^ 1].u), hi = std::max(E[h].u, E[h ^ 1].u);
+        if (!std::isfinite(lo) || !std::isfinite(hi)) return NAN;
+        roots_.clear();
+        double al = dot(c.o - s.a, s.n), be = dot(c.d, s.n);
+        double t0 = dot(c.o - s.a, s.d), t1 = dot(c.d, s.d);
+        double A = c.a;
+        if (c.kind == CURVE_LINE) {
+            quad_roots(be * be - 1, 2 * al * be, al * al - A * A, lo, hi, roots_);
+            for (double T : {0.0, s.len}) quad_roots(0, t1, t0 - T, lo, hi, roots_);
+        } else if (c.kind == CURVE_PARABOLA) {
+            double ga = dot(c.n, s.n), t2 = dot(c.n, s.d);
+            for (double sg : {-1.0, 1.0}) quad_roots(ga + sg, 2 * A * be, 2 * A * al + (ga + sg) * A * A, lo, hi, roots_);
+            for (double T : {0.0, s.len}) quad_roots(t2, 2 * A * t1, 2 * A * (t0 - T) + t2 * A * A, lo, hi, roots_);
+        } else {
+            for (double sg : {-1.0, 1.0}) quad_roots(0, be - sg * c.c1, al - sg * c.c0, lo, hi, roots_);
+            for (double T : {0.0, s.len}) quad_roots(0, t1, t0 - T, lo, hi, roots_);
+        }
+        if (roots_.empty()) {
+            double m = 0.5 * (lo + hi);
+            return conflict_sign(c, s, m) >= 0 ? m : NAN;
+        }
+        std::sort(roots_.begin(), roots_.end());
+        double prev = lo, best = NAN, bestf = -INF;
+        roots_.push_back(hi);
+        for (double r : roots_) {
+            double m = 0.5 * (prev + r);
+            double fm = conflict_sign(c, s, m);
+            if (fm >= 0 && fm > bestf) {
+                bestf = fm;
+                best = m;
+            }
+            prev = r;
+        }
+        return best;
+    }
+    std::vector<int> splits;
+    // inserts a degree-2 vertex on the edge of half-edge h at parameter u
+    int split_edge(int h, double u, std::int8_t kind) {
+        const Curve c = C[h >> 1];
+        int t = h ^ 1;
+        int B = E[t].origin;
+        int M = new_vertex(curve_point(c, u), curve_clearance(c, u), kind);
+        int h2 = new_pair(), t2 = h2 ^ 1;
+        C[h2 >> 1] = c;
+        int hn = E[h].next, tp = E[t].prev;
+        E[h2] = HE{M, hn, h, E[h].face, u};
+        E[t2] = HE{B, t, tp, E[t].face, E[t].u};
+        E[hn].prev = h2;
+        E[h].next = h2;
+        E[tp].next = t2;
+        E[t].prev = t2;
+        E[t].origin = M;
+        E[t].u = u;
+        V[M].edge = h2;
+        if (V[B].edge == t) V[B].edge = t2;
+        return M;
+    }
+    // removes a degree-2 vertex, joining its two edges (same curve)
+    void unsplit(int X) {
+        int b = V[X].edge;
+        int g = ccw_out(b);
+        if (ccw_out(g) != b) return;  // not degree 2 any more
+        int a = g ^ 1;
+        int B = dest(b);
+        int bn = E[b].next, btp = E[b ^ 1].prev;
+        E[a].next = bn;
+        E[bn].prev = a;
+        E[a ^ 1].origin = B;
+        E[a ^ 1].u = E[b ^ 1].u;
+        E[a ^ 1].prev = btp;
+        E[btp].next = a ^ 1;
+        if (V[B].edge == (b ^ 1)) V[B].edge = a ^ 1;
+        if (F[E[b].face].edge == b) F[E[b].face].edge = a;
+        if (F[E[b ^ 1].face].edge == (b ^ 1)) F[E[b ^ 1].face].edge = a ^ 1;
+        E[b].face = E[b ^ 1].face = -1;
+        E[b].origin = E[b ^ 1].origin = -1;
+        free_e.push_back(b & ~1);
+        V[X].kind = VK_DEAD;
+        free_v.push_back(X);
+    }
+    bool seg_mode = false;
+    bool face_all_in(int f, int v) const {
+        int h0 = F[f].edge, h = h0, guard = 0;
+        do {
+            int u = E[h].origin;
+            int k = pin_index(u);
+            if (!(u == v || is_in(u) || k >= 0)) return false;
+            h = E[h].next;
+            if (++guard > 1000000) return false;
+        } while (h != h0);
+        return true;
+    }
+    bool try_add_seg(int v) {
+        const Site& s = S[cur_site];
+        // edges to the tree that are not in conflict all along get a split vertex
+        int h0 = V[v].edge, h = h0, guard = 0;
+        do {
+            int u = dest(h);
+            if (is_in(u)) {
+                double us = edge_gap(h, s);
+                if (!std::isnan(us)) splits.push_back(split_edge(h, us, VK_SPLIT));
+            }
+            h = ccw_out(h);
+            if (++guard > 100000) internal("vertex rotation does not close");
+        } while (h != h0);
+        int ct = 0, cp[2] = {0, 0};
+        h0 = V[v].edge;
+        h = h0;
+        do {
+            int u = dest(h);
+            if (is_in(u)) {
+                ++ct;
+            } else {
+                int k = pin_index(u);
+                if (k >= 0 && inconf(h)) {
+                    if (pin_conn[k]) ++ct;
+                    else ++cp[k];
+                }
+            }
+            h = ccw_out(h);
+        } while (h != h0);
+        if (!inlist.empty() && ct == 0) {
+            if (dbg) fprintf(stderr, "   reject %d: not connected to the tree\n", v);
+            return false;
+        }
+        bool cycle = ct >= 2 || cp[0] >= 2 || cp[1] >= 2;
+        if (cycle) {
+            // only a vanishing end point face may be closed off
+            bool ok = false;
+            h = h0;
+            do {
+                int f = E[h].face;
+                if (vanish_ok(f) && face_all_in(f, v)) ok = true;
+                h = ccw_out(h);
+            } while (h != h0);
+            if (!ok) {
+                if (dbg) fprintf(stderr, "   reject %d: cycle ct %d cp %d %d\n", v, ct, cp[0], cp[1]);
+                return false;
+            }
+        }
+        if (dbg) return false;
+        v_in[v] = epoch;
+        inlist.push_back(v);
+        for (int k = 0; k < 2; ++k)
+            if (cp[k] > 0) pin_conn[k] = true;
+        return true;
+    }
+    int cur_site = -1;
+
+    bool try_add(int v) {
+        if (is_in(v) || V[v].kind != VK_REG) return false;
+        ++stat_try;
+        if (seg_mode) return try_add_seg(v);
+        int ct = 0, cp[2] = {0, 0};
+        int h0 = V[v].edge, h = h0, guard = 0;
+        do {
+            int u = dest(h);
+            if (is_in(u)) {
+                ++ct;
+            } else {
+                int k = pin_index(u);
+                if (k >= 0 && inconf(h)) {
+                    if (pin_conn[k]) ++ct;
+                    else ++cp[k];
+                }
+            }
+            h = ccw_out(h);
+            if (++guard > 100000) internal("vertex rotation does not close");
+        } while (h != h0);
+        bool cycle = ct >= 2 || cp[0] >= 2 || cp[1] >= 2;
+        bool full_ok = false;
+        auto joined_pin = [&](int u) {
+            int k = pin_index(u);
+            return k >= 0 && pin_conn[k];
+        };
+        h = h0;
+        do {
+            int f = E[h].face;
+            int cnt = f_st[f] == epoch ? f_cnt[f] : 0;
+            int u1 = dest(h);
+            bool c1 = is_in(u1) || (joined_pin(u1) && inconf(h));
+            int g = E[h].prev;
+            int u2 = E[g].origin;
+            bool c2 = is_in(u2) || (joined_pin(u2) && inconf(g));
+            if (cnt > 0 && !c1 && !c2) {
+                if (dbg) fprintf(stderr, "   reject %d: second run in face %d (site %d) cnt %d\n", v, f, F[f].site, cnt);
+                return false;
+            }
+            if (c1 && c2) {
+                if (vanish_ok(f)) full_ok = true;
+                else {
+                    if (dbg) fprintf(stderr, "   reject %d: face %d full (site %d kind %d vtx %d face-size %d)\n", v, f, F[f].site, S[F[f].site].kind, S[F[f].site].vtx, face_size(f));
+                    return false;
+                }
+            }
+            h = ccw_out(h);
+        } while (h != h0);
+        // pins this vertex connects to join the tree: their conflict occurrences
+        // must then continue the runs of their faces
+        auto on_v = [&](int f) {
+            int hh = h0;
+            do {
+                if (E[hh].face == f) return true;
+                hh = ccw_out(hh);
+            } while (hh != h0);
+            return false;
+        };
+        for (int k = 0; k < 2; ++k) {
+            if (cp[k] == 0) continue;
+            int p = pins[k].vtx, g0 = V[p].edge, g = g0;
+            do {
+                int g2 = ccw_out(g);
+                bool a = inconf(g), b = inconf(g2);
+                if (a || b) {
+                    int f = E[g].face;
+                    int cnt = (f_st[f] == epoch ? f_cnt[f] : 0) + (on_v(f) ? 1 : 0);
+                    bool ca = a && (is_in(dest(g)) || dest(g) == v);
+                    bool cb = b && (is_in(dest(g2)) || dest(g2) == v);
+                    if (cnt > 0 && !ca && !cb) {
+                        if (dbg) fprintf(stderr, "   reject %d: pin run apart in face %d (site %d)\n", v, f, F[f].site);
+                        return false;
+                    }
+                    if (ca && cb) {
+                        if (vanish_ok(f)) full_ok = true;
+                        else return false;
+                    }
+                }
+                g = g2;
+            } while (g != g0);
+        }
+        if (cycle && !full_ok) {
+            if (dbg) fprintf(stderr, "   reject %d: cycle ct %d cp %d %d\n", v, ct, cp[0], cp[1]);
+            return false;
+        }
+        if (dbg) return false;
+        v_in[v] = epoch;
+        inlist.push_back(v);
+        h = h0;
+        do {
+            ++fcnt(E[h].face);
+            h = ccw_out(h);
+        } while (h != h0);
+        for (int k = 0; k < 2; ++k) {
+            if (cp[k] == 0) continue;
+            pin_conn[k] = true;
+            int p = pins[k].vtx, g0 = V[p].edge, g = g0;
+            do {
+                int g2 = ccw_out(g);
+                if (inconf(g) || inconf(g2)) ++fcnt(E[g].face);
+                g = g2;
+            } while (g != g0);
+        }
+        return true;
+    }
+
+    // grows the conflict tree of site si from the candidate seeds
+    void grow(int si) {
+        const Site& s = S[si];
+        std::sort(seeds.begin(), seeds.end());
+        inlist.clear();
+        using QE = std::pair<double, int>;
+        std::priority_queue<QE, std::vector<QE>, std::greater<QE>> pq;
+        bool started = false;
+        for (auto& sd : seeds) {
+            if (try_add(sd.second)) {
+                started = true;
+                break;
+            }
+        }
+        if (!started) {
+            if (std::getenv("INTAGLIO_VOR_STATS"))
+                for (auto& sd : seeds) {
+                    int v = sd.second;
+                    fprintf(stderr, "seed %d H %g at %g %g clr %g kind %d\n", v, sd.first, V[v].p.x, V[v].p.y, V[v].clr, V[v].kind);
+                    int h0 = V[v].edge, h = h0;
+                    do {
+                        int u = dest(h), g = E[h].prev;
+                        fprintf(stderr, "   out %d -> %d (in %d pin %d inc %d) face %d site %d cnt %d | prev from %d inc %d\n", h, u, is_in(u), pin_index(u), inconf(h), E[h].face, F[E[h].face].site, f_st[E[h].face]==epoch?f_cnt[E[h].face]:0, E[g].origin, inconf(g));
+                        h = ccw_out(h);
+                    } while (h != h0);
+                }
+            internal("no seed vertex for site " + std::to_string(si));
+        }
+        auto push_nb = [&](int v) {
+            int h0 = V[v].edge, h = h0;
+            do {
+                int u = dest(h);
+                if (!is_in(u) && V[u].kind == VK_REG) {
+                    double hu = H(u, s);
+                    if (hu < 0) pq.push({hu, u});
+                }
+                h = ccw_out(h);
+            } while (h != h0);
+        };
+        push_nb(inlist[0]);
+        drain(pq, push_nb, si);
+    }
+    void grow_from(std::size_t idx) {
+        const Site& s = S[cur_site];
+        using QE = std::pair<double, int>;
+        std::priority_queue<QE, std::vector<QE>, std::greater<QE>> pq;
+        auto push_nb = [&](int v) {
+            int h0 = V[v].edge, h = h0;
+            do {
+                int u = dest(h);
+                if (!is_in(u) && V[u].kind == VK_REG) {
+                    double hu = H(u, s);
+                    if (hu < 0) pq.push({hu, u});
+                }
+                h = ccw_out(h);
+            } while (h != h0);
+        };
+        push_nb(inlist[idx]);
+        drain(pq, push_nb, cur_site);
+    }
+    template <class PQ, class PN>
+    void drain(PQ& pq, PN& push_nb, int si) {
+        const Site& s = S[si];
+        while (!pq.empty()) {
+            int v = pq.top().second;
+            pq_h_top = pq.top().first;
+            pq.pop();
+            if (is_in(v)) continue;
+            if (try_add(v)) push_nb(v);
+            else if (std::getenv("INTAGLIO_VOR_VALIDATE") && pq_h_top < -1e-7) rejected.push_back(v);
+        }
+        if (std::getenv("INTAGLIO_VOR_VALIDATE"))
+            for (int v : rejected)
+                if (!is_in(v)) {
+                    fprintf(stderr, "site %d: rejected vertex %d H %g at %g %g\n", si, v, H(v, s), V[v].p.x, V[v].p.y);
+                    dbg = true;
+                    try_add(v);
+                    dbg = false;
+                }
+        rejected.clear();
+    }
+    template <class Q>
+    static const typename Q::container_type& pq_container(const Q& q) {
+        struct Hack : Q {
+            static const typename Q::container_type& get(const Q& q) { return q.*(&Hack::c); }
+        };
+        return Hack::get(q);
+    }
+
+    double solve_on_edge(int h, const Site& s, bool lo_is_pin) {
+        const Curve& c = C[h >> 1];
+        double lo = E[h].u, hi = E[h ^ 1].u;
+        // sign of (distance to s)^2 - clearance^2: no cancellation at tangencies
+        auto f = [&](double u) {
+            Vec2 x = curve_point(c, u);
+            double d2;
+            if (s.kind != SK_SEG) {
+                d2 = norm2(x - s.a);
+            } else {
+                Vec2 w = x - s.a;
+                double t = dot(w, s.d);
+                if (!(t > 0 && t < s.len)) return INF;
+                double dn = dot(w, s.n);
+                d2 = dn * dn;
+            }
+            double c2;
+            if (c.kind == CURVE_LINE) {
+                c2 = c.a * c.a + u * u;
+            } else {
+                double cl = curve_clearance(c, u);
+                c2 = cl * cl;
+            }
+            return d2 - c2;
+        };
+        (void)lo_is_pin;
+        if (!std::isfinite(hi)) {
+            double sg = hi > 0 ? 1.0 : -1.0;
+            double step = std::max(scale, std::fabs(lo));
+            double x = lo + sg * step;
+            for (int i = 0; i < 200 && f(x) < 0; ++i) {
+                step *= 2;
+                x = lo + sg * step;
+            }
+            hi = x;
+        }
+        if (s.kind != SK_SEG && c.kind == CURVE_LINE) {
+            Vec2 w = c.o - s.a;
+            double den = 2 * dot(c.d, w);
+            double u = (c.a * c.a - dot(w, w)) / den;
+            if (std::isfinite(u) && u >= std::min(lo, hi) && u <= std::max(lo, hi)) return u;
+        }
+        for (int it = 0; it < 200; ++it) {
+            double mid = 0.5 * (lo + hi);
+            if (mid == lo || mid == hi) break;
+            if (f(mid) < 0) lo = mid;
+            else hi = mid;
+        }
+        return 0.5 * (lo + hi);
+    }
+
+    void set_exit(int f, int he) {
+        touch_face(f);
+        if (f_exit[f] >= 0 && f_exit[f] != he)
+            internal("face " + std::to_string(f) + " split twice (exit); site " + std::to_string(F[f].site) +
+                     " pins " + std::to_string(pins[0].active) + std::to_string(pins[0].fresh) + std::to_string(pin_conn[0]) +
+                     std::to_string(pins[1].active) + std::to_string(pins[1].fresh) + std::to_string(pin_conn[1]) +
+                     " in " + std::to_string(inlist.size()));
+        f_exit[f] = he;
+    }
+    void set_entry(int f, int he) {
+        touch_face(f);
+        if (f_entry[f] >= 0 && f_entry[f] != he) internal("face " + std::to_string(f) + " split twice (entry)");
+        f_entry[f] = he;
+    }
+
+    // Replaces the conflict tree (inlist + pins) by the new face of site si.
+    std::vector<int> faces, removed, cuts, fnew;
+    std::vector<std::pair<int, double>> sol;
+    std::vector<std::pair<double, int>> seeds;
+    std::vector<std::pair<double, int>> pqv;
+    struct Gap {
+        int f, ex, en;
+    };
+    std::vector<Gap> gaps;
+    std::vector<int> exits;
+    void rebuild(int si) {
+        removed.clear();
+        cuts.clear();
+        fnew.clear();
+        gaps.clear();
+        exits.clear();
+        // removed edges (both ends in conflict) and cut edges (one end)
+        for (int v : inlist) {
+            int h0 = V[v].edge, h = h0;
+            do {
+                int u = dest(h);
+                if (is_in(u) || (pin_index(u) >= 0 && inconf(h))) {
+                    if (e_rm[h >> 1] != epoch) {
+                        e_rm[h >> 1] = epoch;
+                        removed.push_back(h);
+                    }
+                } else {
+                    cuts.push_back(h);
+                }
+                h = ccw_out(h);
+            } while (h != h0);
+        }
+        for (int k = 0; k < 2; ++k) {
+            if (!pins[k].active || pins[k].fresh) continue;
+            int p = pins[k].vtx, h0 = V[p].edge, h = h0;
+            do {
+                if (inconf(h) && !is_in(dest(h))) cuts.push_back(h);
+                h = ccw_out(h);
+            } while (h != h0);
+        }
+        // exits at pinned end points: the edge arriving intact before an edge in conflict
+        for (int k = 0; k < 2; ++k) {
+            if (!pins[k].active || pins[k].fresh) continue;
+            int p = pins[k].vtx, h0 = V[p].edge, h = h0;
+            do {
+                int h2 = ccw_out(h);
+                if (inconf(h) && !inconf(h2)) exits.push_back(E[h].prev);
+                h = h2;
+            } while (h != h0);
+        }
+        // new vertices on the cut edges
+        const Site& s = S[si];
+        sol.resize(cuts.size());
+        for (std::size_t i = 0; i < cuts.size(); ++i) {
+            int h = cuts[i];
+            sol[i] = {h, solve_on_edge(h, s, !is_in(E[h].origin))};
+        }
+        for (auto& [h, u] : sol) {
+            const Curve& c = C[h >> 1];
+            int x = new_vertex(curve_point(c, u), curve_clearance(c, u), VK_REG);
+            E[h].origin = x;
+            E[h].u = u;
+            V[x].edge = h;
+            exits.push_back(h ^ 1);
+        }
+        // each exit opens a gap in its face that the next surviving half-edge closes
+        for (int ex : exits) {
+            int n = E[ex].next, guard = 0;
+            while (e_rm[n >> 1] == epoch) {
+                n = E[n].next;
+                if (++guard > 10000000) internal("gap walk does not end");
+            }
+            gaps.push_back({E[ex].face, ex, n});
+        }
+        // a fresh end point goes into the gap of its face that straddles the segment
+        int fresh_gap[2] = {-1, -1};
+        for (int k = 0; k < 2; ++k) {
+            if (!pins[k].active || !pins[k].fresh) continue;
+            int f = S[pins[k].site].face;
+            Vec2 pp = S[pins[k].site].a;
+            double best = INF;
+            for (std::size_t g = 0; g < gaps.size(); ++g) {
+                if (gaps[g].f != f) continue;
+                Vec2 A = V[dest(gaps[g].ex)].p, Bp = V[E[gaps[g].en].origin].p;
+                double sa = dot(A - pp, s.n), sb = dot(Bp - pp, s.n);
+                double score = (sa * sb < 0 ? 0 : 1e300) + norm(A - pp) + norm(Bp - pp);
+                if (score < best) {
+                    best = score;
+                    fresh_gap[k] = int(g);
+                }
+            }
+            if (fresh_gap[k] < 0) internal("no gap for the fresh end point of site " + std::to_string(si));
+        }
+        int fn = new_face(si);
+        for (std::size_t g = 0; g < gaps.size(); ++g) {
+            int f = gaps[g].f, ex = gaps[g].ex, en = gaps[g].en;
+            int A = dest(ex), B = E[en].origin;
+            int fsite = F[f].site;
+            int fk = fresh_gap[0] == int(g) ? 0 : (fresh_gap[1] == int(g) ? 1 : -1);
+            if (fk >= 0) {
+                Vec2 pp = S[fsite].a;
+                int P = new_vertex(pp, 0.0, VK_END);
+                pins[fk].vtx = P;
+                int n1 = new_pair(), n2 = new_pair();
+                C[n1 >> 1] = make_curve(fsite, si, V[A].p);
+                C[n2 >> 1] = make_curve(fsite, si, V[B].p);
+                E[n1] = HE{A, n2, ex, f, param_of(C[n1 >> 1], V[A].p)};
+                E[n1 ^ 1] = HE{P, -1, n2 ^ 1, fn, 0.0};
+                E[n2] = HE{P, en, n1, f, 0.0};
+                E[n2 ^ 1] = HE{B, n1 ^ 1, -1, fn, param_of(C[n2 >> 1], V[B].p)};
+                E[ex].next = n1;
+                E[en].prev = n2;
+                F[f].edge = n1;
+                V[P].edge = n2;
+                v_tmp[P] = n1 ^ 1;
+                v_tmp[B] = n2 ^ 1;
+                fnew.push_back(n1 ^ 1);
+                fnew.push_back(n2 ^ 1);
+                S[fsite].vtx = P;
+            } else {
+                int n = new_pair();
+                Vec2 hint = V[A].clr >= V[B].clr ? V[A].p : V[B].p;
+                C[n >> 1] = make_curve(fsite, si, hint);
+                const Curve& c = C[n >> 1];
+                E[n] = HE{A, en, ex, f, param_of(c, V[A].p)};
+                E[n ^ 1] = HE{B, -1, -1, fn, param_of(c, V[B].p)};
+                E[ex].next = n;
+                E[en].prev = n;
+                F[f].edge = n;
+                v_tmp[B] = n ^ 1;
+                fnew.push_back(n ^ 1);
+            }
+        }
+        if (fnew.empty()) internal("new site has an empty face");
+        for (int t : fnew) {
+            if (E[t].next >= 0) continue;  // inside the fresh end point chain
+            int A = dest(t);
+            int nx = v_tmp[A];
+            E[t].next = nx;
+            E[nx].prev = t;
+        }
+        F[fn].edge = fnew[0];
+        {
+            // the new face must be one cycle
+            std::size_t cnt = 0;
+            int h = fnew[0];
+            do {
+                ++cnt;
+                h = E[h].next;
+            } while (h != fnew[0] && cnt <= fnew.size());
+            if (cnt != fnew.size())
+                internal("new face of site " + std::to_string(si) + " is not one cycle (" + std::to_string(cnt) +
+                         " of " + std::to_string(fnew.size()) + ")");
+        }
+        for (int k = 0; k < 2; ++k)
+            if (pins[k].active && !pins[k].fresh) V[pins[k].vtx].edge = v_tmp[pins[k].vtx];
+        // faces left without a boundary vanish
+        for (int h : removed) {
+            for (int hh : {h, h ^ 1}) {
+                int f = E[hh].face;
+                if (f >= 0 && F[f].edge >= 0 && e_rm[F[f].edge >> 1] == epoch) {
+                    F[f].edge = -1;
+                    S[F[f].site].face = -1;
+                }
+            }
+        }
+        for (int h : removed) {
+            E[h].face = E[h ^ 1].face = -1;
+            E[h].origin = E[h ^ 1].origin = -1;
+            free_e.push_back(h & ~1);
+        }
+        for (int v : inlist) {
+            V[v].kind = VK_DEAD;
+            free_v.push_back(v);
+        }
+        for (int x : splits)
+            if (V[x].kind == VK_SPLIT) unsplit(x);
+        splits.clear();
+    }
+
+    int walk_nearest(Vec2 q, int start) {
+        int c = start;
+        double bd = norm2(q - S[c].a);
+        for (int guard = 0; guard < 10000000; ++guard) {
+            int best = c;
+            int f = S[c].face;
+            int h0 = F[f].edge, h = h0;
+            do {
+                int o = F[E[h ^ 1].face].site;
+                double d = norm2(q - S[o].a);
+                if (d < bd) {
+                    bd = d;
+                    best = o;
+                }
+                h = E[h].next;
+            } while (h != h0);
+            if (best == c) return c;
+            c = best;
+            ++stat_walk;
+        }
+        return c;
+    }
+
+    void insert_point(int si) {
+        ++epoch;
+        seg_mode = false;
+        cur_site = si;
+        pins[0] = pins[1] = Pin{};
+        pin_conn[0] = pin_conn[1] = false;
+        Vec2 q = S[si].a;
+        int nb = walk_nearest(q, last_site);
+        seeds.clear();
+        int f = S[nb].face, h0 = F[f].edge, h = h0;
+        do {
+            int v = E[h].origin;
+            if (V[v].kind == VK_REG) seeds.push_back({H(v, S[si]), v});
+            h = E[h].next;
+        } while (h != h0);
+        grow(si);
+        rebuild(si);
+        last_site = si;
+    }
+
+    // angular order of segment directions around point site p
+    bool ccw_less(Vec2 p, Vec2 u, Vec2 v) const {
+        auto half = [&](Vec2 w) { return (w.y > p.y || (w.y == p.y && w.x > p.x)) ? 0 : 1; };
+        int hu = half(u), hv = half(v);
+        if (hu != hv) return hu < hv;
+        return orient2d(p, u, v) > 0;
+    }
+    Vec2 other_end(int seg, int pt) const { return S[seg].pa == pt ? S[seg].b : S[seg].a; }
+
+    void insert_segment(int si) {
+        ++epoch;
+        seg_mode = true;
+        cur_site = si;
+        pin_conn[0] = pin_conn[1] = false;
+        Site& s = S[si];
+        seeds.clear();
+        int pos_at[2] = {0, 0};
+        for (int k = 0; k < 2; ++k) {
+            int e = k == 0 ? s.pa : s.pb;
+            Pin& pn = pins[k];
+            pn = Pin{e, S[e].vtx, S[e].vtx < 0, true};
+            Vec2 p = S[e].a;
+            Vec2 dirS = k == 0 ? s.d : -s.d;
+            Vec2 endS = other_end(si, e);
+            auto& inc = S[e].inc;
+            int m = int(inc.size());
+            int pos = 0;
+            while (pos < m && ccw_less(p, other_end(inc[pos], e), endS)) ++pos;
+            pos_at[k] = pos;
+            if (pn.fresh) {
+                int f = S[e].face;
+                if (f < 0) internal("end point without a face");
+                int h0 = F[f].edge, h = h0;
+                do {
+                    int v = E[h].origin;
+                    if (V[v].kind == VK_REG) seeds.push_back({H(v, s), v});
+                    h = E[h].next;
+                } while (h != h0);
+                continue;
+            }
+            int si_ = inc[(pos - 1 + m) % m], sj = inc[pos % m];
+            Vec2 ei = other_end(si_, e), ej = other_end(sj, e);
+            int fi = S[si_].face, fj = S[sj].face;
+            int ha = -1;
+            int p_v = pn.vtx, h0 = V[p_v].edge, h = h0;
+            do {
+                if (E[h ^ 1].face == fi) ha = h;
+                h = ccw_out(h);
+            } while (h != h0);
+            if (ha < 0) internal("segment face missing at an end point");
+            bool le180 = si_ != sj && orient2d(p, ei, ej) >= 0;
+            std::vector<int> ic;
+            if (le180) {
+                if (E[ha].face != fj) internal("end point bisector mismatch");
+                ic.push_back(ha);
+            } else {
+                int hb = ccw_out(ha);
+                if (E[hb].face != fj) internal("end point separator mismatch");
+                if (orient2d(p, ei, endS) >= 0) ic.push_back(ha);
+                if (orient2d(p, endS, ej) >= 0) ic.push_back(hb);
+                if (ic.empty()) internal("no end point edge in conflict");
+            }
+            for (int hc : ic) {
+                e_inc[hc >> 1] = epoch;
+                int w = dest(hc);
+                if (V[w].kind != VK_REG) continue;
+                double hw = H(w, s);
+                Vec2 r = V[w].p - p;
+                double t = dot(r, dirS);
+                if (hw >= 0 && t > -1e-9 * norm(r) && t < s.len) {
+                    hw = -1e-300;
+                    v_h[w] = hw;
+                }
+                seeds.push_back({hw, w});
+            }
+        }
+        grow(si);
+        if (std::getenv("INTAGLIO_VOR_STATS"))
+            for (int k = 0; k < 2; ++k)
+                if (!pins[k].fresh && !pin_conn[k]) {
+                    int p_v = pins[k].vtx, h0 = V[p_v].edge, h = h0;
+                    fprintf(stderr, "pin %d (site %d) not joined; seg %d in %zu\n", k, pins[k].site, si, inlist.size());
+                    do {
+                        int w = dest(h);
+                        fprintf(stderr, "  edge %d inc %d -> %d kind %d H %g in %d at %g %g\n", h, inconf(h), w, V[w].kind,
+                                V[w].kind == VK_REG ? H(w, s) : 0.0, is_in(w), V[w].p.x, V[w].p.y);
+                        dbg = true;
+                        try_add(w);
+                        dbg = false;
+                        h = ccw_out(h);
+                    } while (h != h0);
+                }
+        for (int k = 0; k < 2; ++k) {
+            if (pins[k].fresh || pin_conn[k]) continue;
+            // a pinned end point must join the tree: try the far ends of its edges in conflict
+            int p_v = pins[k].vtx, h0 = V[p_v].edge, h = h0;
+            do {
+                int w = dest(h);
+                if (inconf(h) && !is_in(w) && V[w].kind == VK_REG && try_add(w)) {
+                    std::size_t done = inlist.size() - 1;
+                    grow_from(done);
+                    break;
+                }
+                h = ccw_out(h);
+            } while (h != h0);
+            if (!pin_conn[k]) internal("end point of segment " + std::to_string(si) + " is not reached by its conflict tree");
+        }
+        for (int k = 0; k < 2; ++k)
+            if (pins[k].fresh) {
+                int f = S[pins[k].site].face;
+                bool any = false;
+                int h0 = F[f].edge, h = h0;
+                do {
+                    if (is_in(E[h].origin)) any = true;
+                    h = E[h].next;
+                } while (h != h0);
+                if (!any) internal("end point face of segment " + std::to_string(si) + " not in conflict");
+            }
+        rebuild(si);
+        for (int k = 0; k < 2; ++k) {
+            int e = pins[k].site;
+            auto& inc = S[e].inc;
+            inc.insert(inc.begin() + pos_at[k], si);
+        }
+    }
+
+    // debugging aid: topology and local geometry after an insertion
+    double closed_dist(const Site& s, Vec2 x) const {
+        if (s.kind != SK_SEG) return len2(x - s.a);
+        Vec2 w = x - s.a;
+        double t = std::clamp(dot(w, s.d), 0.0, s.len);
+        return len2(x - (s.a + s.d * t));
+    }
+    void validate(const char* when, int si) {
+        for (std::size_t h = 0; h < E.size(); ++h) {
+            if (E[h].face < 0) continue;
+            auto bad = [&](const std::string& w) {
+                internal(std::string("validate after ") + when + " " + std::to_string(si) + ": half-edge " +
+                         std::to_string(h) + ": " + w);
+            };
+            if (E[E[h].next].prev != int(h)) bad("next/prev");
+            if (E[E[h].next].face != E[h].face) bad("next face");
+            if (E[E[h].next].origin != dest(int(h))) bad("next origin");
+            if (F[E[h].face].edge < 0) bad("dead face");
+            int v = E[h].origin;
+            if (V[v].kind == VK_DEAD) bad("dead origin");
+            if (V[v].kind == VK_REG) {
+                double dd = closed_dist(S[F[E[h].face].site], V[v].p);
+                if (std::fabs(dd - V[v].clr) > 1e-6 * scale)
+                    bad("vertex " + std::to_string(v) + " clearance " + std::to_string(V[v].clr) + " but site " +
+                        std::to_string(F[E[h].face].site) + " at " + std::to_string(dd));
+            }
+        }
+    }
+
+    // ---------------------------------------------------------------- finishing
+    void split_apexes() {
+        std::size_t npairs = E.size() / 2;
+        for (std::size_t k = 0; k < npairs; ++k) {
+            int h = int(2 * k);
+            if (E[h].face < 0) continue;
+            const Curve c = C[k];
+            if (c.kind == CURVE_LINEAR) continue;
+            double u0 = E[h].u, u1 = E[h ^ 1].u;
+            double lo = std::min(u0, u1), hi = std::max(u0, u1);
+            double tol = 1e-12 * std::max(scale, c.a);
+            if (!(lo < -tol && hi > tol)) continue;
+            int t = h ^ 1;
+            int A = E[h].origin, B = E[t].origin;
+            int M = new_vertex(curve_point(c, 0.0), curve_clearance(c, 0.0), VK_APEX);
+            int h2 = new_pair(), t2 = h2 ^ 1;
+            C[h2 >> 1] = c;
+            int hn = E[h].next, tp = E[t].prev;
+            E[h2] = HE{M, hn, h, E[h].face, 0.0};
+            E[t2] = HE{B, t, tp, E[t].face, E[t].u};
+            E[hn].prev = h2;
+            E[h].next = h2;
+            E[tp].next = t2;
+            E[t].prev = t2;
+            E[t].origin = M;
+            E[t].u = 0.0;
+            V[M].edge = h2;
+            if (V[B].edge == t) V[B].edge = t2;
+            (void)A;
+        }
+    }
+
+    Diagram output() {
+        Diagram d;
+        std::vector<char> far(V.size(), 0);
+        auto real_face = [&](int f) { return f >= 0 && F[f].edge >= 0 && S[F[f].site].kind != SK_FAR; };
+        for (std::size_t h = 0; h < E.size(); ++h) {
+            if (E[h].face < 0) continue;
+            if (!real_face(E[h].face)) {
+                far[E[h].origin] = 1;
+                far[E[h ^ 1].origin] = 1;
+            }
+        }
+        far[vinf] = 1;
+        std::vector<std::int64_t> vmap(V.size(), -1);
+        for (std::size_t v = 0; v < V.size(); ++v) {
+            if (V[v].kind == VK_DEAD || V[v].kind == VK_INF || far[v]) continue;
+            vmap[v] = std::int64_t(d.vclear.size());
+            d.vxy.push_back(V[v].p.x);
+            d.vxy.push_back(V[v].p.y);
+            d.vclear.push_back(V[v].clr);
+            d.vkind.push_back(V[v].kind == VK_END ? VERTEX_ENDPOINT
+                                                  : (V[v].kind == VK_APEX ? VERTEX_APEX : VERTEX_REGULAR));
+        }
+        std::vector<std::int64_t> fmap(F.size(), -1);
+        for (std::size_t f = 0; f < F.size(); ++f) {
+            if (!real_face(int(f))) continue;
+            fmap[f] = std::int64_t(d.f_kind.size());
+            const Site& s = S[F[f].site];
+            d.f_kind.push_back(s.okind);
+            d.f_index.push_back(s.oindex);
+            d.f_end.push_back(s.oend);
+            d.f_edge.push_back(-1);
+        }
+        std::vector<std::int64_t> emap(E.size(), -1);
+        std::int64_t ne = 0;
+        for (std::size_t h = 0; h < E.size(); h += 2) {
+            if (E[h].face < 0) continue;
+            if (!real_face(E[h].face) || !real_face(E[h + 1].face)) continue;
+            emap[h] = ne++;
+            emap[h + 1] = ne++;
+        }
+        d.e_origin.resize(ne);
+        d.e_next.resize(ne);
+        d.e_prev.resize(ne);
+        d.e_face.resize(ne);
+        d.e_curve.resize(ne);
+        d.e_u.resize(2 * ne);
+        for (std::size_t h = 0; h < E.size(); ++h) {
+            std::int64_t o = emap[h];
+            if (o < 0) continue;
+            int org = E[h].origin, dst = E[h ^ 1].origin;
+            d.e_origin[o] = vmap[org];
+            double u0 = E[h].u, u1 = E[h ^ 1].u;
+            if (vmap[org] < 0) u0 = (u0 < u1) ? -INF : INF;
+            if (vmap[dst] < 0) u1 = (u1 < u0) ? -INF : INF;
+            d.e_u[2 * o] = u0;
+            d.e_u[2 * o + 1] = u1;
+            d.e_curve[o] = C[h >> 1];
+            d.e_face[o] = fmap[E[h].face];
+            // around infinity: skip the face's edges shared with the far sites
+            int nx = E[h].next, guard = 0;
+            while (emap[nx] < 0) {
+                nx = E[nx].next;
+                if (++guard > 100000000) internal("face chain does not close");
+            }
+            d.e_next[o] = emap[nx];
+            if (d.f_edge[fmap[E[h].face]] < 0) d.f_edge[fmap[E[h].face]] = o;
+        }
+        for (std::int64_t o = 0; o < ne; ++o) d.e_prev[d.e_next[o]] = o;
+        return d;
+    }
+};
+
+// ---------------------------------------------------------------- input checks
+struct SegRec {
+    Vec2 l, r;  // lexicographic left and right
+    int id;
+};
+bool lex_less(Vec2 a, Vec2 b) { return a.x < b.x || (a.x == b.x && a.y < b.y); }
+
+[[noreturn]] void crossing(int a, int b) {
+    int lo = std::min(a, b), hi = std::max(a, b);
+    throw InputError("segment " + std::to_string(lo) + " crosses segment " + std::to_string(hi));
+}
+
+// do the closed segments a and b meet anywhere other than a shared end point?
+bool bad_pair(const SegRec& a, const SegRec& b) {
+    int o1 = orient2d(a.l, a.r, b.l), o2 = orient2d(a.l, a.r, b.r);
+    int o3 = orient2d(b.l, b.r, a.l), o4 = orient2d(b.l, b.r, a.r);
+    if (o1 == 0 && o2 == 0) {
+        // collinear: overlap beyond a single shared point?
+        auto key = [&](Vec2 p) { return std::make_pair(p.x, p.y); };
+        auto amin = key(a.l), amax = key(a.r), bmin = key(b.l), bmax = key(b.r);
+        auto lo = std::max(amin, bmin), hi = std::min(amax, bmax);
+        return lo < hi;
+    }
+    if (o1 * o2 < 0 && o3 * o4 < 0) return true;
+    auto on = [](Vec2 p, const SegRec& s) {  // p collinear with s: strictly inside?
+        return lex_less(s.l, p) && lex_less(p, s.r);
+    };
+    if (o1 == 0 && on(b.l, a)) return true;
+    if (o2 == 0 && on(b.r, a)) return true;
+    if (o3 == 0 && on(a.l, b)) return true;
+    if (o4 == 0 && on(a.r, b)) return true;
+    return false;
+}
+
+// Shamos-Hoey sweep: throws on the first pair of segments found that meet other
+// than at a shared end point, or on an isolated point inside a segment.
+void check_segments(const std::vector<SegRec>& segs, const std::vector<std::pair<Vec2, int>>& lone) {
+    struct Ev {
+        Vec2 p;
+        int type;  // 0 remove, 1 point, 2 insert
+        int id;
+    };
+    std::vector<Ev> ev;
+    ev.reserve(2 * segs.size() + lone.size());
+    for (std::size_t i = 0; i < segs.size(); ++i) {
+        ev.push_back({segs[i].l, 2, int(i)});
+        ev.push_back({segs[i].r, 0, int(i)});
+    }
+    for (auto& [p, id] : lone) ev.push_back({p, 1, id});
+    std::sort(ev.begin(), ev.end(), [](const Ev& a, const Ev& b) {
+        if (a.p.x != b.p.x) return a.p.x < b.p.x;
+        if (a.p.y != b.p.y) return a.p.y < b.p.y;
+        return a.type < b.type;
+    });
+    // a below b at the current sweep position (both in the status)
+    auto below = [&](int ia, int ib) {
+        if (ia == ib) return false;
+        const SegRec& a = segs[ia];
+        const SegRec& b = segs[ib];
+        if (!lex_less(b.l, a.l)) {  // a started first (or same point)
+            int o = orient2d(a.l, a.r, b.l);
+            if (o == 0) o = orient2d(a.l, a.r, b.r);
+            if (o == 0) return ia < ib;
+            return o > 0;
+        }
+        int o = orient2d(b.l, b.r, a.l);
+        if (o == 0) o = orient2d(b.l, b.r, a.r);
+        if (o == 0) return ia < ib;
+        return o < 0;
+    };
+    std::set<int, decltype(below)> status(below);
+    std::vector<std::set<int, decltype(below)>::iterator> where(segs.size(), status.end());
+    auto test = [&](int a, int b) {
+        if (a == b) return;
+        if (bad_pair(segs[a], segs[b])) crossing(segs[a].id, segs[b].id);
+    };
+    for (const Ev& e : ev) {
+        if (e.type == 2) {
+            auto [it, ok] = status.insert(e.id);
+            if (!ok) test(e.id, *it);
+            where[e.id] = it;
+            if (it != status.begin()) test(e.id, *std::prev(it));
+            auto nx = std::next(it);
+            if (nx != status.end()) test(e.id, *nx);
+        } else if (e.type == 0) {
+            auto it = where[e.id];
+            if (it == status.end()) continue;
+            auto nx = std::next(it);
+            if (it != status.begin() && nx != status.end()) test(*std::prev(it), *nx);
+            status.erase(it);
+            where[e.id] = status.end();
+        } else {
+            // an isolated point: the segments right above and below it
+            Vec2 p = e.p;
+            auto it = std::partition_point(status.begin(), status.end(), [&](int ia) {
+                return orient2d(segs[ia].l, segs[ia].r, p) > 0;  // p above a
+            });
+            for (int k = 0; k < 2; ++k) {
+                if (it == status.end()) break;
+                const SegRec& a = segs[*it];
+                if (orient2d(a.l, a.r, p) == 0 && lex_less(a.l, p) && lex_less(p, a.r))
+                    throw InputError("point " + std::to_string(e.id) + " lies on segment " + std::to_string(a.id));
+                ++it;
+            }
+        }
+    }
+}
+
+std::uint64_t hilbert(std::uint32_t x, std::uint32_t y, int order) {
+    std::uint64_t d = 0;
+    for (std::uint32_t s = 1u << (order - 1); s > 0; s >>= 1) {
+        std::uint32_t rx = (x & s) > 0, ry = (y & s) > 0;
+        d += std::uint64_t(s) * s * ((3 * rx) ^ ry);
+        if (ry == 0) {
+            if (rx == 1) {
+                x = s - 1 - x;
+                y = s - 1 - y;
+            }
+            std::swap(x, y);
+        }
+    }
+    return d;
+}
+
+}  // namespace
+
+Diagram build_voronoi(const double* pts, std::size_t np, const double* segs, std::size_t ns, Progress* progress) {
+    auto T0 = std::chrono::steady_clock::now();
+    auto lap = [&](const char* what) {
+        if (!std::getenv("INTAGLIO_VOR_STATS")) return;
+        auto t = std::chrono::steady_clock::now();
+        fprintf(stderr, "%s %.4f\n", what, std::chrono::duration<double>(t - T0).count());
+    };
+    for (std::size_t i = 0; i < np; ++i)
+        if (!std::isfinite(pts[2 * i]) || !std::isfinite(pts[2 * i + 1]))
+            throw InputError("point " + std::to_string(i) + " is not finite");
+    for (std::size_t i = 0; i < ns; ++i) {
+        for (int k = 0; k < 4; ++k)
+            if (!std::isfinite(segs[4 * i + k])) throw InputError("segment " + std::to_string(i) + " is not finite");
+        if (segs[4 * i] == segs[4 * i + 2] && segs[4 * i + 1] == segs[4 * i + 3])
+            throw InputError("segment " + std::to_string(i) + " has zero length");
+    }
+    // distinct points: input points first, then segment end points
+    struct PRec {
+        Vec2 p;
+        std::int64_t src;  // >= 0: input point; < 0: -(2*seg+end) - 1
+    };
+    std::vector<PRec> all;
+    all.reserve(np + 2 * ns);
+    for (std::size_t i = 0; i < np; ++i) all.push_back({Vec2(pts[2 * i], pts[2 * i + 1]), std::int64_t(i)});
+    for (std::size_t i = 0; i < ns; ++i)
+        for (int k = 0; k < 2; ++k)
+            all.push_back({Vec2(segs[4 * i + 2 * k], segs[4 * i + 2 * k + 1]), -std::int64_t(2 * i + k) - 1});
+    std::vector<std::size_t> order(all.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+        if (all[a].p.x != all[b].p.x) return all[a].p.x < all[b].p.x;
+        if (all[a].p.y != all[b].p.y) return all[a].p.y < all[b].p.y;
+        return a < b;
+    });
+    Builder B;
+    std::vector<int> site_of(all.size(), -1);
+    // bounding box
+    double xmin = INF, xmax = -INF, ymin = INF, ymax = -INF;
+    for (auto& r : all) {
+        xmin = std::min(xmin, r.p.x);
+        xmax = std::max(xmax, r.p.x);
+        ymin = std::min(ymin, r.p.y);
+        ymax = std::max(ymax, r.p.y);
+    }
+    if (all.empty()) return Diagram{};
+    Vec2 center((xmin + xmax) / 2, (ymin + ymax) / 2);
+    double ext = std::max({xmax - xmin, ymax - ymin, 1e-300});
+    double mag = std::max({std::fabs(xmin), std::fabs(xmax), std::fabs(ymin), std::fabs(ymax)});
+    if (ext < 1e-12 * mag) ext = std::max(mag, 1.0);
+    B.scale = ext;
+    B.init(center, 1e5 * ext);
+    std::vector<int> point_sites;
+    std::vector<std::pair<Vec2, int>> lone;
+    for (std::size_t i = 0; i < order.size(); ++i) {
+        const PRec& r = all[order[i]];
+        if (i > 0 && all[order[i - 1]].p == r.p) {
+            site_of[order[i]] = site_of[order[i - 1]];
+            continue;
+        }
+        Site s;
+        s.kind = SK_POINT;
+        s.a = r.p;
+        if (r.src >= 0) {
+            s.okind = SITE_POINT;
+            s.oindex = r.src;
+        } else {
+            std::int64_t k = -r.src - 1;
+            s.okind = SITE_ENDPOINT;
+            s.oindex = k / 2;
+            s.oend = k % 2;
+        }
+        B.S.push_back(s);
+        int id = int(B.S.size()) - 1;
+        site_of[order[i]] = id;
+        point_sites.push_back(id);
+        if (r.src >= 0) lone.push_back({r.p, int(r.src)});
+    }
+    // segments: validity
+    std::vector<SegRec> recs(ns);
+    for (std::size_t i = 0; i < ns; ++i) {
+        Vec2 a(segs[4 * i], segs[4 * i + 1]), b(segs[4 * i + 2], segs[4 * i + 3]);
+        recs[i] = lex_less(a, b) ? SegRec{a, b, int(i)} : SegRec{b, a, int(i)};
+    }
+    // an input point that is also a segment end point is not "lone"
+    {
+        std::vector<char> is_end(B.S.size(), 0);
+        for (std::size_t i = 0; i < ns; ++i) {
+            is_end[site_of[np + 2 * i]] = 1;
+            is_end[site_of[np + 2 * i + 1]] = 1;
+        }
+        std::vector<std::pair<Vec2, int>> keep;
+        for (auto& [p, id] : lone)
+            if (!is_end[site_of[id]]) keep.push_back({p, id});
+        lone.swap(keep);
+    }
+    lap("prep");
+    if (ns > 0) check_segments(recs, lone);
+    std::size_t total = point_sites.size() + ns;
+    if (progress) progress->set_total(total);
+    // point insertion in Hilbert order
+    {
+        std::vector<std::pair<std::uint64_t, int>> hk;
+        hk.reserve(point_sites.size());
+        for (int id : point_sites) {
+            Vec2 p = B.S[id].a;
+            double fx = (p.x - xmin) / ext, fy = (p.y - ymin) / ext;
+            auto q = [](double f) {
+                double g = std::clamp(f, 0.0, 1.0) * 65535.0;
+                return std::uint32_t(g);
+            };
+            hk.push_back({hilbert(q(fx), q(fy), 16), id});
+        }
+        std::sort(hk.begin(), hk.end());
+        B.last_site = 0;
+        std::size_t cnt = 0;
+        for (auto& [key, id] : hk) {
+            B.insert_point(id);
+            if (std::getenv("INTAGLIO_VOR_VALIDATE")) B.validate("point", id);
+            if (progress && (++cnt & 1023) == 0) {
+                progress->advance(1024);
+                progress->throw_if_cancelled();
+            }
+        }
+    }
+    lap("points");
+    // segments in input order
+    std::vector<int> seg_sites(ns);
+    for (std::size_t i = 0; i < ns; ++i) {
+        Site s;
+        s.kind = SK_SEG;
+        s.a = Vec2(segs[4 * i], segs[4 * i + 1]);
+        s.b = Vec2(segs[4 * i + 2], segs[4 * i + 3]);
+        Vec2 ab = s.b - s.a;
+        s.len = norm(ab);
+        s.d = ab / s.len;
+        s.n = perp(s.d);
+        s.pa = site_of[np + 2 * i];
+        s.pb = site_of[np + 2 * i + 1];
+        s.okind = SITE_SEGMENT;
+        s.oindex = std::int64_t(i);
+        B.S.push_back(s);
+        seg_sites[i] = int(B.S.size()) - 1;
+    }
+    for (std::size_t i = 0; i < ns; ++i) {
+        B.insert_segment(seg_sites[i]);
+        if (std::getenv("INTAGLIO_VOR_VALIDATE")) B.validate("segment", seg_sites[i]);
+        if (progress && (i & 1023) == 1023) {
+            progress->advance(1024);
+            progress->throw_if_cancelled();
+        }
+    }
+    if (std::getenv("INTAGLIO_VOR_STATS"))
+        fprintf(stderr, "walk %zu in %zu try %zu V %zu E %zu\n", B.stat_walk, B.stat_in, B.stat_try, B.V.size(), B.E.size());
+    lap("segments");
+    B.split_apexes();
+    Diagram out = B.output();
+    lap("output");
+    return out;
+}
+
+}  // namespace intaglio::voronoi
