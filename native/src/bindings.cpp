@@ -24,6 +24,7 @@
 #include "dropcutter/dropcutter.hpp"
 #include "geometry/surface.hpp"
 #include "simulation/stock.hpp"
+#include "voronoi/voronoi.hpp"
 #include "waterline/push_cutter.hpp"
 #include "waterline/waterline.hpp"
 
@@ -372,6 +373,218 @@ PYBIND11_MODULE(intaglio_native, m) {
     }
 
     // ==== voronoi ====
+    {
+        namespace vor = intaglio::voronoi;
+        struct VoronoiPy {
+            std::shared_ptr<vor::Diagram> d;
+        };
+        auto as_points = [](const py::object& o, const char* name, py::ssize_t& n) -> DoubleArray {
+            if (o.is_none()) {
+                n = 0;
+                return DoubleArray(std::vector<py::ssize_t>{0, 2});
+            }
+            DoubleArray a = DoubleArray::ensure(o);
+            if (!a) throw InputError(std::string("VoronoiDiagram: ") + name + " must be an array of numbers");
+            return a;
+        };
+        auto vec_i64 = [](const std::vector<std::int64_t>& v) {
+            py::array_t<std::int64_t> a(py::ssize_t(v.size()));
+            std::copy(v.begin(), v.end(), a.mutable_data());
+            return a;
+        };
+        auto edge_at = [](const vor::Diagram& d, py::ssize_t e, double t) -> std::pair<double, double> {
+            const vor::Curve& c = d.e_curve[e];
+            double u = vor::curve_param_at_clearance(c, d.e_u[2 * e], d.e_u[2 * e + 1], t);
+            if (std::isnan(u)) return {NAN, NAN};
+            Vec2 p = vor::curve_point(c, u);
+            return {p.x, p.y};
+        };
+        py::class_<VoronoiPy>(m, "VoronoiDiagram",
+                              "Voronoi diagram of points and non-crossing line segments (mm).\n\n"
+                              "VoronoiDiagram(points=(P,2), segments=(S,2,2)). Segments may share end points\n"
+                              "but must not cross, overlap or touch another segment's interior (ValueError\n"
+                              "'segment i crosses segment j'); zero-length segments, NaN/inf and points on a\n"
+                              "segment's interior are errors; exact duplicate points are merged.\n\n"
+                              "Vertices: .vertices (V,2), .clearance (V,), .vertex_kind (V,) (VORONOI_VERTEX_*).\n"
+                              "Half-edges in twin pairs (twin = e ^ 1): .edge_origin (-1: from infinity),\n"
+                              ".edge_twin, .edge_next, .edge_prev (counter-clockwise around .edge_face, the face\n"
+                              "on the left; an unbounded face links the edge to infinity to the one back),\n"
+                              ".edge_curve (VORONOI_CURVE_*), .edge_params (E,9) = o.x o.y d.x d.y n.x n.y a c0 c1,\n"
+                              ".edge_u (E,2) curve parameter at origin/destination (+-inf at infinity),\n"
+                              ".edge_clearance (E,2). Curves: LINE x=o+u d, clearance sqrt(a^2+u^2); PARABOLA\n"
+                              "x=o+u d+c n, clearance c=(u^2+a^2)/(2a); LINEAR x=o+u d, clearance c0+c1 u.\n"
+                              "Every edge is monotone in clearance (APEX vertices split the others).\n"
+                              "Faces: .face_site_kind (VORONOI_SITE_POINT: input point .face_site_index;\n"
+                              "SEGMENT: open segment; ENDPOINT: end .face_site_end (0/1) of segment index),\n"
+                              ".face_edge (one boundary half-edge).")
+            .def(py::init([as_points](const py::object& points, const py::object& segments, const py::object& progress,
+                                      const py::object& cancel) {
+                     py::ssize_t np = -1, ns = -1;
+                     DoubleArray p = as_points(points, "points", np);
+                     DoubleArray s = as_points(segments, "segments", ns);
+                     if (np < 0) {
+                         require_shape(p, "points", 2);
+                         np = p.shape(0);
+                     }
+                     if (ns < 0) {
+                         if (s.ndim() == 3 && s.shape(1) == 2 && s.shape(2) == 2) ns = s.shape(0);
+                         else if (s.ndim() == 2 && s.shape(1) == 4) ns = s.shape(0);
+                         else if (s.size() == 0) ns = 0;
+                         else throw InputError("segments must have shape (S, 2, 2)");
+                     }
+                     std::shared_ptr<CancelToken> token;
+                     if (!cancel.is_none()) token = cancel.cast<std::shared_ptr<CancelToken>>();
+                     const double* pd = p.data();
+                     const double* sd = s.data();
+                     Progress prog;
+                     auto d = std::make_shared<vor::Diagram>();
+                     run_with_progress(prog, progress, token, [&]() {
+                         *d = vor::build_voronoi(pd, std::size_t(np), sd, std::size_t(ns), &prog);
+                         return 0;
+                     });
+                     return VoronoiPy{d};
+                 }),
+                 py::arg("points") = py::none(), py::arg("segments") = py::none(), py::arg("progress") = py::none(),
+                 py::arg("cancel") = py::none())
+            .def_property_readonly("vertices",
+                                   [](const VoronoiPy& v) {
+                                       py::ssize_t n = py::ssize_t(v.d->vclear.size());
+                                       py::array_t<double> a({n, py::ssize_t(2)});
+                                       std::copy(v.d->vxy.begin(), v.d->vxy.end(), a.mutable_data());
+                                       return a;
+                                   })
+            .def_property_readonly("clearance",
+                                   [](const VoronoiPy& v) {
+                                       py::array_t<double> a(py::ssize_t(v.d->vclear.size()));
+                                       std::copy(v.d->vclear.begin(), v.d->vclear.end(), a.mutable_data());
+                                       return a;
+                                   })
+            .def_property_readonly("vertex_kind",
+                                   [](const VoronoiPy& v) {
+                                       py::array_t<std::int8_t> a(py::ssize_t(v.d->vkind.size()));
+                                       std::copy(v.d->vkind.begin(), v.d->vkind.end(), a.mutable_data());
+                                       return a;
+                                   })
+            .def_property_readonly("edge_origin", [vec_i64](const VoronoiPy& v) { return vec_i64(v.d->e_origin); })
+            .def_property_readonly("edge_next", [vec_i64](const VoronoiPy& v) { return vec_i64(v.d->e_next); })
+            .def_property_readonly("edge_prev", [vec_i64](const VoronoiPy& v) { return vec_i64(v.d->e_prev); })
+            .def_property_readonly("edge_face", [vec_i64](const VoronoiPy& v) { return vec_i64(v.d->e_face); })
+            .def_property_readonly("edge_twin",
+                                   [](const VoronoiPy& v) {
+                                       py::ssize_t n = py::ssize_t(v.d->e_origin.size());
+                                       py::array_t<std::int64_t> a(n);
+                                       for (py::ssize_t i = 0; i < n; ++i) a.mutable_data()[i] = i ^ 1;
+                                       return a;
+                                   })
+            .def_property_readonly("edge_curve",
+                                   [](const VoronoiPy& v) {
+                                       py::ssize_t n = py::ssize_t(v.d->e_curve.size());
+                                       py::array_t<std::int8_t> a(n);
+                                       for (py::ssize_t i = 0; i < n; ++i) a.mutable_data()[i] = v.d->e_curve[i].kind;
+                                       return a;
+                                   })
+            .def_property_readonly("edge_params",
+                                   [](const VoronoiPy& v) {
+                                       py::ssize_t n = py::ssize_t(v.d->e_curve.size());
+                                       py::array_t<double> a({n, py::ssize_t(9)});
+                                       double* o = a.mutable_data();
+                                       for (py::ssize_t i = 0; i < n; ++i) {
+                                           const vor::Curve& c = v.d->e_curve[i];
+                                           double r[9] = {c.o.x, c.o.y, c.d.x, c.d.y, c.n.x, c.n.y, c.a, c.c0, c.c1};
+                                           std::copy(r, r + 9, o + 9 * i);
+                                       }
+                                       return a;
+                                   })
+            .def_property_readonly("edge_u",
+                                   [](const VoronoiPy& v) {
+                                       py::ssize_t n = py::ssize_t(v.d->e_curve.size());
+                                       py::array_t<double> a({n, py::ssize_t(2)});
+                                       std::copy(v.d->e_u.begin(), v.d->e_u.end(), a.mutable_data());
+                                       return a;
+                                   })
+            .def_property_readonly("edge_clearance",
+                                   [](const VoronoiPy& v) {
+                                       py::ssize_t n = py::ssize_t(v.d->e_curve.size());
+                                       py::array_t<double> a({n, py::ssize_t(2)});
+                                       double* o = a.mutable_data();
+                                       for (py::ssize_t i = 0; i < 2 * n; ++i) {
+                                           double u = v.d->e_u[i];
+                                           o[i] = std::isfinite(u) ? vor::curve_clearance(v.d->e_curve[i / 2], u) : INFINITY;
+                                       }
+                                       return a;
+                                   })
+            .def_property_readonly("face_site_kind",
+                                   [](const VoronoiPy& v) {
+                                       py::array_t<std::int8_t> a(py::ssize_t(v.d->f_kind.size()));
+                                       std::copy(v.d->f_kind.begin(), v.d->f_kind.end(), a.mutable_data());
+                                       return a;
+                                   })
+            .def_property_readonly("face_site_index", [vec_i64](const VoronoiPy& v) { return vec_i64(v.d->f_index); })
+            .def_property_readonly("face_site_end", [vec_i64](const VoronoiPy& v) { return vec_i64(v.d->f_end); })
+            .def_property_readonly("face_edge", [vec_i64](const VoronoiPy& v) { return vec_i64(v.d->f_edge); })
+            .def(
+                "edge_point",
+                [edge_at](const VoronoiPy& v, py::ssize_t e, double t) {
+                    if (e < 0 || e >= py::ssize_t(v.d->e_curve.size()))
+                        throw InputError("edge_point: edge " + std::to_string(e) + " out of range");
+                    auto [x, y] = edge_at(*v.d, e, t);
+                    py::array_t<double> a(2);
+                    a.mutable_data()[0] = x;
+                    a.mutable_data()[1] = y;
+                    return a;
+                },
+                py::arg("edge"), py::arg("clearance"),
+                "The point of half-edge `edge` at the given clearance (exact closed form), NaN if the\n"
+                "edge does not reach it. On a constant-clearance edge (parallel segments) the middle.")
+            .def(
+                "edge_points_at",
+                [edge_at](const VoronoiPy& v, double t) {
+                    py::ssize_t n = py::ssize_t(v.d->e_curve.size());
+                    py::array_t<double> a({n, py::ssize_t(2)});
+                    double* o = a.mutable_data();
+                    {
+                        py::gil_scoped_release rel;
+                        for (py::ssize_t i = 0; i < n; ++i) {
+                            auto [x, y] = edge_at(*v.d, i, t);
+                            o[2 * i] = x;
+                            o[2 * i + 1] = y;
+                        }
+                    }
+                    return a;
+                },
+                py::arg("clearance"), "edge_point for every half-edge at once: (E,2), NaN rows where not reached.")
+            .def(
+                "edge_polyline",
+                [](const VoronoiPy& v, py::ssize_t e, int n, double far) {
+                    if (e < 0 || e >= py::ssize_t(v.d->e_curve.size()))
+                        throw InputError("edge_polyline: edge " + std::to_string(e) + " out of range");
+                    if (n < 2) throw InputError("edge_polyline: n must be at least 2");
+                    const vor::Curve& c = v.d->e_curve[e];
+                    double u0 = v.d->e_u[2 * e], u1 = v.d->e_u[2 * e + 1];
+                    if (!std::isfinite(u0)) u0 = u1 + (u0 > 0 ? far : -far);
+                    if (!std::isfinite(u1)) u1 = u0 + (u1 > 0 ? far : -far);
+                    py::array_t<double> a({py::ssize_t(n), py::ssize_t(2)});
+                    for (int i = 0; i < n; ++i) {
+                        double u = u0 + (u1 - u0) * double(i) / double(n - 1);
+                        Vec2 p = vor::curve_point(c, u);
+                        a.mutable_data()[2 * i] = p.x;
+                        a.mutable_data()[2 * i + 1] = p.y;
+                    }
+                    return a;
+                },
+                py::arg("edge"), py::arg("n") = 17, py::arg("far") = 1000.0,
+                "n points along half-edge `edge` from its origin to its destination, uniform in the\n"
+                "curve parameter; an infinite end is cut `far` mm (of parameter) from the finite one.");
+        m.attr("VORONOI_CURVE_LINE") = int(vor::CURVE_LINE);
+        m.attr("VORONOI_CURVE_PARABOLA") = int(vor::CURVE_PARABOLA);
+        m.attr("VORONOI_CURVE_LINEAR") = int(vor::CURVE_LINEAR);
+        m.attr("VORONOI_VERTEX_REGULAR") = int(vor::VERTEX_REGULAR);
+        m.attr("VORONOI_VERTEX_ENDPOINT") = int(vor::VERTEX_ENDPOINT);
+        m.attr("VORONOI_VERTEX_APEX") = int(vor::VERTEX_APEX);
+        m.attr("VORONOI_SITE_POINT") = int(vor::SITE_POINT);
+        m.attr("VORONOI_SITE_SEGMENT") = int(vor::SITE_SEGMENT);
+        m.attr("VORONOI_SITE_ENDPOINT") = int(vor::SITE_ENDPOINT);
+    }
 
     // ==== offset ====
 
