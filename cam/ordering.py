@@ -77,32 +77,37 @@ def rapid_length(starts, ends, order, flipped, origin=None) -> float:
 
 def _two_opt(starts, ends, order, flipped, origin, max_passes):
     n = len(order)
+    a, b = _entry_exit(starts, ends, order, flipped)
+    order = np.asarray(order, dtype=np.int64)
+    flipped = np.asarray(flipped, dtype=bool)
+    org = None if origin is None else np.asarray(origin, dtype=np.float64)[:2]
     for _ in range(max_passes):
         improved = False
         for i in range(n - 1):
-            a, b = _entry_exit(starts, ends, order, flipped)
-            if i == 0:
-                prev = None if origin is None else np.asarray(origin, dtype=np.float64)[:2]
+            prev = org if i == 0 else b[i - 1]
+            bj = b[i + 1:]
+            # the path after j (none for the last one)
+            an = a[i + 2:]
+            old_next = np.zeros(len(bj))
+            new_next = np.zeros(len(bj))
+            if len(an):
+                old_next[:-1] = np.hypot(bj[:-1, 0] - an[:, 0], bj[:-1, 1] - an[:, 1])
+                new_next[:-1] = np.hypot(a[i, 0] - an[:, 0], a[i, 1] - an[:, 1])
+            if prev is None:
+                delta = new_next - old_next
             else:
-                prev = b[i - 1]
-            js = np.arange(i + 1, n)
-            bj = b[js]
-            nxt_exists = js + 1 < n
-            a_next = a[np.minimum(js + 1, n - 1)]
-            old_prev = 0.0 if prev is None else np.hypot(*(prev - a[i]))
-            new_prev = np.zeros(len(js)) if prev is None else np.hypot(bj[:, 0] - prev[0], bj[:, 1] - prev[1])
-            old_next = np.where(nxt_exists, np.hypot(bj[:, 0] - a_next[:, 0], bj[:, 1] - a_next[:, 1]), 0.0)
-            new_next = np.where(nxt_exists, np.hypot(a[i, 0] - a_next[:, 0], a[i, 1] - a_next[:, 1]), 0.0)
-            delta = new_prev + new_next - old_prev - old_next
+                delta = (np.hypot(bj[:, 0] - prev[0], bj[:, 1] - prev[1]) + new_next
+                         - np.hypot(prev[0] - a[i, 0], prev[1] - a[i, 1]) - old_next)
             k = int(np.argmin(delta))
             if delta[k] < -_EPS:
-                j = int(js[k])
-                order[i:j + 1] = order[i:j + 1][::-1]
-                flipped[i:j + 1] = [not f for f in flipped[i:j + 1][::-1]]
+                j = i + 1 + k
+                a[i:j + 1], b[i:j + 1] = b[i:j + 1][::-1].copy(), a[i:j + 1][::-1].copy()
+                order[i:j + 1] = order[i:j + 1][::-1].copy()
+                flipped[i:j + 1] = ~flipped[i:j + 1][::-1]
                 improved = True
         if not improved:
             break
-    return order, flipped
+    return list(order), list(flipped)
 
 
 def _or_opt(starts, ends, order, flipped, origin, max_passes):

@@ -1,0 +1,227 @@
+"""Pocketing: clear the inside of closed outlines with offset loops (bpy-free).
+
+Offsets (exact, from the outline's Voronoi diagram) at distances:
+
+* offset_count = 1: one offset at the tool radius (the finishing pass);
+* offset_count = N >= 2: N offsets, the first at the tool radius, the next
+  ones `stepover` further in each;
+* offset_count = -1: the whole pocket, offsets at the tool radius plus
+  k * stepover for as long as any remain.
+
+The loops come with their nesting tree (which loop of the previous level
+encloses each region) and are machined one branch at a time, from the inside
+out (post-order: a region's sub-pockets first, nearest first, then the
+region's own loops, so the last pass of every branch is its wall), never
+jumping between separate pockets. A loop starts at its vertex nearest to where
+the tool is; the move to it is a feed move with the tool down (`linked`) when
+it is no longer than the tool radius: then the whole move lies inside the disc
+the tool has just cleared at the previous pass's end, so it never leaves the
+cleared area and never cuts outside the pocket. Other moves are rapids; the
+separate pockets are ordered by the asymmetric TSP heuristic of cam.ordering.
+
+Loops are cut climb-milling for a clockwise spindle (the uncut material on
+the tool's left) unless params["climb"] is False.
+
+Parameters (params dict, mm): depth, stepover, offset_count, tolerance,
+stepdown (optional: depth levels every stepdown mm), stock_to_leave
+(optional, left on the walls), climb (optional bool).
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from . import ordering
+from . import outlines as ol
+from .toolpath import Pass, Toolpath
+from .tools import Tool
+
+
+def pocket_distances(first: float, stepover: float, offset_count: int, max_clearance: float) -> list[float]:
+    """The offset distances for offset_count (see the module docstring)."""
+    if offset_count == 0 or offset_count < -1:
+        raise ValueError(f"offset count must be -1 (whole pocket) or at least 1, got {offset_count}")
+    if not first > 0:
+        raise ValueError(f"the first offset distance must be positive, got {first:g} mm")
+    if offset_count == 1:
+        return [first]
+    if not stepover > 0:
+        raise ValueError(f"stepover must be positive, got {stepover:g} mm")
+    if offset_count >= 2:
+        return [first + k * stepover for k in range(offset_count)]
+    out = []
+    d = first
+    while d < max_clearance and len(out) < 1_000_000:
+        out.append(d)
+        d = first + len(out) * stepover
+    return out
+
+
+def plan_loops(loops, level, component, parent, radius: float, climb: bool = True, origin=None):
+    """Order nested offset loops into branches.
+
+    loops, level, component, parent: as returned by OutlineRegion.levels().
+    Returns a list of branches (one per separate pocket, i.e. per level-0
+    component), each a list of (points (K+1, 2) closed, linked) in cutting order.
+    """
+    n = len(loops)
+    level = np.asarray(level, dtype=np.int64)
+    component = np.asarray(component, dtype=np.int64)
+    parent = np.asarray(parent, dtype=np.int64)
+    members: dict[int, list[int]] = {}
+    children: dict[int, list[int]] = {}
+    roots = []
+    for i in range(n):
+        c = int(component[i])
+        if c < 0:
+            c = i  # a hole loop whose region was not found: machine it on its own
+        members.setdefault(c, []).append(i)
+    for c in members:
+        p = int(parent[c]) if c < n else -1
+        if p >= 0 and p in members:
+            children.setdefault(p, []).append(c)
+        else:
+            roots.append(c)
+    loops = [np.asarray(L, dtype=np.float64) for L in loops]
+    if climb:
+        # Region on the left -> uncut material on the right; climb wants it on the left.
+        loops = [L[::-1].copy() for L in loops]
+
+    def nearest_distance(loop, pos):
+        if pos is None:
+            return 0.0
+        return float(np.min(np.hypot(loop[:, 0] - pos[0], loop[:, 1] - pos[1])))
+
+    def subtree_distance(c, pos):
+        return min(nearest_distance(loops[m], pos) for m in members[c])
+
+    def build(root, pos):
+        out = []
+        # Iterative post-order with greedy choice of the nearest pending child.
+        stack = [(root, list(children.get(root, [])))]
+        while stack:
+            node, pending = stack[-1]
+            if pending:
+                k = min(range(len(pending)), key=lambda j: (subtree_distance(pending[j], pos), pending[j]))
+                child = pending.pop(k)
+                stack.append((child, list(children.get(child, []))))
+                continue
+            stack.pop()
+            own = list(members[node])
+            while own:
+                k = min(range(len(own)), key=lambda j: (nearest_distance(loops[own[j]], pos), own[j]))
+                idx = own.pop(k)
+                pts = ol.rotate_to_nearest(loops[idx], pos)
+                linked = pos is not None and float(np.hypot(*(pts[0] - pos))) <= radius * (1 - 1e-9)
+                out.append((pts, linked))
+                pos = pts[-1]
+        return out
+
+    branches = []
+    for r in roots:
+        start = None
+        # Start each branch at its deepest first loop: begin from the centroid of the root region.
+        pts = loops[r]
+        start = pts.mean(axis=0)
+        branches.append(build(r, start))
+    # The first pass of a branch is never linked (it is reached by a rapid).
+    for b in branches:
+        if b:
+            b[0] = (b[0][0], False)
+    return branches
+
+
+def order_branches(branches, origin=None):
+    """Branches (lists of passes) in the order the TSP heuristic gives."""
+    branches = [b for b in branches if b]
+    if not branches:
+        return []
+    starts = np.array([b[0][0][0][:2] for b in branches])
+    ends = np.array([b[-1][0][-1][:2] for b in branches])
+    order, _ = ordering.order_paths(starts, ends, reversible=False, origin=origin)
+    return [branches[i] for i in order]
+
+
+def complete_levels(region, distances, tolerance: float, radius: float, finish: bool = True):
+    """region.levels(distances) plus, when `finish`, one more loop inside every innermost
+    region whose middle would stay further than the tool radius from its last loop (a
+    stepover larger than the radius): at the region's largest clearance minus half the
+    radius, so no island is left at the centre. Returns (loops, level, component, parent)."""
+    loops, level, comp, parent, local_max = region.levels(distances, tolerance)
+    loops = list(loops)
+    level, comp, parent = (np.asarray(a, dtype=np.int64).copy() for a in (level, comp, parent))
+    if not finish or not loops:
+        return loops, level, comp, parent
+    has_child = np.zeros(len(loops), dtype=bool)
+    has_child[parent[parent >= 0]] = True
+    need = {}
+    for i in range(len(loops)):
+        if comp[i] == i and not has_child[i]:
+            d = distances[int(level[i])]
+            if local_max[i] - d > radius * (1 - 1e-6):
+                need[i] = float(local_max[i] - 0.5 * radius)
+    if not need:
+        return loops, level, comp, parent
+    extra_d = sorted(set(need.values()))
+    x_loops, x_level, x_comp, _, _ = region.levels(extra_d, tolerance)
+    base = len(loops)
+    new_loops, new_level, new_comp, new_parent = [], [], [], []
+    index_of = {}
+    for leaf, d in need.items():
+        k = extra_d.index(d)
+        for j in range(len(x_loops)):
+            if int(x_level[j]) != k or int(x_comp[j]) != j:
+                continue
+            if not ol.point_in_loop(loops[leaf], x_loops[j][0]):
+                continue
+            members = [j] + [m for m in range(len(x_loops)) if int(x_comp[m]) == j and m != j]
+            for m in members:
+                index_of[m] = base + len(new_loops)
+                new_loops.append(x_loops[m])
+                new_level.append(int(level[leaf]) + 1)
+                new_parent.append(leaf)
+                new_comp.append(-2 - j)  # fixed below
+    new_comp = [index_of[-2 - c] for c in new_comp]
+    loops += new_loops
+    level = np.concatenate([level, np.asarray(new_level, dtype=np.int64)])
+    comp = np.concatenate([comp, np.asarray(new_comp, dtype=np.int64)])
+    parent = np.concatenate([parent, np.asarray(new_parent, dtype=np.int64)])
+    return loops, level, comp, parent
+
+
+def pocket_passes(region, radius: float, params: dict[str, Any], top: float, tolerance: float,
+                  first_distance: float | None = None) -> list[Pass]:
+    """Passes of a pocket of the region for a tool of `radius` (shared with V-carve floors)."""
+    stepover = ol.number(params, "stepover", radius, positive=True)
+    offset_count = int(params.get("offset_count", -1))
+    depth = ol.number(params, "depth", 1.0, positive=True)
+    stepdown = ol.number(params, "stepdown", 0.0, minimum=0.0)
+    climb = bool(params.get("climb", True))
+    first = radius + ol.number(params, "stock_to_leave", 0.0, minimum=0.0) if first_distance is None else first_distance
+    distances = pocket_distances(first, stepover, offset_count, region.max_clearance)
+    if not distances:
+        return []
+    loops, level, comp, parent = complete_levels(region, distances, tolerance, radius,
+                                                 finish=offset_count == -1)
+    branches = order_branches(plan_loops(loops, level, comp, parent, radius, climb))
+    passes: list[Pass] = []
+    for branch in branches:
+        for k, z in enumerate(ol.depth_levels(top, depth, stepdown)):
+            for j, (pts, linked) in enumerate(branch):
+                passes.append(Pass(ol.with_z(pts, z), linked=linked and j > 0))
+    return passes
+
+
+def pocket_operation(inputs, tool: Tool, params: dict[str, Any], progress=None, cancel=None) -> Toolpath:
+    if tool.kind not in ("FLAT", "BULL", "BALL"):
+        raise ValueError(f"pocketing needs a flat, bull or ball end mill, not a {tool.kind} tool "
+                         "(use V-carve for V-bits)")
+    tolerance = ol.number(params, "tolerance", 0.01, positive=True)
+    region = ol.region(inputs.loops, progress, cancel)
+    top = ol.top_z(inputs)
+    passes = pocket_passes(region, tool.radius, params, top, tolerance)
+    if not passes:
+        raise ValueError(f"the pocket is too narrow for a {tool.diameter:g} mm tool: no offset at "
+                         f"{tool.radius:g} mm fits inside the outlines")
+    return Toolpath(name="Pocket", tool=tool, passes=passes)

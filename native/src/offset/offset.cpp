@@ -1,0 +1,503 @@
+#include "offset/offset.hpp"
+
+#include <algorithm>
+#include <array>
+#include <tuple>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <string>
+#include <utility>
+
+#include "common/errors.hpp"
+
+namespace intaglio::offset {
+
+namespace {
+
+constexpr double PI = 3.14159265358979323846;
+
+Vec2 vertex_xy(const voronoi::Diagram& d, std::int64_t v) { return {d.vxy[2 * v], d.vxy[2 * v + 1]}; }
+
+double vertex_clearance(const voronoi::Diagram& d, std::int64_t v) {
+    return v < 0 ? std::numeric_limits<double>::infinity() : d.vclear[std::size_t(v)];
+}
+
+Vec2 unit(Vec2 v) {
+    double l = norm(v);
+    return l > 0 ? v / l : Vec2{0, 0};
+}
+
+// Angle step that keeps the chord of an arc of radius r within tol of it.
+double arc_step(double r, double tol) {
+    if (!(r > tol)) return PI / 2;
+    return std::min(PI / 8, 2 * std::acos(1 - tol / r));
+}
+
+}  // namespace
+
+Region::Region(const std::vector<Loop>& raw, Progress* progress) {
+    prepared_ = prepare_outlines(raw);
+    std::vector<double> segs;
+    std::vector<std::int64_t> loop_start;
+    std::int64_t nv = 0;
+    for (const Loop& L : prepared_.loops) {
+        loop_start.push_back(nv);
+        const std::size_t n = L.size();
+        for (std::size_t k = 0; k < n; ++k) {
+            Vec2 a = L[k], b = L[(k + 1) % n];
+            segs.insert(segs.end(), {a.x, a.y, b.x, b.y});
+            seg_a_.push_back(a);
+            seg_b_.push_back(b);
+            seg_v0_.push_back(nv + std::int64_t(k));
+            seg_v1_.push_back(nv + std::int64_t((k + 1) % n));
+        }
+        nv += std::int64_t(n);
+    }
+    // Reflex flags of the loop vertices (material on the left: a right turn is reflex).
+    std::vector<char> reflex(static_cast<std::size_t>(nv), 0);
+    std::vector<Vec2> vpos(static_cast<std::size_t>(nv));
+    for (std::size_t l = 0; l < prepared_.loops.size(); ++l) {
+        const Loop& L = prepared_.loops[l];
+        const std::size_t n = L.size();
+        for (std::size_t k = 0; k < n; ++k) {
+            Vec2 p = L[(k + n - 1) % n], v = L[k], q = L[(k + 1) % n];
+            reflex[std::size_t(loop_start[l]) + k] = cross(v - p, q - v) < 0;
+            vpos[std::size_t(loop_start[l]) + k] = v;
+        }
+    }
+    vd_ = voronoi::build_voronoi(nullptr, 0, segs.data(), seg_a_.size(), progress);
+
+    faces_.resize(vd_.f_kind.size());
+    for (std::size_t f = 0; f < faces_.size(); ++f) {
+        SiteInfo& s = faces_[f];
+        const std::int64_t idx = vd_.f_index[f];
+        if (vd_.f_kind[f] == voronoi::SITE_SEGMENT) {
+            s.segment = true;
+            s.seg = int(idx);
+            s.a = seg_a_[std::size_t(idx)];
+            s.b = seg_b_[std::size_t(idx)];
+        } else if (vd_.f_kind[f] == voronoi::SITE_ENDPOINT) {
+            s.vertex = vd_.f_end[f] ? seg_v1_[std::size_t(idx)] : seg_v0_[std::size_t(idx)];
+            s.a = vpos[std::size_t(s.vertex)];
+            s.reflex = reflex[std::size_t(s.vertex)];
+        } else {
+            throw InputError("offset: the diagram has an isolated point site (internal error)");
+        }
+    }
+    {
+        const std::size_t nvd = vd_.vclear.size();
+        v_first_.assign(nvd + 1, 0);
+        for (std::int64_t v : vd_.e_origin)
+            if (v >= 0) ++v_first_[std::size_t(v) + 1];
+        for (std::size_t v = 0; v < nvd; ++v) v_first_[v + 1] += v_first_[v];
+        v_out_.assign(std::size_t(v_first_[nvd]), 0);
+        std::vector<std::int64_t> fill(v_first_.begin(), v_first_.end() - 1);
+        for (std::size_t e = 0; e < vd_.e_origin.size(); ++e)
+            if (vd_.e_origin[e] >= 0) v_out_[std::size_t(fill[std::size_t(vd_.e_origin[e])]++)] = std::int64_t(e);
+    }
+    for (std::size_t e = 0; e < vd_.e_origin.size(); ++e) {
+        std::int64_t v = vd_.e_origin[e];
+        if (v < 0) continue;
+        double c = vd_.vclear[std::size_t(v)];
+        if (c > max_clearance_ && face_material(vd_.e_face[e], vertex_xy(vd_, v), true)) max_clearance_ = c;
+    }
+}
+
+bool Region::face_material(std::int64_t face, Vec2 at, bool inside) const {
+    const SiteInfo& s = faces_[std::size_t(face)];
+    if (s.segment) return (cross(s.b - s.a, at - s.a) > 0) == inside;
+    return s.reflex == inside;
+}
+
+Vec2 Region::crossing(std::int64_t e, double t) const {
+    // Always from the even half-edge, so both twins give the same bits.
+    const std::int64_t h = e & ~std::int64_t(1);
+    const voronoi::Curve& c = vd_.e_curve[std::size_t(h)];
+    const double u0 = vd_.e_u[2 * h], u1 = vd_.e_u[2 * h + 1];
+    double u = voronoi::curve_param_at_clearance(c, u0, u1, t);
+    if (std::isnan(u)) {
+        // Rounding at an end: take the end whose clearance is nearer t.
+        double c0 = vertex_clearance(vd_, vd_.e_origin[h]), c1 = vertex_clearance(vd_, vd_.e_origin[h ^ 1]);
+        u = std::fabs(c0 - t) <= std::fabs(c1 - t) ? u0 : u1;
+        if (!std::isfinite(u)) u = std::isfinite(u0) ? u0 : u1;
+    }
+    return voronoi::curve_point(c, u);
+}
+
+std::vector<OffsetLoop> Region::offset(double t) const {
+    std::vector<OffsetLoop> loops;
+    if (!std::isfinite(t)) throw InputError("offset distance must be finite, got " + std::to_string(t));
+    if (t == 0) {
+        for (const Loop& L : prepared_.loops) {
+            OffsetLoop o;
+            for (std::size_t k = 0; k < L.size(); ++k) {
+                o.pieces.push_back(Piece{0, L[k], L[(k + 1) % L.size()], {}, 0, false});
+                o.cross_edges.push_back(-1);
+            }
+            loops.push_back(std::move(o));
+        }
+        return loops;
+    }
+    const bool inside = t > 0;
+    const double d = std::fabs(t);
+    const std::size_t ne = vd_.e_origin.size();
+    auto above = [&](std::int64_t v) { return vertex_clearance(vd_, v) > d; };
+    auto down = [&](std::int64_t e) { return above(vd_.e_origin[e]) && !above(vd_.e_origin[e ^ 1]); };
+    auto up = [&](std::int64_t e) { return !above(vd_.e_origin[e]) && above(vd_.e_origin[e ^ 1]); };
+    std::vector<char> used(ne, 0);
+    for (std::size_t start = 0; start < ne; ++start) {
+        if (used[start] || !down(std::int64_t(start))) continue;
+        Vec2 q0 = crossing(std::int64_t(start), d);
+        if (!face_material(vd_.e_face[start], q0, inside)) continue;
+        OffsetLoop loop;
+        std::int64_t cur = std::int64_t(start);
+        Vec2 q = q0;
+        std::size_t guard = 0;
+        for (;;) {
+            used[std::size_t(cur)] = 1;
+            std::int64_t p = vd_.e_prev[std::size_t(cur)];
+            std::size_t steps = 0;
+            while (!up(p)) {
+                p = vd_.e_prev[std::size_t(p)];
+                if (++steps > ne) throw InputError("offset: a diagram face has no matching crossing (internal error)");
+            }
+            Vec2 pt = crossing(p, d);
+            const SiteInfo& site = faces_[std::size_t(vd_.e_face[std::size_t(cur)])];
+            Piece piece;
+            piece.p0 = q;
+            piece.p1 = pt;
+            if (!site.segment) {
+                // Clockwise arc about the end point from q to pt.
+                double a0 = std::atan2(q.y - site.a.y, q.x - site.a.x);
+                double a1 = std::atan2(pt.y - site.a.y, pt.x - site.a.x);
+                double sweep = a0 - a1;
+                while (sweep < 0) sweep += 2 * PI;
+                while (sweep >= 2 * PI) sweep -= 2 * PI;
+                if (sweep > 0 && sweep < 1.5 * PI) {
+                    piece.kind = 1;
+                    piece.c = site.a;
+                    piece.r = d;
+                    piece.ccw = false;
+                }
+            }
+            loop.pieces.push_back(piece);
+            loop.cross_edges.push_back(cur >> 1);
+            cur = p ^ 1;
+            q = pt;
+            if (cur == std::int64_t(start)) break;
+            if (used[std::size_t(cur)] || ++guard > ne)
+                throw InputError("offset: the walk at distance " + std::to_string(t) +
+                                 " did not close (internal error)");
+        }
+        if (!inside) {
+            // Region on the left: reverse the walk.
+            std::reverse(loop.pieces.begin(), loop.pieces.end());
+            for (Piece& pc : loop.pieces) {
+                std::swap(pc.p0, pc.p1);
+                if (pc.kind == 1) pc.ccw = !pc.ccw;
+            }
+            // cross_edges[i] is the edge at the start of piece i.
+            std::vector<std::int64_t> ce(loop.cross_edges.size());
+            const std::size_t m = ce.size();
+            for (std::size_t i = 0; i < m; ++i) ce[i] = loop.cross_edges[(2 * m - i) % m];
+            loop.cross_edges.swap(ce);
+        }
+        // A loop that has shrunk to (almost) a point bounds nothing: drop it.
+        double perimeter = 0;
+        for (const Piece& pc : loop.pieces) perimeter += norm(pc.p1 - pc.p0);
+        if (perimeter <= 1e-9 * std::max(1.0, d)) continue;
+        loops.push_back(std::move(loop));
+    }
+    return loops;
+}
+
+std::vector<Vec2> Region::sample(const OffsetLoop& loop, double tolerance) {
+    std::vector<Vec2> out;
+    for (const Piece& p : loop.pieces) {
+        if (!out.empty() && norm(out.back() - p.p0) <= 1e-12) {
+        } else {
+            out.push_back(p.p0);
+        }
+        if (p.kind == 1) {
+            double a0 = std::atan2(p.p0.y - p.c.y, p.p0.x - p.c.x);
+            double a1 = std::atan2(p.p1.y - p.c.y, p.p1.x - p.c.x);
+            double sweep = p.ccw ? a1 - a0 : a0 - a1;
+            while (sweep < 0) sweep += 2 * PI;
+            int n = int(std::ceil(sweep / arc_step(p.r, tolerance)));
+            for (int i = 1; i < n; ++i) {
+                double a = a0 + (p.ccw ? 1 : -1) * sweep * double(i) / double(n);
+                out.push_back(p.c + Vec2{std::cos(a), std::sin(a)} * p.r);
+            }
+        }
+    }
+    if (out.size() > 1 && norm(out.back() - out.front()) <= 1e-12) out.pop_back();
+    return out;
+}
+
+double Region::far_side_max(std::int64_t k, double t) const {
+    // The diagram inside the far region (clearance > t) of one component is connected and
+    // never reaches the other side of the outline (edges meet the outline only at clearance 0).
+    std::int64_t a = vd_.e_origin[std::size_t(2 * k)], b = vd_.e_origin[std::size_t(2 * k + 1)];
+    std::int64_t start = (a >= 0 && vd_.vclear[std::size_t(a)] > t) ? a : b;
+    if (start < 0) return std::numeric_limits<double>::infinity();
+    double best = vd_.vclear[std::size_t(start)];
+    std::vector<std::int64_t> stack{start};
+    std::vector<char> seen(vd_.vclear.size(), 0);
+    seen[std::size_t(start)] = 1;
+    while (!stack.empty()) {
+        std::int64_t v = stack.back();
+        stack.pop_back();
+        for (std::int64_t j = v_first_[std::size_t(v)]; j < v_first_[std::size_t(v) + 1]; ++j) {
+            std::int64_t w = vd_.e_origin[std::size_t(v_out_[std::size_t(j)] ^ 1)];
+            if (w < 0) return std::numeric_limits<double>::infinity();
+            if (seen[std::size_t(w)] || !(vd_.vclear[std::size_t(w)] > t)) continue;
+            seen[std::size_t(w)] = 1;
+            best = std::max(best, vd_.vclear[std::size_t(w)]);
+            stack.push_back(w);
+        }
+    }
+    return best;
+}
+
+std::vector<LevelLoop> Region::levels(const std::vector<double>& distances, double tolerance) const {
+    std::vector<std::vector<LevelLoop>> per(distances.size());
+    parallel_for(distances.size(), 1, 0, nullptr, [&](std::size_t b, std::size_t e) {
+        for (std::size_t i = b; i < e; ++i) {
+            for (const OffsetLoop& o : offset(distances[i])) {
+                LevelLoop L;
+                L.points = sample(o, tolerance);
+                if (L.points.size() < 2) continue;
+                L.level = int(i);
+                L.ccw = signed_area(L.points) > 0;
+                L.local_max = o.cross_edges.empty() || o.cross_edges[0] < 0 ? distances[i]
+                                                                            : far_side_max(o.cross_edges[0], distances[i]);
+                per[i].push_back(std::move(L));
+            }
+        }
+    });
+    std::vector<LevelLoop> out;
+    std::vector<std::size_t> first(distances.size() + 1, 0);
+    for (std::size_t i = 0; i < per.size(); ++i) {
+        first[i] = out.size();
+        for (LevelLoop& L : per[i]) out.push_back(std::move(L));
+    }
+    first[per.size()] = out.size();
+    std::vector<std::array<double, 4>> box(out.size());
+    std::vector<double> area(out.size());
+    for (std::size_t i = 0; i < out.size(); ++i) {
+        double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+        for (Vec2 p : out[i].points) {
+            x0 = std::min(x0, p.x); y0 = std::min(y0, p.y);
+            x1 = std::max(x1, p.x); y1 = std::max(y1, p.y);
+        }
+        box[i] = {x0, y0, x1, y1};
+        area[i] = std::fabs(signed_area(out[i].points));
+    }
+    // The innermost counter-clockwise loop of level `lv` containing p.
+    auto container = [&](std::size_t lv, Vec2 p, std::size_t self) -> int {
+        int best = -1;
+        for (std::size_t j = first[lv]; j < first[lv + 1]; ++j) {
+            if (j == self || !out[j].ccw) continue;
+            const auto& b = box[j];
+            if (p.x < b[0] || p.x > b[2] || p.y < b[1] || p.y > b[3]) continue;
+            if (point_in_loop(out[j].points, p) && (best < 0 || area[j] < area[std::size_t(best)])) best = int(j);
+        }
+        return best;
+    };
+    parallel_for(out.size(), 64, 0, nullptr, [&](std::size_t b, std::size_t e) {
+        for (std::size_t i = b; i < e; ++i) {
+            LevelLoop& L = out[i];
+            const std::size_t lv = std::size_t(L.level);
+            L.component = L.ccw ? int(i) : container(lv, L.points[0], i);
+            L.parent = lv > 0 ? container(lv - 1, L.points[0], out.size()) : -1;
+        }
+    });
+    return out;
+}
+
+bool Region::half_edge_on_axis(std::int64_t e, double cos_filter) const {
+    const std::int64_t o = vd_.e_origin[std::size_t(e)], dst = vd_.e_origin[std::size_t(e ^ 1)];
+    if (o < 0 || dst < 0) return false;
+    const voronoi::Curve& c = vd_.e_curve[std::size_t(e)];
+    const double u0 = vd_.e_u[2 * e], u1 = vd_.e_u[2 * e + 1];
+    Vec2 mid = voronoi::curve_point(c, 0.5 * (u0 + u1));
+    const std::int64_t fa = vd_.e_face[std::size_t(e)], fb = vd_.e_face[std::size_t(e ^ 1)];
+    if (!face_material(fa, mid, true) || !face_material(fb, mid, true)) return false;
+    const SiteInfo& A = faces_[std::size_t(fa)];
+    const SiteInfo& B = faces_[std::size_t(fb)];
+    if (A.segment && B.segment) {
+        return dot(unit(A.b - A.a), unit(B.b - B.a)) <= cos_filter;
+    }
+    if (A.segment != B.segment) {
+        const SiteInfo& S = A.segment ? A : B;
+        const SiteInfo& P = A.segment ? B : A;
+        if (P.vertex == seg_v0_[std::size_t(S.seg)] || P.vertex == seg_v1_[std::size_t(S.seg)]) return false;
+    }
+    return true;
+}
+
+VCarvePaths Region::vcarve(double half_angle, double max_depth, double tolerance, double filter_angle) const {
+    if (!(half_angle > 0 && half_angle < PI / 2))
+        throw InputError("vcarve: the V-bit angle must be between 0 and 180 degrees");
+    if (!(tolerance > 0)) throw InputError("vcarve: tolerance must be positive");
+    if (!(filter_angle >= 0 && filter_angle < PI / 2))
+        throw InputError("vcarve: the filter angle must be between 0 and 90 degrees");
+    const double tanh = std::tan(half_angle);
+    const bool clamp = std::isfinite(max_depth) && max_depth > 0;
+    const double r0 = clamp ? max_depth * tanh : std::numeric_limits<double>::infinity();
+    const double cos_filter = std::cos(filter_angle);
+    const std::int64_t nv = std::int64_t(vd_.vclear.size());
+    const std::size_t ne = vd_.e_origin.size();
+
+    struct GEdge {
+        std::int64_t n0, n1;
+        std::vector<Vec3> pts;
+    };
+    std::vector<GEdge> g;
+    auto zof = [&](double c) { return -std::min(c, r0) / tanh; };
+
+    for (std::size_t k = 0; 2 * k < ne; ++k) {
+        const std::int64_t e = std::int64_t(2 * k);
+        if (!half_edge_on_axis(e, cos_filter)) continue;
+        const std::int64_t o = vd_.e_origin[std::size_t(e)], dst = vd_.e_origin[std::size_t(e ^ 1)];
+        const double c0 = vd_.vclear[std::size_t(o)], c1 = vd_.vclear[std::size_t(dst)];
+        const bool a0 = c0 > r0, a1 = c1 > r0;
+        if (a0 && a1) continue;
+        const voronoi::Curve& c = vd_.e_curve[std::size_t(e)];
+        double ua = vd_.e_u[2 * e], ub = vd_.e_u[2 * e + 1];
+        std::int64_t na = o, nb = dst;
+        if (a0 || a1) {
+            double ur = voronoi::curve_param_at_clearance(c, ua, ub, r0);
+            if (std::isnan(ur)) ur = a0 ? ua : ub;
+            if (a0) {
+                ua = ur;
+                na = nv + std::int64_t(k);
+            } else {
+                ub = ur;
+                nb = nv + std::int64_t(k);
+            }
+        }
+        double h;
+        switch (c.kind) {
+            case voronoi::CURVE_LINE: h = std::sqrt(8 * tolerance * c.a * tanh); break;
+            case voronoi::CURVE_PARABOLA:
+                h = std::sqrt(8 * tolerance * c.a / std::sqrt(1 + 1 / (tanh * tanh)));
+                break;
+            default: h = std::numeric_limits<double>::infinity();
+        }
+        int n = 1;
+        if (std::isfinite(h) && h > 0) n = int(std::min(1e5, std::ceil(std::fabs(ub - ua) / h)));
+        n = std::max(n, 1);
+        GEdge ge{na, nb, {}};
+        for (int i = 0; i <= n; ++i) {
+            Vec2 p;
+            double cl;
+            if (i == 0 && !a0) {
+                p = vertex_xy(vd_, o);
+                cl = c0;
+            } else if (i == n && !a1) {
+                p = vertex_xy(vd_, dst);
+                cl = c1;
+            } else if ((i == 0 && a0) || (i == n && a1)) {
+                p = crossing(e, r0);
+                cl = r0;
+            } else {
+                double u = ua + (ub - ua) * double(i) / double(n);
+                p = voronoi::curve_point(c, u);
+                cl = voronoi::curve_clearance(c, u);
+            }
+            ge.pts.push_back({p.x, p.y, zof(cl)});
+        }
+        g.push_back(std::move(ge));
+    }
+    VCarvePaths out;
+    out.floor_clearance = r0;
+    if (clamp && r0 < max_clearance_) {
+        for (const OffsetLoop& L : offset(r0)) {
+            const std::size_t m = L.pieces.size();
+            for (std::size_t i = 0; i < m; ++i) {
+                OffsetLoop one;
+                one.pieces.push_back(L.pieces[i]);
+                std::vector<Vec2> pts = sample(one, tolerance);
+                GEdge ge{nv + L.cross_edges[i], nv + L.cross_edges[(i + 1) % m], {}};
+                for (Vec2 p : pts) ge.pts.push_back({p.x, p.y, -max_depth});
+                Vec2 end = L.pieces[i].p1;
+                ge.pts.push_back({end.x, end.y, -max_depth});
+                g.push_back(std::move(ge));
+            }
+        }
+    }
+
+    // Pair the edges at every node into straight-through continuations.
+    const std::size_t nn = std::size_t(nv) + ne / 2 + 1;
+    std::vector<std::vector<std::pair<std::size_t, int>>> at(nn);  // (edge, end)
+    for (std::size_t i = 0; i < g.size(); ++i) {
+        at[std::size_t(g[i].n0)].push_back({i, 0});
+        at[std::size_t(g[i].n1)].push_back({i, 1});
+    }
+    // partner[2*edge + end] = (2*other + other_end) or -1
+    std::vector<std::int64_t> partner(2 * g.size(), -1);
+    auto leaving = [&](std::size_t edge, int end) {
+        const auto& p = g[edge].pts;
+        Vec3 a = end == 0 ? p.front() : p.back();
+        for (std::size_t j = 1; j < p.size(); ++j) {
+            Vec3 b = end == 0 ? p[j] : p[p.size() - 1 - j];
+            Vec2 d{b.x - a.x, b.y - a.y};
+            if (norm(d) > 1e-12) return unit(d);
+        }
+        return Vec2{0, 0};
+    };
+    for (auto& list : at) {
+        if (list.size() < 2) continue;
+        std::vector<Vec2> dir;
+        for (auto [edge, end] : list) dir.push_back(leaving(edge, end));
+        std::vector<std::tuple<double, std::size_t, std::size_t>> pairs;
+        for (std::size_t i = 0; i < list.size(); ++i)
+            for (std::size_t j = i + 1; j < list.size(); ++j) pairs.emplace_back(dot(dir[i], dir[j]), i, j);
+        std::sort(pairs.begin(), pairs.end());
+        std::vector<char> taken(list.size(), 0);
+        for (auto [score, i, j] : pairs) {
+            if (taken[i] || taken[j]) continue;
+            if (list[i].first == list[j].first) continue;  // never pair an edge with itself
+            taken[i] = taken[j] = 1;
+            std::int64_t a = std::int64_t(2 * list[i].first) + list[i].second;
+            std::int64_t b = std::int64_t(2 * list[j].first) + list[j].second;
+            partner[std::size_t(a)] = b;
+            partner[std::size_t(b)] = a;
+        }
+    }
+    std::vector<char> done(g.size(), 0);
+    auto trace = [&](std::size_t edge, int end, bool closed_loop) {
+        std::vector<Vec3> chain;
+        std::size_t cur = edge;
+        int from = end;
+        for (;;) {
+            done[cur] = 1;
+            const auto& p = g[cur].pts;
+            if (from == 0) {
+                for (std::size_t j = chain.empty() ? 0 : 1; j < p.size(); ++j) chain.push_back(p[j]);
+            } else {
+                for (std::size_t j = chain.empty() ? 0 : 1; j < p.size(); ++j) chain.push_back(p[p.size() - 1 - j]);
+            }
+            std::int64_t next = partner[2 * cur + std::size_t(1 - from)];
+            if (next < 0) break;
+            std::size_t ne2 = std::size_t(next >> 1);
+            if (done[ne2]) break;
+            cur = ne2;
+            from = int(next & 1);
+        }
+        out.paths.push_back(std::move(chain));
+        out.closed.push_back(closed_loop);
+    };
+    for (std::size_t i = 0; i < g.size(); ++i) {
+        if (done[i]) continue;
+        if (partner[2 * i] < 0) trace(i, 0, false);
+        else if (partner[2 * i + 1] < 0) trace(i, 1, false);
+    }
+    for (std::size_t i = 0; i < g.size(); ++i)
+        if (!done[i]) trace(i, 0, true);
+    return out;
+}
+
+}  // namespace intaglio::offset

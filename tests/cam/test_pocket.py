@@ -1,0 +1,152 @@
+"""Pocketing lettering in Blender's font: coverage, no overcut, links inside the cleared area."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("intaglio_native")
+shapely = pytest.importorskip("shapely")
+from shapely.geometry import LineString, Point, Polygon  # noqa: E402
+from shapely.ops import unary_union  # noqa: E402
+
+from intaglio.cam import operations, pocket  # noqa: E402
+from intaglio.cam.operations import OperationInputs  # noqa: E402
+from intaglio.cam.tools import Tool  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fixtures"))
+import lettering  # noqa: E402
+
+TOL = 0.005
+
+
+def even_odd(loops):
+    g = Polygon()
+    for L in loops:
+        g = g.symmetric_difference(Polygon(L))
+    return g
+
+
+@pytest.fixture(scope="module")
+def words():
+    _, loops = lettering.load("words")
+    return loops, even_odd(loops)
+
+
+def run(loops, radius, stepover, count=-1, **extra):
+    tool = Tool(name="end mill", kind="FLAT", diameter=2 * radius)
+    params = dict(depth=1.0, offset_count=count, stepover=stepover, tolerance=TOL, **extra)
+    inputs = OperationInputs(loops=loops, stock_min=np.array([-5.0, -5, -10]), stock_max=np.array([80.0, 20, 3]))
+    return operations.compute("POCKET", inputs, tool, params)
+
+
+def cleared_area(tp, radius):
+    return unary_union([LineString(p.points[:, :2]).buffer(radius, quad_segs=32) for p in tp.passes])
+
+
+def uncut_pieces(poly, cleared, radius):
+    reachable = poly.buffer(-radius, quad_segs=64).buffer(radius, quad_segs=64)
+    unc = reachable.difference(cleared)
+    return [g for g in getattr(unc, "geoms", [unc]) if not g.is_empty]
+
+
+def inradius(g):
+    return shapely.maximum_inscribed_circle(g, 1e-4).length if g.area > 1e-10 else 0.0
+
+
+@pytest.mark.parametrize("radius,stepover", [(0.2, 0.15), (0.1, 0.06)])
+def test_whole_pocket_leaves_no_island(words, radius, stepover):
+    loops, poly = words
+    tp = run(loops, radius, stepover)
+    assert tp.kind == "POCKET"
+    assert np.allclose(np.concatenate([p.points[:, 2] for p in tp.passes]), 3.0 - 1.0)
+    cleared = cleared_area(tp, radius)
+    # stepover <= radius: everything the tool can reach is cut (chord sag and buffer facets aside)
+    worst = max((inradius(g) for g in uncut_pieces(poly, cleared, radius)), default=0.0)
+    assert worst <= 2 * TOL
+    # and nothing outside the letters
+    assert cleared.difference(poly.buffer(TOL)).area <= 1e-4
+
+
+def test_large_stepover_islands_are_bounded_by_the_stepover(words):
+    # With stepover s > radius R a point is uncut only where its clearance lies between the
+    # last loop's distance + R and the next loop's distance, so an uncut island's inscribed
+    # radius is below s - R.
+    loops, poly = words
+    radius, stepover = 0.2, 0.3
+    cleared = cleared_area(run(loops, radius, stepover), radius)
+    worst = max((inradius(g) for g in uncut_pieces(poly, cleared, radius)), default=0.0)
+    assert worst <= stepover - radius + 2 * TOL
+
+
+def test_tool_centres_stay_a_radius_from_the_outline(words):
+    loops, poly = words
+    radius = 0.2
+    tp = run(loops, radius, 0.15)
+    boundary = poly.boundary
+    for p in tp.passes:
+        for q in p.points[::9]:
+            assert poly.contains(Point(q[:2]))
+            assert boundary.distance(Point(q[:2])) >= radius - TOL
+
+
+def test_links_stay_inside_the_cleared_area(words):
+    loops, poly = words
+    radius = 0.2
+    tp = run(loops, radius, 0.15, stepdown=0.5)
+    linked = 0
+    swept = []
+    for prev, cur in zip(tp.passes[:-1], tp.passes[1:]):
+        swept.append(LineString(prev.points[:, :2]).buffer(radius, quad_segs=32))
+        if not cur.linked:
+            continue
+        linked += 1
+        link = LineString([prev.points[-1, :2], cur.points[0, :2]]) if not np.allclose(
+            prev.points[-1, :2], cur.points[0, :2]) else Point(cur.points[0, :2])
+        # the tool centre moves only through material the passes before have removed
+        done = unary_union(swept[-3:])
+        assert done.buffer(1e-9).contains(link)
+        assert prev.points[-1, 2] == cur.points[0, 2]
+    assert linked >= 10
+
+
+def test_branches_are_not_interleaved(words):
+    # a separate pocket (a letter) is finished before the next one starts
+    loops, poly = words
+    tp = run(loops, 0.2, 0.15)
+    pieces = list(poly.geoms)
+    owner = []
+    for p in tp.passes:
+        q = Point(p.points[0, :2])
+        owner.append(next(i for i, g in enumerate(pieces) if g.buffer(1e-6).contains(q)))
+    changes = sum(1 for a, b in zip(owner[:-1], owner[1:]) if a != b)
+    assert changes == len(set(owner)) - 1
+
+
+def test_offset_count_meanings(words):
+    loops, _ = words
+    assert pocket.pocket_distances(0.2, 0.1, 1, 5.0) == [0.2]
+    assert pocket.pocket_distances(0.2, 0.1, 3, 5.0) == pytest.approx([0.2, 0.3, 0.4])
+    assert pocket.pocket_distances(0.2, 0.1, -1, 0.55) == pytest.approx([0.2, 0.3, 0.4, 0.5])
+    with pytest.raises(ValueError, match="offset count"):
+        pocket.pocket_distances(0.2, 0.1, 0, 5.0)
+    one = run(loops, 0.2, 0.1, count=1)
+    two = run(loops, 0.2, 0.1, count=2)
+    assert len(two.passes) > len(one.passes)
+    assert len(one.passes) == len(operations.compute(
+        "PROFILE", OperationInputs(loops=loops), Tool(name="t", kind="FLAT", diameter=0.4),
+        dict(depth=1.0, profile_side="INSIDE", tolerance=TOL)).passes)
+
+
+def test_pocket_errors(words):
+    loops, _ = words
+    with pytest.raises(ValueError, match="too narrow"):
+        run(loops, 3.0, 0.5)
+    with pytest.raises(ValueError, match="V-carve"):
+        operations.compute("POCKET", OperationInputs(loops=loops), Tool(name="v", kind="V", angle=60),
+                           dict(depth=1.0, stepover=0.1))
+    bow = [np.array([[0, 0], [2, 2], [2, 0], [0, 2]], float)]
+    with pytest.raises(ValueError, match="loop 0 crosses or touches itself"):
+        run(bow, 0.1, 0.05)

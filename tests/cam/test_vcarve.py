@@ -1,0 +1,133 @@
+"""The V-carve operation on lettering in Blender's font."""
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("intaglio_native")
+shapely = pytest.importorskip("shapely")
+from shapely.geometry import LineString, Point, Polygon  # noqa: E402
+from shapely.ops import unary_union  # noqa: E402
+
+from intaglio.cam import operations, ordering, vcarve  # noqa: E402
+from intaglio.cam.operations import OperationInputs  # noqa: E402
+from intaglio.cam.tools import Tool  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fixtures"))
+import lettering  # noqa: E402
+
+TOL = 0.005
+TOP = 1.0
+
+
+def even_odd(loops):
+    g = Polygon()
+    for L in loops:
+        g = g.symmetric_difference(Polygon(L))
+    return g
+
+
+@pytest.fixture(scope="module")
+def words():
+    _, loops = lettering.load("words")
+    return loops, even_odd(loops)
+
+
+def inputs(loops):
+    return OperationInputs(loops=loops, stock_min=np.array([-5.0, -5, -10]), stock_max=np.array([80.0, 20, TOP]))
+
+
+def footprint(passes, tan_half):
+    parts = []
+    for p in passes:
+        r = np.maximum((TOP - p.points[:, 2]) * tan_half, 1e-6)
+        discs = [Point(q[:2]).buffer(ri, 16) for q, ri in zip(p.points, r)]
+        parts += [a.union(b).convex_hull for a, b in zip(discs[:-1], discs[1:])]
+    return unary_union(parts)
+
+
+def test_vcarve_operation_carves_the_letters(words):
+    loops, poly = words
+    tool = Tool(name="V60", kind="V", diameter=6.0, angle=60.0)
+    tp = operations.compute("VCARVE", inputs(loops), tool, dict(max_depth=10.0, tolerance=TOL))
+    assert tp.kind == "VCARVE" and not hasattr(tp, "floor")
+    tan_half = math.tan(math.radians(30))
+    boundary = poly.boundary
+    for p in tp.passes:
+        assert np.all(p.points[:, 2] <= TOP + 1e-12)
+        for q in p.points[:: max(1, len(p.points) // 10)]:
+            assert abs(boundary.distance(Point(q[:2])) - (TOP - q[2]) * tan_half) <= 1e-6
+    cut = footprint(tp.passes, tan_half)
+    assert cut.intersection(poly).area >= 0.97 * poly.area
+    assert cut.difference(poly.buffer(2 * TOL)).area <= 1e-4 * poly.area
+
+
+def test_rapids_are_ordered(words):
+    loops, _ = words
+    tool = Tool(name="V90", kind="V", diameter=6.0, angle=90.0)
+    tp = operations.compute("VCARVE", inputs(loops), tool, dict(max_depth=10.0, tolerance=TOL))
+    starts = np.array([p.points[0, :2] for p in tp.passes])
+    ends = np.array([p.points[-1, :2] for p in tp.passes])
+    n = len(tp.passes)
+    ours = ordering.rapid_length(starts, ends, list(range(n)), [False] * n)
+    # the same chains in the engine's order are much worse
+    import intaglio_native
+    raw, _ = intaglio_native.vcarve(loops, 90.0, 10.0, TOL)
+    rs = np.array([p[0, :2] for p in raw])
+    re = np.array([p[-1, :2] for p in raw])
+    assert ours < 0.5 * ordering.rapid_length(rs, re, list(range(len(raw))), [False] * len(raw))
+    # every chain is used once
+    assert sorted(len(p.points) for p in tp.passes) == sorted(len(p) for p in raw)
+
+
+def test_depth_limit_with_tip_floor(words):
+    loops, poly = words
+    tool = Tool(name="V60", kind="V", diameter=6.0, angle=60.0)
+    tp = operations.compute("VCARVE", inputs(loops), tool, dict(max_depth=0.25, stepover=0.05, tolerance=TOL))
+    z = np.concatenate([p.points[:, 2] for p in tp.passes])
+    assert z.min() == pytest.approx(TOP - 0.25)
+    tan_half = math.tan(math.radians(30))
+    cut = footprint(tp.passes, tan_half)
+    # the walls and the V-bit's floor passes together clear the letters
+    floor_r0 = 0.25 * tan_half
+    floor = unary_union([LineString(p.points[:, :2]).buffer(0.05 / 2 + 1e-3)
+                         for p in tp.passes if np.all(p.points[:, 2] == TOP - 0.25)])
+    covered = unary_union([cut, floor]).intersection(poly).area
+    assert covered >= 0.97 * poly.area
+    assert poly.buffer(-floor_r0).difference(unary_union([cut, floor])).area <= 0.03 * poly.area
+
+
+def test_depth_limit_with_floor_tool(words):
+    loops, poly = words
+    tool = Tool(name="V60", kind="V", diameter=6.0, angle=60.0)
+    flat = Tool(name="flat", kind="FLAT", diameter=0.2, number=2)
+    tp = operations.compute("VCARVE", inputs(loops), tool,
+                            dict(max_depth=0.25, stepover=0.08, tolerance=TOL, floor_tool=flat))
+    assert tp.floor.tool == flat and tp.floor.passes
+    r0 = 0.25 * math.tan(math.radians(30))
+    boundary = poly.boundary
+    for p in tp.floor.passes:
+        assert np.all(p.points[:, 2] == pytest.approx(TOP - 0.25))
+        for q in p.points[::7]:
+            assert boundary.distance(Point(q[:2])) >= r0 + 0.1 - TOL
+    # the flat tool clears the floor region
+    floor_region = poly.buffer(-r0, quad_segs=64)
+    reach = floor_region.buffer(-0.1).buffer(0.1)
+    cleared = unary_union([LineString(p.points[:, :2]).buffer(0.1, quad_segs=32) for p in tp.floor.passes])
+    assert reach.difference(cleared).area <= 0.01 * reach.area
+
+
+def test_depth_is_limited_by_the_cone():
+    tool = Tool(name="small V", kind="V", diameter=1.0, angle=90.0)
+    assert vcarve.depth_limit(tool, 5.0) == pytest.approx(0.5)
+    assert vcarve.depth_limit(tool, 0.2) == pytest.approx(0.2)
+
+
+def test_vcarve_needs_a_v_bit(words):
+    loops, _ = words
+    with pytest.raises(ValueError, match="needs a V-bit"):
+        operations.compute("VCARVE", inputs(loops), Tool(name="flat"), dict(max_depth=1.0))
