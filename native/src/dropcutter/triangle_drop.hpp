@@ -62,6 +62,11 @@ struct Profile {
     }
 };
 
+// min / max that compile to single instructions (std::fmin / fmax are
+// library calls here because of their NaN rules; inputs are finite).
+inline double dmin(double a, double b) { return b < a ? b : a; }
+inline double dmax(double a, double b) { return a < b ? b : a; }
+
 template <CutterKind K>
 inline double profile_h(const Profile& P, double rho) {
     if constexpr (K == CutterKind::Flat) {
@@ -119,8 +124,8 @@ struct DropQuery {
 
     // Distance in XY from c to a box; 0 inside.
     double xy_distance(const Box3& b) const {
-        double dx = std::fmax(0.0, std::fmax(b.lo.x - c.x, c.x - b.hi.x));
-        double dy = std::fmax(0.0, std::fmax(b.lo.y - c.y, c.y - b.hi.y));
+        double dx = dmax(0.0, dmax(b.lo.x - c.x, c.x - b.hi.x));
+        double dy = dmax(0.0, dmax(b.lo.y - c.y, c.y - b.hi.y));
         return std::sqrt(dx * dx + dy * dy);
     }
 
@@ -192,11 +197,11 @@ struct DropQuery {
         const double d = std::fabs(ux * wy - uy * wx);
         if (d > P.R) return;
         const double dz = p2.z - p1.z;
-        const double xu = std::sqrt(std::fmax(0.0, P.R * P.R - d * d));  // half chord of the footprint
+        const double xu = std::sqrt(dmax(0.0, P.R * P.R - d * d));  // half chord of the footprint
         {
             // the part of the edge over the footprint, and its highest point:
             // no point of it can hold the tip above that height less h(d)
-            const double s_lo = std::fmax(0.0, (-xu - x1) / L), s_hi = std::fmin(1.0, (xu - x1) / L);
+            const double s_lo = dmax(0.0, (-xu - x1) / L), s_hi = dmin(1.0, (xu - x1) / L);
             if (s_lo > s_hi) return;
             const double z_top = p1.z + (dz > 0 ? s_hi : s_lo) * dz;
             if (z_top - h(d) <= best.z) return;
@@ -227,7 +232,7 @@ struct DropQuery {
             // line, so from its values and slopes at the ends of the part over
             // the footprint we know whether the maximum is inside, and the two
             // tangent lines bound it from above.
-            const double xa = std::fmax(x1, -xu), xb = std::fmin(x1 + L, xu);
+            const double xa = dmax(x1, -xu), xb = dmin(x1 + L, xu);
             const double za = p1.z + (xa - x1) * m, zb = p1.z + (xb - x1) * m;
             const double ra = std::sqrt(xa * xa + d * d), rb = std::sqrt(xb * xb + d * d);
             const double fa = za - h(ra), fb = zb - h(rb);
@@ -241,7 +246,7 @@ struct DropQuery {
             if (std::fabs(m) < 1e-10) {
                 // level to rounding: any point over the flat bottom is as good;
                 // take its uphill end (the limit of the general case)
-                double xf = std::sqrt(std::fmax(0.0, P.a * P.a - d * d));
+                double xf = std::sqrt(dmax(0.0, P.a * P.a - d * d));
                 x = m > 0 ? xf : -xf;
             } else {
                 x = torus_line_contact_x(d, m, P.a, P.r);
@@ -278,10 +283,65 @@ struct DropQuery {
     }
 
     // The triangle, unless its box shows it cannot raise best.z.
+    // dh/drho for any shape (+inf at the rim of Ball and Bull)
+    double slope(double rho) const {
+        if constexpr (K == CutterKind::Flat) {
+            (void)rho;
+            return 0.0;
+        } else if constexpr (K == CutterKind::V) {
+            (void)rho;
+            return P.k;
+        } else {
+            return bull_slope(rho);
+        }
+    }
+
+    // The triangle, unless a bound shows it cannot raise best.z: first its
+    // box, then tangent planes. f is concave on the triangle within the
+    // footprint, so from a corner v inside the footprint, f(q) <= f(v) +
+    // f'(v; q - v) for every such q; that linear bound is largest at a
+    // corner, and the least of these bounds over the inside corners is
+    // within second order of the triangle's true maximum. The corner tests
+    // come free with it.
     void triangle_pruned(const Triangle& t, std::int32_t tri) {
-        Box3 b = t.bounds();
-        if (!may_raise(b)) return;
-        triangle(t, tri);
+        if (!may_raise(t.bounds())) return;
+        double fv[3], gx[3], gy[3];
+        bool base[3];
+        const double R2 = P.R * P.R;
+        for (int i = 0; i < 3; ++i) {
+            const Vec3& v = t.p[i];
+            const double dx = v.x - c.x, dy = v.y - c.y;
+            const double rho2 = dx * dx + dy * dy;
+            base[i] = false;
+            if (rho2 > R2) continue;
+            const double rho = std::sqrt(rho2);
+            fv[i] = v.z - h(rho);
+            offer(fv[i], v, kVertex, tri);
+            // gradient of h(rho(q)) at v; at the axis the profile has no
+            // slope except for V, where dropping the term only loosens the bound
+            const double sl = rho > 0 ? slope(rho) : 0.0;
+            if (!(sl < INFINITY)) continue;
+            gx[i] = rho > 0 ? sl * dx / rho : 0.0;
+            gy[i] = rho > 0 ? sl * dy / rho : 0.0;
+            base[i] = true;
+        }
+        double ub = INFINITY;
+        for (int i = 0; i < 3; ++i) {
+            if (!base[i]) continue;
+            const Vec3& v = t.p[i];
+            double m = fv[i];
+            for (int j = 0; j < 3; ++j) {
+                if (j == i) continue;
+                const Vec3& w = t.p[j];
+                const double lin = fv[i] + (w.z - v.z) - gx[i] * (w.x - v.x) - gy[i] * (w.y - v.y);
+                m = dmax(m, lin);
+            }
+            ub = dmin(ub, m);
+        }
+        // a hair of slack for rounding in the bound
+        if (ub + 1e-9 <= best.z) return;
+        facet_test(t, tri);
+        edges(t, tri);
     }
 };
 

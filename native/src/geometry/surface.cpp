@@ -11,7 +11,6 @@ namespace {
 
 const char* axis_name(int a) { return a == 0 ? "x" : (a == 1 ? "y" : "z"); }
 
-double component(const Vec3& v, int axis) { return axis == 0 ? v.x : (axis == 1 ? v.y : v.z); }
 
 }  // namespace
 
@@ -65,54 +64,102 @@ Surface::Surface(const double* vertices, std::size_t n_vertices, const std::int6
     tree_.build(triangles_);
 }
 
+namespace {
+
+// Spreads the 32 bits of v to the even bits of a 64-bit word.
+std::uint64_t spread_bits(std::uint32_t v) {
+    std::uint64_t x = v;
+    x = (x | (x << 16)) & 0x0000FFFF0000FFFFull;
+    x = (x | (x << 8)) & 0x00FF00FF00FF00FFull;
+    x = (x | (x << 4)) & 0x0F0F0F0F0F0F0F0Full;
+    x = (x | (x << 2)) & 0x3333333333333333ull;
+    x = (x | (x << 1)) & 0x5555555555555555ull;
+    return x;
+}
+
+}  // namespace
+
+// Triangles are put in Morton (Z-curve) order of their XY box centres, so
+// that halving any range of that order halves a region of the plane; the tree
+// then splits every range at its middle (a balanced tree, leaves of at most
+// kLeafSize spatially close triangles) and gets its boxes bottom-up. One sort,
+// no per-level scans: a million triangles take a fraction of a second.
 void TriangleTree::build(const std::vector<Triangle>& triangles) {
     nodes_.clear();
     order_.resize(triangles.size());
     if (triangles.empty()) return;
-    std::vector<Box3> boxes(triangles.size());
-    std::vector<Vec3> centres(triangles.size());
-    for (std::size_t i = 0; i < triangles.size(); ++i) {
-        order_[i] = std::uint32_t(i);
+    const std::size_t n = triangles.size();
+    std::vector<Box3> boxes(n);
+    double xlo = INFINITY, ylo = INFINITY, xhi = -INFINITY, yhi = -INFINITY;
+    for (std::size_t i = 0; i < n; ++i) {
         boxes[i] = triangles[i].bounds();
-        centres[i] = (boxes[i].lo + boxes[i].hi) * 0.5;
+        const double cx = 0.5 * (boxes[i].lo.x + boxes[i].hi.x), cy = 0.5 * (boxes[i].lo.y + boxes[i].hi.y);
+        xlo = cx < xlo ? cx : xlo;
+        xhi = cx > xhi ? cx : xhi;
+        ylo = cy < ylo ? cy : ylo;
+        yhi = cy > yhi ? cy : yhi;
     }
-    nodes_.reserve(2 * (triangles.size() / kLeafSize + 1));
+    // one scale for both axes keeps the curve's halvings square
+    const double extent = std::max(xhi - xlo, yhi - ylo);
+    const double scale = extent > 0 ? 4294967295.0 / extent : 0.0;
+    struct Key {
+        std::uint64_t code;
+        std::uint32_t index;
+    };
+    std::vector<Key> keys(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const double cx = 0.5 * (boxes[i].lo.x + boxes[i].hi.x), cy = 0.5 * (boxes[i].lo.y + boxes[i].hi.y);
+        const auto qx = std::uint32_t(std::min(4294967295.0, (cx - xlo) * scale));
+        const auto qy = std::uint32_t(std::min(4294967295.0, (cy - ylo) * scale));
+        keys[i] = {spread_bits(qx) | (spread_bits(qy) << 1), std::uint32_t(i)};
+    }
+    std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
+        return a.code < b.code || (a.code == b.code && a.index < b.index);
+    });
+    std::vector<Box3> sorted(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        order_[i] = keys[i].index;
+        sorted[i] = boxes[keys[i].index];
+    }
+    boxes.clear();
+    boxes.shrink_to_fit();
+
+    nodes_.reserve(2 * (n / kLeafSize + 1));
     struct Task {
         std::uint32_t node, begin, end;
     };
     std::vector<Task> tasks;
     nodes_.push_back({});
-    tasks.push_back({0, 0, std::uint32_t(triangles.size())});
+    tasks.push_back({0, 0, std::uint32_t(n)});
     while (!tasks.empty()) {
         Task task = tasks.back();
         tasks.pop_back();
-        Box3 box, centre_box;
-        for (std::uint32_t i = task.begin; i < task.end; ++i) {
-            box.add(boxes[order_[i]]);
-            centre_box.add(centres[order_[i]]);
-        }
-        nodes_[task.node].box = box;
-        std::uint32_t n = task.end - task.begin;
-        if (n <= kLeafSize) {
+        const std::uint32_t count = task.end - task.begin;
+        if (count <= kLeafSize) {
             nodes_[task.node].first = task.begin;
-            nodes_[task.node].count = n;
+            nodes_[task.node].count = count;
             continue;
         }
-        // Split on the longer XY extent: cutters query XY footprints.
-        int axis = (centre_box.hi.x - centre_box.lo.x) >= (centre_box.hi.y - centre_box.lo.y) ? 0 : 1;
-        std::uint32_t mid = task.begin + n / 2;
-        std::nth_element(order_.begin() + task.begin, order_.begin() + mid, order_.begin() + task.end,
-                         [&](std::uint32_t a, std::uint32_t b) {
-                             double ca = component(centres[a], axis), cb = component(centres[b], axis);
-                             return ca < cb || (ca == cb && a < b);
-                         });
-        std::uint32_t left = std::uint32_t(nodes_.size());
+        const std::uint32_t mid = task.begin + count / 2;
+        const auto left = std::uint32_t(nodes_.size());
         nodes_.push_back({});
         nodes_.push_back({});
         nodes_[task.node].first = left;
         nodes_[task.node].count = 0;
         tasks.push_back({left, task.begin, mid});
         tasks.push_back({left + 1, mid, task.end});
+    }
+    // children are always created after their parent: fill boxes backwards
+    for (std::size_t k = nodes_.size(); k-- > 0;) {
+        Node& node = nodes_[k];
+        Box3 box;
+        if (node.is_leaf()) {
+            for (std::uint32_t i = node.first; i < node.first + node.count; ++i) box.add(sorted[i]);
+        } else {
+            box.add(nodes_[node.first].box);
+            box.add(nodes_[node.first + 1].box);
+        }
+        node.box = box;
     }
 }
 

@@ -14,8 +14,9 @@ struct Box3 {
     Vec3 lo{+INFINITY, +INFINITY, +INFINITY};
     Vec3 hi{-INFINITY, -INFINITY, -INFINITY};
     void add(Vec3 p) {
-        lo = {std::fmin(lo.x, p.x), std::fmin(lo.y, p.y), std::fmin(lo.z, p.z)};
-        hi = {std::fmax(hi.x, p.x), std::fmax(hi.y, p.y), std::fmax(hi.z, p.z)};
+        // plain comparisons, not std::fmin/fmax (library calls): coordinates are finite
+        lo = {p.x < lo.x ? p.x : lo.x, p.y < lo.y ? p.y : lo.y, p.z < lo.z ? p.z : lo.z};
+        hi = {p.x > hi.x ? p.x : hi.x, p.y > hi.y ? p.y : hi.y, p.z > hi.z ? p.z : hi.z};
     }
     void add(const Box3& b) { add(b.lo); add(b.hi); }
     bool empty() const { return lo.x > hi.x; }
