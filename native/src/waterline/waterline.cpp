@@ -27,6 +27,7 @@ constexpr int kMaxRounds = 8;
 constexpr double kNodeNudge = 1e-9;     // mm: markers and clamped crossings sit this far from a node
 constexpr double kCancelPair = 1e-7;    // mm: two crossings on one edge closer than this cancel
 constexpr std::size_t kMaxFibers = 200000;
+constexpr double kSharpTurnCos = 0.9;  // turns sharper than about 25 degrees get a closer look
 
 struct Fibers {
     std::vector<double> coord;                 // sorted
@@ -280,8 +281,9 @@ Weave weave(const Fibers& rows, const Fibers& cols) {
 
 // Fibers asked for by the chord-error test: where a loop point lies farther
 // than the tolerance (times 4: the chord over two steps) from the chord of its
-// neighbours, split the cells around it.
-void chord_requests(const Weave& w, const Fibers& rows, const Fibers& cols, double tolerance,
+// neighbours, or the loop turns sharply beside a chord longer than the finest
+// spacing, split the cells around it.
+void chord_requests(const Weave& w, const Fibers& rows, const Fibers& cols, double tolerance, double min_gap,
                     std::vector<double>& new_xs, std::vector<double>& new_ys) {
     const std::vector<double>& xs = cols.coord;
     const std::vector<double>& ys = rows.coord;
@@ -294,7 +296,13 @@ void chord_requests(const Weave& w, const Fibers& rows, const Fibers& cols, doub
             Vec2 ab = b - a;
             double len = norm(ab);
             double dev = len > 0 ? std::fabs(cross(ab, p - a)) / len : norm(p - a);
-            if (dev <= 4 * tolerance) continue;
+            // A sharp turn next to a long chord: a corner or a spike may hide in
+            // the cell the chord crosses, where no fiber looks.
+            Vec2 u = p - a, v = b - p;
+            double lu = norm(u), lv = norm(v);
+            bool sharp = lu > 0 && lv > 0 && dot(u, v) < kSharpTurnCos * lu * lv &&
+                         std::fmax(lu, lv) > 2 * min_gap;
+            if (dev <= 4 * tolerance && !sharp) continue;
             std::uint64_t key = w.loop_keys[l][k];
             std::uint64_t id = key / 2;
             if ((key & 1) == 0) {  // on X fiber j, edge i
@@ -377,7 +385,7 @@ std::vector<std::vector<Vec2>> waterline_loops(const Surface& surface, const Cut
     std::size_t done = rows.coord.size() + cols.coord.size();
     for (int round = 0;; ++round) {
         Weave w = weave(rows, cols);
-        chord_requests(w, rows, cols, tolerance, w.new_xs, w.new_ys);
+        chord_requests(w, rows, cols, tolerance, min_gap, w.new_xs, w.new_ys);
         std::vector<double> add_x = filter_requests(std::move(w.new_xs), cols.coord, min_gap);
         std::vector<double> add_y = filter_requests(std::move(w.new_ys), rows.coord, min_gap);
         if (round >= kMaxRounds || (add_x.empty() && add_y.empty()) ||
