@@ -75,6 +75,9 @@ Stock::Stock(Vec3 lo, Vec3 hi, double resolution) : lo_(lo), hi_(hi), h_(resolut
                         br->value[local(i, j, k)] = float(v);
                         br->prim[local(i, j, k)] = -1;
                     }
+            for (int k = 0; k < kBrick; k += 2)
+                for (int j = 0; j < kBrick; j += 2)
+                    for (int i = 0; i < kBrick; i += 2) note_air_2(*br, i, j, k);
             bricks_[b] = std::move(br);
             collapse_if_uniform(b);
         }
@@ -111,35 +114,55 @@ double Stock::primitive_field(std::int32_t prim, Vec3 p, Vec3* grad) const {
     return -d;
 }
 
+namespace {
+
+// The air_mask bits of a block of `size` corners (2, 4 or 8) starting at (i0, j0, k0).
+std::uint64_t block_bits(int i0, int j0, int k0, int size) {
+    if (size >= 8) return ~std::uint64_t(0);
+    std::uint64_t bits = 0;
+    int n = size / 2;
+    for (int z = 0; z < n; ++z)
+        for (int y = 0; y < n; ++y)
+            for (int x = 0; x < n; ++x) bits |= std::uint64_t(1) << ((i0 / 2 + x) + 4 * (j0 / 2 + y) + 16 * (k0 / 2 + z));
+    return bits;
+}
+
+}  // namespace
+
+void Stock::fill_air(Brick& br, int i0, int j0, int k0, int size, std::uint32_t mi) const {
+    const float air = float(band_);
+    for (int k = k0; k < k0 + size; ++k)
+        for (int j = j0; j < j0 + size; ++j)
+            for (int i = i0; i < i0 + size; ++i) {
+                int l = local(i, j, k);
+                if (br.value[l] != air) {
+                    br.value[l] = air;
+                    br.prim[l] = std::int32_t(mi);
+                }
+            }
+    br.air_mask |= block_bits(i0, j0, k0, size);
+}
+
+void Stock::note_air_2(Brick& br, int i0, int j0, int k0) const {
+    const float air = float(band_);
+    for (int c = 0; c < 8; ++c)
+        if (br.value[local(i0 + (c & 1), j0 + ((c >> 1) & 1), k0 + (c >> 2))] < air) return;
+    br.air_mask |= std::uint64_t(1) << (i0 / 2 + 4 * (j0 / 2) + 16 * (k0 / 2));
+}
+
 // dist(p, tau) is the move's signed distance at p, or any value >= tau when it is at least tau.
 template <class Dist>
 void Stock::update_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, int size, std::uint32_t mi,
                          const Dist& dist) {
-    if (size <= 4) {  // nothing to do where every corner is already as far into the air as we keep
-        const float air = float(band_);
-        bool all_air = true;
-        for (int k = k0; k < k0 + size && all_air; ++k)
-            for (int j = j0; j < j0 + size && all_air; ++j) {
-                const float* row = br.value + local(i0, j, k);
-                for (int i = 0; i < size; ++i) all_air &= row[i] >= air;
-            }
-        if (all_air) return;
-    }
+    std::uint64_t bits = block_bits(i0, j0, k0, size);
+    if ((br.air_mask & bits) == bits) return;  // all as far into the air as we keep
     const double half = 0.5 * (size - 1);
     Vec3 c = corner0 + Vec3{i0 + half, j0 + half, k0 + half} * h_;
     double hd = half * kSqrt3 * h_;
     double d = dist(c, hd + band_);
     if (d >= hd + band_) return;  // no corner of the block comes within the band
     if (d <= -(hd + band_)) {     // the whole block is deep inside the sweep
-        for (int k = k0; k < k0 + size; ++k)
-            for (int j = j0; j < j0 + size; ++j)
-                for (int i = i0; i < i0 + size; ++i) {
-                    int l = local(i, j, k);
-                    if (br.value[l] != float(band_)) {
-                        br.value[l] = float(band_);
-                        br.prim[l] = std::int32_t(mi);
-                    }
-                }
+        fill_air(br, i0, j0, k0, size, mi);
         return;
     }
     if (size > 2) {
@@ -152,6 +175,7 @@ void Stock::update_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0,
     }
     // The move can raise a corner's value to at most hd - d (Lipschitz).
     const float most = float(hd - d);
+    bool changed = false;
     for (int k = k0; k < k0 + size; ++k)
         for (int j = j0; j < j0 + size; ++j)
             for (int i = i0; i < i0 + size; ++i) {
@@ -164,8 +188,59 @@ void Stock::update_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0,
                 if (dv < tau) {
                     br.value[l] = float(std::min(-dv, band_));
                     br.prim[l] = std::int32_t(mi);
+                    changed = true;
                 }
             }
+    if (changed) note_air_2(br, i0, j0, k0);
+}
+
+// The ball cutter's version of update_block: the eight children (or corners)
+// of a block are evaluated together by BallSweep::eval8. d is the distance
+// at the block's centre.
+void Stock::ball_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, int size, std::uint32_t mi,
+                       const BallSweep& ball, double d) {
+    const double half = 0.5 * (size - 1);
+    const double hd = half * kSqrt3 * h_;
+    if (d >= hd + band_) return;
+    if (d <= -(hd + band_)) {
+        fill_air(br, i0, j0, k0, size, mi);
+        return;
+    }
+    double x[8], y[8], z[8], out[8];
+    if (size == 2) {
+        for (int c = 0; c < 8; ++c) {
+            x[c] = corner0.x + h_ * (i0 + (c & 1));
+            y[c] = corner0.y + h_ * (j0 + ((c >> 1) & 1));
+            z[c] = corner0.z + h_ * (k0 + (c >> 2));
+        }
+        ball.eval8(x, y, z, out);
+        bool changed = false;
+        for (int c = 0; c < 8; ++c) {
+            int l = local(i0 + (c & 1), j0 + ((c >> 1) & 1), k0 + (c >> 2));
+            float cur = br.value[l];
+            if (out[c] < -double(cur)) {
+                br.value[l] = float(std::min(-out[c], band_));
+                br.prim[l] = std::int32_t(mi);
+                changed = true;
+            }
+        }
+        if (changed) note_air_2(br, i0, j0, k0);
+        return;
+    }
+    const int s = size / 2;
+    const double ch = 0.5 * (s - 1);
+    for (int c = 0; c < 8; ++c) {
+        x[c] = corner0.x + h_ * (i0 + s * (c & 1) + ch);
+        y[c] = corner0.y + h_ * (j0 + s * ((c >> 1) & 1) + ch);
+        z[c] = corner0.z + h_ * (k0 + s * (c >> 2) + ch);
+    }
+    ball.eval8(x, y, z, out);
+    for (int c = 0; c < 8; ++c) {
+        int a = i0 + s * (c & 1), b = j0 + s * ((c >> 1) & 1), e = k0 + s * (c >> 2);
+        std::uint64_t bits = block_bits(a, b, e, s);
+        if ((br.air_mask & bits) == bits) continue;
+        ball_block(br, corner0, a, b, e, s, mi, ball, out[c]);
+    }
 }
 
 void Stock::cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t count) {
@@ -182,7 +257,6 @@ void Stock::cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t cou
         BallSweep ball;
         if (cutter.is_ball()) ball = BallSweep(m.a, m.b, cutter.radius());
         auto dist_general = [&](Vec3 p, double tau) { return cutter.sweep_distance(m.a, m.b, p, tau, nullptr); };
-        auto dist_ball = [&](Vec3 p, double) { return ball(p); };
         Brick* br = bricks_[b].get();
         if (!br) {
             if (air_[b]) return;
@@ -198,7 +272,8 @@ void Stock::cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t cou
             bricks_[b] = std::move(fresh);
             br = bricks_[b].get();
         }
-        if (cutter.is_ball()) update_block(*br, corner0, 0, 0, 0, kBrick, mi, dist_ball);
+        if (br->air_mask == ~std::uint64_t(0)) break;  // all air: collapses below
+        if (cutter.is_ball()) ball_block(*br, corner0, 0, 0, 0, kBrick, mi, ball, ball(c));
         else update_block(*br, corner0, 0, 0, 0, kBrick, mi, dist_general);
     }
     collapse_if_uniform(b);

@@ -71,6 +71,9 @@ public:
     struct Brick {
         float value[kBrickCorners];
         std::int32_t prim[kBrickCorners];  // -1 the stock box, >= 0 a move, -2 unknown
+        // Bit (x + 4 y + 16 z) set: the 2x2x2 block of corners at (2x, 2y, 2z) is all at
+        // +band. Values only ever rise, so a set bit stays true.
+        std::uint64_t air_mask = 0;
     };
     float value(int i, int j, int k) const {
         std::size_t b = brick_index(i >> 3, j >> 3, k >> 3);
@@ -107,6 +110,10 @@ private:
     template <class Dist>
     void update_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, int size, std::uint32_t m,
                       const Dist& dist);
+    void ball_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, int size, std::uint32_t m,
+                    const BallSweep& ball, double d_centre);
+    void fill_air(Brick& br, int i0, int j0, int k0, int size, std::uint32_t m) const;
+    void note_air_2(Brick& br, int i0, int j0, int k0) const;
     bool collapse_if_uniform(std::size_t b);
 
     Vec3 lo_, hi_, origin_;

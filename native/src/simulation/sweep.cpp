@@ -156,26 +156,4 @@ double SweepCutter::sweep_distance(Vec3 a, Vec3 b, Vec3 p, double tau, Vec3* gra
     return distance(q, grad);
 }
 
-double box_distance(Vec3 lo, Vec3 hi, Vec3 p, Vec3* grad) {
-    Vec3 c = (lo + hi) * 0.5, h = (hi - lo) * 0.5;
-    double d[3] = {std::fabs(p.x - c.x) - h.x, std::fabs(p.y - c.y) - h.y, std::fabs(p.z - c.z) - h.z};
-    double s[3] = {p.x >= c.x ? 1.0 : -1.0, p.y >= c.y ? 1.0 : -1.0, p.z >= c.z ? 1.0 : -1.0};
-    if (d[0] > 0 || d[1] > 0 || d[2] > 0) {
-        double o[3] = {std::max(d[0], 0.0), std::max(d[1], 0.0), std::max(d[2], 0.0)};
-        double n = std::sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]);
-        if (grad) *grad = {s[0] * o[0] / n, s[1] * o[1] / n, s[2] * o[2] / n};
-        return n;
-    }
-    int k = 0;
-    if (d[1] > d[k]) k = 1;
-    if (d[2] > d[k]) k = 2;
-    if (grad) {
-        *grad = {0, 0, 0};
-        if (k == 0) grad->x = s[0];
-        else if (k == 1) grad->y = s[1];
-        else grad->z = s[2];
-    }
-    return d[k];
-}
-
 }  // namespace intaglio

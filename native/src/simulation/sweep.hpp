@@ -20,6 +20,8 @@
 // it is the largest depth of one cutter position (exact for Ball, a close
 // lower bound in magnitude for the others); the zero set is exact.
 #pragma once
+#include <algorithm>
+#include <cmath>
 #include "cutters/cutter.hpp"
 #include "geometry/vec.hpp"
 
@@ -103,16 +105,68 @@ struct BallSweep {
                 }
             }
             double ds = s - cs, dz = zp - cz;
-            if (!grad) return std::sqrt(ds * ds + dn * dn + dz * dz) - R;
+            if (!grad) return std::sqrt(dn * dn + (ds * ds + dz * dz)) - R;
             diff = {ds * hx - dn * hy, ds * hy + dn * hx, dz};
         }
         double dist = std::sqrt(diff.x * diff.x + diff.y * diff.y + diff.z * diff.z);
         if (grad) *grad = dist > 0 ? diff / dist : Vec3{0, 0, 1};
         return dist - R;
     }
+    // Eight queries at once, branch-free so the compiler can vectorise; the
+    // same values as operator() without a gradient.
+    void eval8(const double* x, const double* y, const double* z, double* out) const {
+        if (vertical) {
+            for (int k = 0; k < 8; ++k) {
+                double cx = x[k] - base.x, cy = y[k] - base.y, cz = z[k] - base.z;
+                double dz = cz - (cz > zlow ? cz : zlow);
+                out[k] = std::sqrt(cx * cx + cy * cy + dz * dz) - R;
+            }
+            return;
+        }
+        const double inf = INFINITY;
+        for (int k = 0; k < 8; ++k) {
+            double cx = x[k] - base.x, cy = y[k] - base.y, zp = z[k] - base.z;
+            double s = cx * hx + cy * hy;
+            double dn = -cx * hy + cy * hx;
+            double tau = (s * L + zp * v.z) * inv_len2;
+            tau = tau < 0 ? 0 : (tau > 1 ? 1 : tau);
+            double bs = s - tau * L, bz = zp - tau * v.z;
+            double best = bs * bs + bz * bz;
+            double lz = zp - (zp > 0 ? zp : 0.0);
+            double dl = s < 0 ? s * s + lz * lz : inf;
+            double sr = s - L, rz = zp - (zp > v.z ? zp : v.z);
+            double dr = s > L ? sr * sr + rz * rz : inf;
+            best = dl < best ? dl : best;
+            best = dr < best ? dr : best;
+            bool inside = s >= 0 && s <= L && zp * L >= s * v.z;
+            double in2 = inside ? 0.0 : best;
+            out[k] = std::sqrt(dn * dn + in2) - R;
+        }
+    }
 };
 
 // Signed distance to an axis-aligned box (negative inside) and its gradient.
-double box_distance(Vec3 lo, Vec3 hi, Vec3 p, Vec3* grad = nullptr);
+inline double box_distance(Vec3 lo, Vec3 hi, Vec3 p, Vec3* grad = nullptr) {
+    Vec3 c = (lo + hi) * 0.5, h = (hi - lo) * 0.5;
+    double d[3] = {std::fabs(p.x - c.x) - h.x, std::fabs(p.y - c.y) - h.y, std::fabs(p.z - c.z) - h.z};
+    double s[3] = {p.x >= c.x ? 1.0 : -1.0, p.y >= c.y ? 1.0 : -1.0, p.z >= c.z ? 1.0 : -1.0};
+    if (d[0] > 0 || d[1] > 0 || d[2] > 0) {
+        double o[3] = {std::max(d[0], 0.0), std::max(d[1], 0.0), std::max(d[2], 0.0)};
+        double n = std::sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]);
+        if (grad) *grad = {s[0] * o[0] / n, s[1] * o[1] / n, s[2] * o[2] / n};
+        return n;
+    }
+    int k = 0;
+    if (d[1] > d[k]) k = 1;
+    if (d[2] > d[k]) k = 2;
+    if (grad) {
+        *grad = {0, 0, 0};
+        if (k == 0) grad->x = s[0];
+        else if (k == 1) grad->y = s[1];
+        else grad->z = s[2];
+    }
+    return d[k];
+}
+
 
 }  // namespace intaglio

@@ -1,0 +1,128 @@
+"""Stock-removal simulation speed: the engine's distance field against chunked
+manifold3d booleans, and a full-size finishing job.
+
+1. A 2,000-move ball-nose finishing raster over a 30 x 30 x 10 mm block:
+   cam.simulate.simulate_exact (manifold3d: one convex hull per move, unions
+   of 50 sweeps subtracted at a time, as_original + simplify after each step;
+   cutter polyhedron of 48 segments) against cam.simulate.simulate_fast
+   (intaglio_native.Stock at 0.1 mm: field set-up, cut and dual contouring).
+   Prints both times, the ratio exact / fast (target: at least 3) and both
+   removed volumes.
+2. 100,000 moves (200 raster lines x 500 points, 6 mm ball) on a
+   100 x 100 x 20 mm block at 0.1 mm on 2 threads: times of the cut and of
+   the mesh (plain and simplified at 1e-3), triangle counts, and peak memory
+   (the process's maxrss, which includes the engine's C++ memory, and the
+   stock's own estimate of its field). Target: cut + mesh under 30 s.
+Run: PYTHONPATH=build/simulation python bench/bench_simulation.py [--quick]
+"""
+from __future__ import annotations
+
+import resource
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import intaglio_native as ig  # noqa: E402
+
+from cam.simulate import simulate_exact, simulate_fast  # noqa: E402
+from cam.toolpath import Pass, Toolpath  # noqa: E402
+from cam.tools import Tool  # noqa: E402
+
+THREADS = 2
+
+
+def relief(x, y):
+    return 7.0 + 1.5 * np.sin(x / 4.0) * np.cos(y / 5.0)
+
+
+def raster_job(lines: int, per_line: int, size: float, surface, tool: Tool, safe_z: float) -> Toolpath:
+    """Zig-zag raster finishing: `lines` linked passes of `per_line` points on the surface."""
+    passes = []
+    for k, y in enumerate(np.linspace(0.0, size, lines)):
+        x = np.linspace(0.0, size, per_line)
+        if k % 2:
+            x = x[::-1]
+        pts = np.column_stack([x, np.full_like(x, y), surface(x, np.full_like(x, y))])
+        passes.append(Pass(pts, linked=k > 0))
+    return Toolpath("raster", tool, passes, safe_z=safe_z)
+
+
+def volume(V, T):
+    a, b, c = V[T[:, 0]], V[T[:, 1]], V[T[:, 2]]
+    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
+
+
+def peak_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def part1() -> None:
+    tool = Tool(name="ball 4", kind="BALL", diameter=4.0, flute_length=20.0)
+    job = raster_job(20, 101, 30.0, relief, tool, safe_z=12.0)  # 20 x 100 feed moves + links
+    moves = job.point_count - 1
+    lo, hi = (0.0, 0.0, 0.0), (30.0, 30.0, 10.0)
+    t0 = time.perf_counter()
+    Vf, Tf = simulate_fast(lo, hi, [job], resolution=0.1, threads=THREADS)
+    t_fast = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    Ve, Te = simulate_exact(lo, hi, [job], segments=48, batch=50)
+    t_exact = time.perf_counter() - t0
+    box = 30 * 30 * 10
+    print(f"1. finishing raster, {moves} feed moves, 30 x 30 x 10 mm, 4 mm ball")
+    print(f"   manifold3d booleans (48 segments, 50 sweeps a step): {t_exact:8.2f} s, "
+          f"removed {box - volume(Ve, Te):9.3f} mm^3, {len(Te)} triangles")
+    print(f"   intaglio_native.Stock (0.1 mm, cut + mesh):          {t_fast:8.2f} s, "
+          f"removed {box - volume(Vf, Tf):9.3f} mm^3, {len(Tf)} triangles")
+    print(f"   ratio exact / fast: {t_exact / t_fast:.1f}  (target >= 3)")
+
+
+def part2(quick: bool) -> None:
+    lines = 40 if quick else 200
+    size, per = 100.0, 500
+    cutter = ig.BallCutter(6.0, 25.0)
+
+    def surface(x, y):
+        return 15.0 + 2.5 * np.sin(x / 8.0) * np.cos(y / 10.0) + 0.8 * np.sin(0.3 * x + 0.2 * y)
+
+    path = []
+    for k, y in enumerate(np.linspace(0.0, size, 200)[:lines]):
+        x = np.linspace(0.0, size, per)
+        if k % 2:
+            x = x[::-1]
+        path.append(np.column_stack([x, np.full_like(x, y), surface(x, y)]))
+    path = np.concatenate(path)
+    t0 = time.perf_counter()
+    stock = ig.Stock((0.0, 0.0, 0.0), (size, size, 20.0), 0.1)
+    t_setup = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    stock.cut(cutter, path, threads=THREADS)
+    t_cut = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    V, T = stock.mesh(threads=THREADS)
+    t_mesh = time.perf_counter() - t0
+    n_plain = len(T)
+    del V, T
+    t0 = time.perf_counter()
+    Vs, Ts = stock.mesh(simplify=1e-3, threads=THREADS)
+    t_simp = time.perf_counter() - t0
+    total = t_setup + t_cut + t_mesh
+    print(f"2. {len(path) - 1} moves, 100 x 100 x 20 mm at 0.1 mm, 6 mm ball, {THREADS} threads"
+          + (" (quick: 40 lines)" if quick else ""))
+    print(f"   set-up {t_setup:.2f} s, cut {t_cut:.2f} s, mesh {t_mesh:.2f} s ({n_plain} triangles), "
+          f"total {total:.2f} s (target < 30 s)")
+    print(f"   simplified mesh (1e-3): {t_simp:.2f} s, {len(Ts)} triangles")
+    print(f"   field: {stock.stored_brick_count} stored bricks, ~{stock.memory_bytes / 2**20:.0f} MiB; "
+          f"peak RSS {peak_mb():.0f} MiB")
+
+
+if __name__ == "__main__":
+    quick = "--quick" in sys.argv
+    if "--part2" not in sys.argv:
+        part1()
+    if "--part1" not in sys.argv:
+        part2(quick)
