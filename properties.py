@@ -128,6 +128,17 @@ class IntaglioJob(bpy.types.PropertyGroup):
     gcode_units: EnumProperty(name="Units", items=[("MM", "Millimetres", "G21"), ("INCH", "Inches", "G20")])
     output_path: StringProperty(name="Output", default="//intaglio.ngc", subtype="FILE_PATH")
 
+    sim_method: EnumProperty(name="Method", items=[
+        ("FAST", "Fast", "The engine's distance-field simulator, surfaced by dual contouring"),
+        ("EXACT", "Exact", "Exact polyhedral booleans with manifold3d (slow on long jobs)")], default="FAST")
+    sim_scope: EnumProperty(name="Operations", items=[
+        ("ALL", "All Enabled", "Simulate every enabled operation, in order"),
+        ("ACTIVE", "Active", "Simulate only the active operation")], default="ALL")
+    sim_resolution: _mm("Resolution", 0.25, "Cell size of the fast simulator", 0.005)
+    sim_simplify: FloatProperty(name="Simplify", default=0.001, min=0.0, precision=4,
+                                description="Error allowed when merging cells of the fast simulator's mesh (mm)")
+    sim_tolerance: _mm("Colour Tolerance", 0.05, "Deviation shown as on target (green)", 0.0)
+
     tools: CollectionProperty(type=IntaglioTool)
     active_tool: IntProperty(name="Active Tool", default=0)
     operations: CollectionProperty(type=IntaglioOperation)

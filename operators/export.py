@@ -7,8 +7,6 @@ import bpy
 from bpy.props import StringProperty
 from bpy_extras.io_utils import ExportHelper
 
-from ..cam.toolpath import Pass, Toolpath
-from ..scene import writers
 from . import gather
 
 
@@ -19,30 +17,6 @@ def program_zero(job, stock) -> tuple[float, float, float]:
     if job.program_zero == "STOCK_TOP":
         return (0.0, 0.0, float(hi[2]))
     return (0.0, 0.0, 0.0)
-
-
-def job_toolpaths(context) -> tuple[list[Toolpath], tuple]:
-    """The enabled operations' toolpaths as shown in the scene. Raises ValueError naming what is missing."""
-    job = context.scene.intaglio
-    ops = [op for op in job.operations if op.enabled]
-    if not ops:
-        raise ValueError("the job has no enabled operations to export")
-    stock = gather.job_stock(context, ops)
-    toolpaths = []
-    for op in ops:
-        obj = writers.find_toolpath_object(context.scene, op.name)
-        if obj is None:
-            raise ValueError(f"operation '{op.name}' has no toolpath yet: compute it first")
-        tool_item = gather.find_tool(job, op.tool_name)
-        if tool_item is None:
-            raise ValueError(f"operation '{op.name}' uses tool '{op.tool_name}', which is not in the tool library")
-        tool = tool_item.to_tool()
-        tool.validate_feeds()
-        passes = [Pass(points, linked) for points, linked in writers.read_toolpath_passes(context.scene, obj)
-                  if len(points)]
-        toolpaths.append(Toolpath(name=op.name, tool=tool, passes=passes, safe_z=float(stock[1][2] + job.safe_z),
-                                  kind=op.kind))
-    return toolpaths, stock
 
 
 def job_settings(job, stock):
@@ -93,7 +67,10 @@ class INTAGLIO_OT_export_gcode(bpy.types.Operator, ExportHelper):
             self.report({"ERROR"}, f"unknown post '{job.post}' (available: {', '.join(gcode.POSTS)})")
             return {"CANCELLED"}
         try:
-            toolpaths, stock = job_toolpaths(context)
+            ops = [op for op in job.operations if op.enabled]
+            if not ops:
+                raise ValueError("the job has no enabled operations to export")
+            toolpaths, stock = gather.scene_toolpaths(context, ops, require_feeds=True)
             info = gcode.write_program(path, toolpaths, job_settings(job, stock))
         except (ValueError, OSError) as exc:
             self.report({"ERROR"}, str(exc))

@@ -8,9 +8,11 @@ import numpy as np
 
 from ..cam import operations
 from ..cam.operations import OperationInputs
+from ..cam.toolpath import Pass, Toolpath
 from ..cam.tools import Tool
 from ..scene import mesh as scene_mesh
 from ..scene import outlines as scene_outlines
+from ..scene import writers
 
 
 @dataclass
@@ -96,3 +98,29 @@ def prepare(context, op, stock: tuple[np.ndarray, np.ndarray]) -> PreparedOperat
         raise ValueError(f"{label}: {exc}") from None
     return PreparedOperation(name=op.name, kind=op.kind, inputs=inputs, tool=tool, params=op.params(),
                              safe_z=float(stock[1][2] + job.safe_z))
+
+
+def scene_toolpaths(context, ops, require_feeds: bool = False) -> tuple[list[Toolpath], tuple]:
+    """The operations' toolpaths as the scene shows them (user edits included), and the stock.
+
+    Raises ValueError naming the operation without a toolpath or with a bad tool.
+    """
+    job = context.scene.intaglio
+    stock = job_stock(context, ops)
+    toolpaths = []
+    for op in ops:
+        obj = writers.find_toolpath_object(context.scene, op.name)
+        if obj is None:
+            raise ValueError(f"operation '{op.name}' has no toolpath yet: compute it first")
+        tool_item = find_tool(job, op.tool_name)
+        if tool_item is None:
+            raise ValueError(f"operation '{op.name}' uses tool '{op.tool_name}', which is not in the tool library")
+        tool = tool_item.to_tool()
+        tool.validate()
+        if require_feeds:
+            tool.validate_feeds()
+        passes = [Pass(points, linked) for points, linked in writers.read_toolpath_passes(context.scene, obj)
+                  if len(points)]
+        toolpaths.append(Toolpath(name=op.name, tool=tool, passes=passes, safe_z=float(stock[1][2] + job.safe_z),
+                                  kind=op.kind))
+    return toolpaths, stock

@@ -124,7 +124,25 @@ class INTAGLIO_PT_operations(_IntaglioPanel, bpy.types.Panel):
                 layout.prop(op, "max_z")
 
 
-CLASSES = (INTAGLIO_UL_tools, INTAGLIO_UL_operations, INTAGLIO_PT_job, INTAGLIO_PT_tools, INTAGLIO_PT_operations)
+class INTAGLIO_PT_simulation(_IntaglioPanel, bpy.types.Panel):
+    bl_label = "Simulation"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        job = context.scene.intaglio
+        layout = self.layout
+        layout.use_property_split = True
+        layout.prop(job, "sim_method")
+        layout.prop(job, "sim_scope")
+        if job.sim_method == "FAST":
+            layout.prop(job, "sim_resolution")
+            layout.prop(job, "sim_simplify")
+        layout.prop(job, "sim_tolerance")
+        layout.operator("intaglio.simulate", icon="MOD_BOOLEAN")
+
+
+CLASSES = (INTAGLIO_UL_tools, INTAGLIO_UL_operations, INTAGLIO_PT_job, INTAGLIO_PT_tools, INTAGLIO_PT_operations,
+           INTAGLIO_PT_simulation)
 
 
 def register():

@@ -2,8 +2,8 @@ import bpy
 
 ADDON_MODULE = "bl_ext.intaglio_dev.intaglio"
 OPERATORS = ("compute", "compute_all", "tool_add", "tool_remove", "operation_add", "operation_remove",
-             "operation_move", "sources_from_selection", "stock_fit", "export_gcode")
-PANELS = ("INTAGLIO_PT_job", "INTAGLIO_PT_tools", "INTAGLIO_PT_operations")
+             "operation_move", "sources_from_selection", "stock_fit", "export_gcode", "simulate")
+PANELS = ("INTAGLIO_PT_job", "INTAGLIO_PT_tools", "INTAGLIO_PT_operations", "INTAGLIO_PT_simulation")
 
 
 def _registered_operator(name: str) -> bool:

@@ -1,0 +1,94 @@
+"""Simulate the stock removal of the job's toolpaths into a mesh object
+coloured by its deviation from the model."""
+from __future__ import annotations
+
+import bpy
+import numpy as np
+
+from ..scene import mesh as scene_mesh
+from ..scene import writers
+from . import gather
+from .background import BackgroundOperator
+
+STOCK_OBJECT = "Stock (simulated)"
+
+
+def deviation_colours(deviation: np.ndarray, tolerance: float) -> np.ndarray:
+    """RGB per vertex: blue where the model is gouged, green on target, yellow to red for material left."""
+    d = np.asarray(deviation, dtype=np.float64)
+    rgb = np.empty((len(d), 3))
+    rgb[:] = (0.2, 0.75, 0.3)  # on target
+    over = d > tolerance
+    t = np.clip((d[over] - tolerance) / max(10 * tolerance, 1e-9), 0.0, 1.0)[:, None]
+    rgb[over] = (1 - t) * np.array([0.95, 0.85, 0.2]) + t * np.array([0.85, 0.15, 0.1])
+    rgb[d < -tolerance] = (0.15, 0.3, 0.95)  # gouge
+    rgb[~np.isfinite(d)] = (0.6, 0.6, 0.6)  # no model near
+    return rgb
+
+
+class INTAGLIO_OT_simulate(BackgroundOperator, bpy.types.Operator):
+    """Simulate the stock removal of the computed toolpaths"""
+
+    bl_idname = "intaglio.simulate"
+    bl_label = "Simulate"
+    busy_text = "simulating"
+
+    @classmethod
+    def poll(cls, context):
+        if not any(op.enabled for op in context.scene.intaglio.operations):
+            cls.poll_message_set("No enabled operations to simulate")
+            return False
+        return True
+
+    def prepare(self, context):
+        job = context.scene.intaglio
+        if job.sim_scope == "ACTIVE":
+            if not (0 <= job.active_operation < len(job.operations)):
+                raise ValueError("no active operation to simulate")
+            ops = [job.operations[job.active_operation]]
+        else:
+            ops = [op for op in job.operations if op.enabled]
+        if not ops:
+            raise ValueError("there are no enabled operations to simulate")
+        toolpaths, stock = gather.scene_toolpaths(context, ops)
+        if not any(tp.passes for tp in toolpaths):
+            raise ValueError("the toolpaths are empty: nothing to simulate")
+        lo, hi = stock
+        resolution = job.sim_resolution
+        cells = np.prod(np.ceil((hi - lo) / resolution))
+        if job.sim_method == "FAST" and cells > 4e10:
+            raise ValueError(f"a {resolution:g} mm resolution over a {tuple(np.round(hi - lo, 1))} mm stock is "
+                             f"{cells:.2g} cells: choose a coarser resolution")
+        models = [o for op in ops for o in gather.source_objects(op) if o.type == "MESH"]
+        model = scene_mesh.mesh_arrays(list({o.name: o for o in models}.values()),
+                                       context.evaluated_depsgraph_get(), context.scene) if models else None
+        method, simplify, tolerance = job.sim_method, job.sim_simplify, job.sim_tolerance
+
+        def work(progress, cancel):
+            from ..cam import simulate
+
+            token = cancel.token if cancel is not None else None
+            if method == "FAST":
+                v, t = simulate.simulate_fast(lo, hi, toolpaths, resolution, simplify=simplify,
+                                              progress=progress, cancel=token)
+            else:
+                v, t = simulate.simulate_exact(lo, hi, toolpaths, progress=progress, cancel=token)
+            colours = None
+            if model is not None and len(model[1]):
+                import intaglio_native
+
+                dev = intaglio_native.deviation(v, intaglio_native.Surface(*model), cancel=token)
+                colours = deviation_colours(dev, tolerance)
+            return v, t, colours
+
+        return work, self.emit
+
+    def emit(self, context, result):
+        v, t, colours = result
+        obj = writers.write_mesh(context.scene, STOCK_OBJECT, v, t, point_colors=colours)
+        if colours is not None:
+            obj.data.color_attributes.active_color_name = "deviation"
+        self.report({"INFO"}, f"simulated stock: {len(t)} triangles")
+
+
+CLASSES = (INTAGLIO_OT_simulate,)

@@ -1,0 +1,62 @@
+"""Simulate: the computed toolpaths become a 'Stock (simulated)' mesh coloured by deviation."""
+import bpy
+import numpy as np
+import pytest
+
+
+@pytest.fixture
+def computed_job(scene, run_op):
+    scene.unit_settings.scale_length = 0.001
+    bpy.ops.mesh.primitive_uv_sphere_add(radius=10.0, segments=32, ring_count=16, location=(0, 0, -10))
+    run_op("tool_add", kind="BALL")
+    run_op("operation_add", kind="RASTER")
+    op = scene.intaglio.operations[0]
+    op.stepover, op.sampling = 1.5, 0.5
+    assert run_op("compute")[0] == {"FINISHED"}
+    return scene.intaglio
+
+
+@pytest.mark.parametrize("method", ["FAST", "EXACT"])
+def test_simulate_makes_a_coloured_stock_mesh(computed_job, run_op, method):
+    if method == "EXACT":  # booleans are slow: a coarse raster is enough to check the plumbing
+        op = computed_job.operations[0]
+        op.stepover, op.sampling = 6.0, 3.0
+        assert run_op("compute")[0] == {"FINISHED"}
+    computed_job.sim_method = method
+    computed_job.sim_resolution = 0.5
+    result, message = run_op("simulate")
+    assert result == {"FINISHED"}, message
+    obj = bpy.data.objects["Stock (simulated)"]
+    assert obj.users_collection[0].name == "Simulation"
+    me = obj.data
+    assert len(me.polygons) > 100
+    colours = np.empty(len(me.vertices) * 4, dtype=np.float32)
+    me.color_attributes["deviation"].data.foreach_get("color", colours)
+    assert np.isfinite(colours).all()
+    # The stock spans the sphere's XY bounds plus the margin, top at the sphere's top (z = 0).
+    co = np.empty(len(me.vertices) * 3)
+    me.vertices.foreach_get("co", co)
+    co = co.reshape(-1, 3)
+    assert co[:, 2].max() == pytest.approx(0.0, abs=0.6)
+    assert co[:, 0].min() == pytest.approx(-12.0, abs=0.6)
+    # A second run replaces the mesh.
+    if method == "FAST":
+        assert run_op("simulate")[0] == {"FINISHED"}
+    assert [o.name for o in bpy.data.collections["Simulation"].objects] == ["Stock (simulated)"]
+
+
+def test_simulate_needs_computed_toolpaths(scene, run_op):
+    bpy.ops.mesh.primitive_cube_add()
+    run_op("tool_add", kind="BALL")
+    run_op("operation_add", kind="RASTER")
+    result, message = run_op("simulate")
+    assert result == {"ERROR"} and "has no toolpath yet: compute it first" in message
+    assert "Simulation" not in bpy.data.collections
+
+
+def test_huge_grid_is_refused(computed_job, run_op):
+    computed_job.sim_resolution = 0.005
+    computed_job.stock_mode = "EXPLICIT"
+    computed_job.stock_size = (5000.0, 5000.0, 500.0)
+    result, message = run_op("simulate")
+    assert result == {"ERROR"} and "choose a coarser resolution" in message
