@@ -42,10 +42,11 @@ void run(const Surface& surface, const Profile& P, const double* xy, std::size_t
             if (progress && ((i - begin) & 63) == 0 && progress->cancelled()) return;
             DropQuery<K> q(P, Vec2{xy[2 * i], xy[2 * i + 1]}, floor);
             if (seed >= 0) q.triangle_pruned(tris[std::size_t(seed)], seed);
-            tree.walk([&](const TriangleTree::Node& node) { return q.may_raise(node.box); },
-                      [&](std::uint32_t ti) {
-                          if (std::int32_t(ti) != seed) q.triangle_pruned(tris[ti], std::int32_t(ti));
-                      });
+            tree.walk_scored([&](const TriangleTree::Node& node) { return q.box_bound(node.box); },
+                             [&](double bound) { return bound > q.best.z; },
+                             [&](std::uint32_t ti) {
+                                 if (std::int32_t(ti) != seed) q.triangle_pruned(tris[ti], std::int32_t(ti));
+                             });
             const Contact& best = q.best;
             if (best.kind != dropcutter::kNoContact) seed = best.triangle;
             out.z[i] = best.z;

@@ -129,6 +129,13 @@ struct DropQuery {
         return std::sqrt(dx * dx + dy * dy);
     }
 
+    // Upper bound of the tip height anything in the box can give (-inf: out of reach).
+    double box_bound(const Box3& b) const {
+        double dist = xy_distance(b);
+        if (dist > P.R) return -INFINITY;
+        return b.hi.z - h(dist);
+    }
+
     // Can anything in the box raise the tip above best.z?
     bool may_raise(const Box3& b) const {
         if (b.hi.z <= best.z) return false;

@@ -79,6 +79,37 @@ public:
         }
     }
 
+    // Depth-first walk ordered by a bound: score(node) is an upper bound of
+    // what the node can give (-inf: nothing), keep(bound) says whether that
+    // is still worth a visit (asked again when the node is popped, since the
+    // caller's threshold may have risen). Of two children the higher-scored
+    // is visited first; leaf triangles go to visit(triangle_index).
+    template <class Score, class Keep, class Visit>
+    void walk_scored(Score&& score, Keep&& keep, Visit&& visit) const {
+        if (nodes_.empty()) return;
+        struct Entry {
+            double bound;
+            std::uint32_t node;
+        };
+        Entry stack[128];
+        int top = 0;
+        const double root = score(nodes_[0]);
+        if (keep(root)) stack[top++] = {root, 0};
+        while (top > 0) {
+            const Entry e = stack[--top];
+            if (!keep(e.bound)) continue;
+            const Node& n = nodes_[e.node];
+            if (n.is_leaf()) {
+                for (std::uint32_t i = n.first; i < n.first + n.count; ++i) visit(order_[i]);
+                continue;
+            }
+            Entry a{score(nodes_[n.first]), n.first}, b{score(nodes_[n.first + 1]), n.first + 1};
+            if (a.bound > b.bound) std::swap(a, b);  // the higher bound is popped first
+            if (keep(a.bound)) stack[top++] = a;
+            if (keep(b.bound)) stack[top++] = b;
+        }
+    }
+
 private:
     std::vector<Node> nodes_;
     std::vector<std::uint32_t> order_;
