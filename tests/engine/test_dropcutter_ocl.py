@@ -94,7 +94,7 @@ def triangles(draw):
     if style == "steep":
         p[:, 2] *= draw(st.floats(3.0, 30.0))
     elif style == "near_vertical":
-        eps = draw(st.floats(1e-4, 1e-2))
+        eps = draw(st.floats(1e-7, 1e-2))
         p[1, :2] = p[0, :2] + eps * np.array([draw(st.floats(-1, 1)), draw(st.floats(-1, 1))])
         p[1, 2] = p[0, 2] + draw(st.floats(2.0, 10.0))
     elif style == "level":
@@ -103,24 +103,35 @@ def triangles(draw):
 
 
 def _check_v_disagreements(ours, theirs, cutter, V, T, xy):
-    """Where ocl's cone disagrees: ocl is lower and gouges (surface above its cone), ours does not."""
+    """Where ocl's cone disagrees with ours, prove that ocl gouges and we do not.
+
+    Our contact point is a point of the mesh (checked) on our cutter's surface
+    (checked), so with ocl's tip lower by dz that point is dz inside ocl's
+    cone. Our own result is checked against dense samples for gouges.
+    Returns the number of disagreements."""
     bad = np.abs(ours - theirs) > TOL
     if not bad.any():
         return 0
     assert np.all(theirs[bad] < ours[bad]), "ocl higher than us on a V cutter: not the known ocl bug"
+    z, cc, kind = ig.drop_cutter_contacts(ig.Surface(V, T), cutter, xy[bad], floor=-1e3)
+    np.testing.assert_array_equal(z, ours[bad])
+    assert np.all(kind != 0)
+    assert np.all(ref.on_mesh(V, T, cc, tol=1e-7))
+    kind_name, R, r, half = ref.cutter_params(cutter)
+    rho = np.hypot(cc[:, 0] - xy[bad, 0], cc[:, 1] - xy[bad, 1])
+    assert np.all(rho <= R * (1 + 1e-9))
+    on_our_cone = cc[:, 2] - ref.profile_height(kind_name, R, r, half, np.minimum(rho, R))
+    np.testing.assert_allclose(on_our_cone, z, rtol=0, atol=1e-9)
+    # so ocl's cone at that radius is below the mesh point by ours - theirs > TOL
+    assert np.all(cc[:, 2] - (theirs[bad] + ref.profile_height(kind_name, R, r, half, np.minimum(rho, R))) > TOL / 2)
     near = ref.triangles_near(V, T, xy[bad], cutter.radius)
     grid = ref.SampleGrid(ref.dense_samples(V, near, 0.02), cutter.radius)
-    ocl_depth = ref.gouge_depths(cutter, grid, xy[bad], theirs[bad])
-    our_depth = ref.gouge_depths(cutter, grid, xy[bad], ours[bad])
-    # ocl's cutter is inside the material by about the difference; dense sampling
-    # resolves that to within a sample spacing's worth of profile height
-    assert np.all(ocl_depth > 0.5 * (ours[bad] - theirs[bad]) - 0.05)
-    assert np.all(our_depth <= 1e-9)
+    assert np.all(ref.gouge_depths(cutter, grid, xy[bad], ours[bad]) <= 1e-9)
     return int(bad.sum())
 
 
 @pytest.mark.parametrize("kind", ["flat", "ball", "bull", "v"])
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(tri=triangles(), d=st.floats(0.5, 12.0), corner_frac=st.floats(0.02, 1.0),
        angle=st.floats(20.0, 160.0), seed=st.integers(0, 2**31))
 def test_random_triangles_match_ocl(kind, tri, d, corner_frac, angle, seed):
@@ -181,3 +192,17 @@ def test_suzanne_matches_ocl(kind):
         _check_v_disagreements(ours, theirs, ours_c, V, T, xy)
     else:
         np.testing.assert_allclose(ours, theirs, rtol=0, atol=TOL)
+
+
+def test_ocl_cone_length_argument_lowers_rim_contacts():
+    """Why we pass length 0 to ocl's ConeCutter: its rim contact subtracts the length too."""
+    tri = np.array([[0.44220985572664606, -1.49747995627206, 1.770293483531354],
+                    [-1.8484875223800055, -3.5208115809628158, -4.14561954685542],
+                    [-2.339353128537115, 1.8100565662445653, -3.2553785755672]])
+    xy = np.array([[-4.673942766429965, -3.693137611279912]])
+    ours_c = ig.VCutter(6.0, 90.0, 20.0)
+    z, cc, kind = ig.drop_cutter_contacts(ig.Surface(tri, np.array([[0, 1, 2]])), ours_c, xy, floor=-100.0)
+    assert kind[0] == ig.CONTACT_SHAFT  # the cone's rim on the triangle's edge
+    for length in (0.0, 5.0, 20.0):
+        theirs = ocl_triangle_drop(ocl.ConeCutter(6.0, math.pi / 4, length), tri, xy, -100.0)
+        assert theirs[0] == pytest.approx(z[0] - length, abs=TOL)
