@@ -6,15 +6,19 @@ in radians, length above the cone). Results must agree to 1e-6 mm.
 
 Where ocl is known to be wrong the test says so and trusts the independent
 no-gouge check instead (see test_dropcutter.py for that check on its own):
-- ConeCutter.facetDrop tries the tip contact first and, when the tip lands
-  inside the facet, never tries the base-circle contact (`result = result ||
-  ...`), so on facets steeper than the cone it leaves the cutter too low: it
-  gouges. Every disagreement on a V cutter must be such a case: ocl lower than
-  us, with a surface point provably above ocl's cone.
-- ConeCutter subtracts its total length (cone height + the length argument)
-  instead of the cone height in that base-circle contact and in its edge
-  hyperbola, so any length argument other than 0 makes it gouge by up to
-  that length; we pass 0 (our own length never changes a drop).
+- ConeCutter on facets steeper than its cone: its facetDrop takes the tip
+  contact (the tip lands inside the facet) and does not try its base circle
+  (`result = result || ...`), and once a facet contact is found dropCutter
+  does not try the corners and edges either (sound for cutters whose facet
+  contact is the highest, not for a cone); so the cutter is left too low: it
+  gouges. test_v_cutter_disagreements_are_ocl_gouges shows one: ocl's own
+  vertexDrop gives our height, its dropCutter the lower facet-tip height.
+  Every disagreement on a V cutter must be such a case: ocl lower than us,
+  with a point of the mesh provably inside ocl's cone.
+- With a length argument L other than 0, ConeCutter puts its rim (base
+  circle) contacts exactly L too low, i.e. it gouges by L there (shown by
+  test_ocl_cone_length_argument_lowers_rim_contacts); so we pass 0 (our own
+  length never changes a drop).
 """
 from __future__ import annotations
 
@@ -152,15 +156,22 @@ def test_random_triangles_match_ocl(kind, tri, d, corner_frac, angle, seed):
 
 def test_v_cutter_disagreements_are_ocl_gouges():
     """A fixed case of ocl's cone bug, so the V comparison above is known to exercise it."""
-    tri = np.array([[-2.2286666512801, 0.5031825170074171, 0.09622640822874638],
-                    [-0.010135476929851173, -0.7553641536792242, 0.12689388213594954],
-                    [4.666623953878382, -0.4192043951388076, 0.5656557443392898]])
+    tri = np.array([[-2.8783381655019955, 0.9532174750225799, 1.2360006823382803],
+                    [1.5857986280760894, -3.85003024966751, -10.472398199845394],
+                    [4.755274904159574, 3.213015645453737, 9.179181958092123]])
+    xy = np.array([[3.048806114842293, 1.6994411106662293]])
+    T = np.array([[0, 1, 2]])
     ours_c, ocl_c = pair("v", 6.0, angle=90.0)
-    xy = np.array([[1.4438466678592459, -2.9997799208158646]])
-    ours = ig.drop_cutter(ig.Surface(tri, np.array([[0, 1, 2]])), ours_c, xy, floor=-100.0)
+    z, cc, kind = ig.drop_cutter_contacts(ig.Surface(tri, T), ours_c, xy, floor=-100.0)
+    assert kind[0] == ig.CONTACT_VERTEX
+    np.testing.assert_allclose(cc[0], tri[2])
     theirs = ocl_triangle_drop(ocl_c, tri, xy, -100.0)
-    assert theirs[0] < ours[0] - 0.1
-    assert _check_v_disagreements(ours, theirs, ours_c, tri, np.array([[0, 1, 2]]), xy) == 1
+    assert theirs[0] < z[0] - 1.0
+    # ocl's own vertex test agrees with us; its dropCutter never ran it
+    cl = ocl.CLPoint(float(xy[0, 0]), float(xy[0, 1]), -100.0)
+    ocl_c.vertexDrop(cl, ocl.Triangle(*(ocl.Point(*map(float, p)) for p in tri)))
+    assert cl.z == pytest.approx(z[0], abs=TOL)
+    assert _check_v_disagreements(z, theirs, ours_c, tri, T, xy) == 1
 
 
 @pytest.mark.parametrize("kind", ["flat", "ball", "bull", "v"])
