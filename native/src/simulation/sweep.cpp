@@ -37,7 +37,7 @@ double SweepCutter::profile(double rho, double z, double& g_rho, double& g_z) co
             return b;
         }
         double ax = std::max(a, 0.0), bx = std::max(b, 0.0);
-        double n = std::hypot(ax, bx);
+        double n = root(ax * ax + bx * bx);
         g_rho = ax / n;
         g_z = -bx / n;
         return n;
@@ -55,9 +55,9 @@ double SweepCutter::profile(double rho, double z, double& g_rho, double& g_z) co
     double l2 = R_ * R_ + hc_ * hc_;
     double s = std::clamp((rho * R_ + z * hc_) / l2, 0.0, 1.0);
     double c1r = s * R_, c1z = s * hc_;
-    double d1 = std::hypot(rho - c1r, z - c1z);
+    double d1 = root((rho - c1r) * (rho - c1r) + (z - c1z) * (z - c1z));
     double c2z = std::max(z, hc_);
-    double d2 = std::hypot(rho - R_, z - c2z);
+    double d2 = root((rho - R_) * (rho - R_) + (z - c2z) * (z - c2z));
     double cr = c1r, cz = c1z, d = d1;
     if (d2 < d1) { cr = R_; cz = c2z; d = d2; }
     if (d > 0) {
@@ -70,7 +70,7 @@ double SweepCutter::profile(double rho, double z, double& g_rho, double& g_z) co
 }
 
 double SweepCutter::distance(Vec3 q, Vec3* grad) const {
-    double rho = std::hypot(q.x, q.y);
+    double rho = root(q.x * q.x + q.y * q.y);
     double gr = 0, gz = 0;
     double g = profile(rho, q.z, gr, gz);
     if (grad) {
@@ -91,7 +91,7 @@ double SweepCutter::sweep_distance(Vec3 a, Vec3 b, Vec3 p, double tau, Vec3* gra
     const double uu = v.x * v.x + v.y * v.y;
     auto F = [&](double t, double& dF) {
         double qx = q0.x - t * v.x, qy = q0.y - t * v.y, z = q0.z - t * v.z;
-        double rho = std::hypot(qx, qy);
+        double rho = root(qx * qx + qy * qy);
         double gr = 0, gz = 0;
         double g = profile(rho, z, gr, gz);
         double drho = rho > 0 ? -(qx * v.x + qy * v.y) / rho : 0.0;

@@ -25,7 +25,28 @@
 #include "cutters/cutter.hpp"
 #include "geometry/vec.hpp"
 
+#if defined(__SSE2__) || defined(_M_X64)
+#include <emmintrin.h>
+#endif
+
 namespace intaglio {
+
+// IEEE square root without the errno bookkeeping std::sqrt carries (which
+// keeps compilers from inlining and vectorising it); same bits.
+inline double root(double x) {
+#if defined(__SSE2__) || defined(_M_X64)
+    return _mm_cvtsd_f64(_mm_sqrt_sd(_mm_setzero_pd(), _mm_set_sd(x)));
+#else
+    return std::sqrt(x);
+#endif
+}
+inline void root8(const double* in, double* out) {
+#if defined(__SSE2__) || defined(_M_X64)
+    for (int k = 0; k < 8; k += 2) _mm_storeu_pd(out + k, _mm_sqrt_pd(_mm_loadu_pd(in + k)));
+#else
+    for (int k = 0; k < 8; ++k) out[k] = std::sqrt(in[k]);
+#endif
+}
 
 class SweepCutter {
 public:
@@ -105,22 +126,25 @@ struct BallSweep {
                 }
             }
             double ds = s - cs, dz = zp - cz;
-            if (!grad) return std::sqrt(dn * dn + (ds * ds + dz * dz)) - R;
+            if (!grad) return root(dn * dn + (ds * ds + dz * dz)) - R;
             diff = {ds * hx - dn * hy, ds * hy + dn * hx, dz};
         }
-        double dist = std::sqrt(diff.x * diff.x + diff.y * diff.y + diff.z * diff.z);
+        double dist = root(diff.x * diff.x + diff.y * diff.y + diff.z * diff.z);
         if (grad) *grad = dist > 0 ? diff / dist : Vec3{0, 0, 1};
         return dist - R;
     }
     // Eight queries at once, branch-free so the compiler can vectorise; the
     // same values as operator() without a gradient.
     void eval8(const double* x, const double* y, const double* z, double* out) const {
+        double sq[8];
         if (vertical) {
             for (int k = 0; k < 8; ++k) {
                 double cx = x[k] - base.x, cy = y[k] - base.y, cz = z[k] - base.z;
                 double dz = cz - (cz > zlow ? cz : zlow);
-                out[k] = std::sqrt(cx * cx + cy * cy + dz * dz) - R;
+                sq[k] = cx * cx + cy * cy + dz * dz;
             }
+            root8(sq, out);
+            for (int k = 0; k < 8; ++k) out[k] -= R;
             return;
         }
         const double inf = INFINITY;
@@ -140,8 +164,10 @@ struct BallSweep {
             best = dr < best ? dr : best;
             bool inside = s >= 0 && s <= L && zp * L >= s * v.z;
             double in2 = inside ? 0.0 : best;
-            out[k] = std::sqrt(dn * dn + in2) - R;
+            sq[k] = dn * dn + in2;
         }
+        root8(sq, out);
+        for (int k = 0; k < 8; ++k) out[k] -= R;
     }
 };
 
@@ -152,7 +178,7 @@ inline double box_distance(Vec3 lo, Vec3 hi, Vec3 p, Vec3* grad = nullptr) {
     double s[3] = {p.x >= c.x ? 1.0 : -1.0, p.y >= c.y ? 1.0 : -1.0, p.z >= c.z ? 1.0 : -1.0};
     if (d[0] > 0 || d[1] > 0 || d[2] > 0) {
         double o[3] = {std::max(d[0], 0.0), std::max(d[1], 0.0), std::max(d[2], 0.0)};
-        double n = std::sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]);
+        double n = root(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]);
         if (grad) *grad = {s[0] * o[0] / n, s[1] * o[1] / n, s[2] * o[2] / n};
         return n;
     }
