@@ -203,7 +203,7 @@ def test_push_cutter_level_facet_at_z_touches_without_cutting():
     s = ig.Surface(tri, np.array([[0, 1, 2]]))
     for c in CUTTERS.values():
         assert len(ig.waterline_fiber(s, c(), 1.0, "X", 1.0)) == 0
-        assert len(ig.waterline_fiber(s, c(), 1.0 - 1e-9, "X", 1.0)) == 1
+        assert len(ig.waterline_fiber(s, c(), 1.0 - 1e-6, "X", 1.0)) == 1
 
 
 @pytest.mark.parametrize("kind", list(CUTTERS))
@@ -293,7 +293,7 @@ def test_z_exactly_at_a_flat_terrace(kind):
     c = CUTTERS[kind]()
     at = ig.waterline(s, c, 3.0, 0.5, 0.01)
     above = ig.waterline(s, c, 3.0 + 1e-7, 0.5, 0.01)
-    below = ig.waterline(s, c, 3.0 - 1e-7, 0.5, 0.01)
+    below = ig.waterline(s, c, 3.0 - 1e-6, 0.5, 0.01)
     for loops in (at, above, below):
         check_loops_simple(loops)
     assert len(at) == len(above) == 1  # only the hill in the middle

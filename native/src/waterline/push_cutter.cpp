@@ -12,8 +12,14 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // Intervals shorter than this (mm) are tangencies, not cuts.
 constexpr double kMinInterval = 1e-7;
 
+// A point of the triangle the cutter reaches with less than this much to
+// spare sideways (mm) is grazed, not cut into (rounding makes exact grazes
+// come out up to ~1e-7 wide; a V tip 2e-7 mm into a level face is touching).
+constexpr double kGraze = 2e-7;
+
 struct Reach {
     double lo = kInf, hi = -kInf;
+    bool deep = false;  // some candidate cuts in (not only grazing touches)
     void add(double x) {
         if (!std::isfinite(x)) return;
         lo = std::fmin(lo, x);
@@ -50,12 +56,14 @@ void touch_point(const CutterShape& c, Band band, const Edge& e, double t, Reach
     double w = std::sqrt(std::fmax(0.0, rho * rho - ey * ey));
     r.add(q.x - w);
     r.add(q.x + w);
+    if (w > kGraze) r.deep = true;
 }
 
-// Clip [ta, tb] by a + b t >= 0.
+// Clip [ta, tb] by a + b t >= 0. An edge parallel to the fiber that the cutter
+// only grazes (a == 0 along the whole edge) touches without cutting in: empty.
 void clip_linear(double a, double b, double& ta, double& tb) {
     if (b == 0) {
-        if (a < 0) tb = ta - 1;  // empty
+        if (a <= 0) tb = ta - 1;  // empty
         return;
     }
     double t0 = -a / b;
@@ -298,6 +306,7 @@ void push_triangle(const CutterShape& c, const Vec3 p[3], double y0, double z0, 
         double w = std::sqrt(w2);
         r.add(p[i].x - w);
         r.add(p[i].x + w);
+        if (w > kGraze) r.deep = true;
     }
     for (int i = 0; i < 3; ++i) {
         const Vec3& a = p[i];
@@ -314,9 +323,15 @@ void push_triangle(const CutterShape& c, const Vec3 p[3], double y0, double z0, 
             Vec3 s = support_point(c, m);
             double x = (dot(n, p[0]) - n.y * y0 - n.z * z0 - dot(n, s)) / n.x;
             Vec3 q{x + s.x, y0 + s.y, z0 + s.z};
-            if (q.z - z0 >= 0 && inside_triangle(p, n, q)) r.add(x);
+            if (q.z - z0 >= 0 && inside_triangle(p, n, q)) {
+                r.add(x);
+                r.deep = true;
+            }
         }
     }
+    // Only grazing touches (the cutter's side along an edge parallel to the
+    // fiber at exactly its reach, say): touching without cutting in.
+    if (!r.deep) return;
     lo = std::fmin(lo, r.lo);
     hi = std::fmax(hi, r.hi);
 }

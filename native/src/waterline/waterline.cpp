@@ -300,7 +300,7 @@ void chord_requests(const Weave& w, const Fibers& rows, const Fibers& cols, doub
             // the cell the chord crosses, where no fiber looks.
             Vec2 u = p - a, v = b - p;
             double lu = norm(u), lv = norm(v);
-            bool sharp = lu > 0 && lv > 0 && dot(u, v) < kSharpTurnCos * lu * lv &&
+            bool sharp = std::fmin(lu, lv) > 0.25 * min_gap && dot(u, v) < kSharpTurnCos * lu * lv &&
                          std::fmax(lu, lv) > 2 * min_gap;
             if (dev <= 4 * tolerance && !sharp) continue;
             std::uint64_t key = w.loop_keys[l][k];
