@@ -1,0 +1,372 @@
+"""Waterline finishing: constant-Z loops around the model, level by level.
+
+Entry points
+------------
+waterline_finish(surface, tool, *, stepdown=1.0, levels=None, top=None, bottom=None,
+                 sampling=0.2, tolerance=0.01, stock_to_leave=0.0, direction="CLIMB",
+                 boundary=None, max_link=None, safe_z=None, name="Waterline",
+                 threads=0, progress=None, cancel=None) -> Toolpath
+
+waterline_operation(inputs, tool, params, progress=None, cancel=None) -> Toolpath
+    The cam.operations.compute() adapter (params: stepdown, sampling, tolerance,
+    stock_to_leave, limit_depth, min_z, max_z; optional levels, direction, max_link).
+
+How it works
+------------
+1. Levels: `levels` (heights of the tool tip, mm) when given, else from `top`
+   down to `bottom` evenly, at most `stepdown` apart, the top itself left out
+   (nothing is cut there) and the bottom included (a hair above it, so a flat
+   underside lying exactly at the bottom still gets the loop round its foot).
+2. Loops: intaglio_native.waterline with the tool, or with the grown tool of
+   cam.cutters.offset_cutter for stock to leave (its tip is `lift` below the
+   tool's tip, so the engine runs at z - lift). Loops smaller than twice the
+   tolerance across are dropped (a tool circling a needle point or a pin-hole).
+3. Boundary: loops are cut by the boundary loops (even-odd); the pieces inside
+   are kept as open passes.
+4. Direction: the engine's loops keep the material on their left. Climb
+   milling with a clockwise (M3) spindle keeps the material on the right, so
+   CLIMB reverses them; CONVENTIONAL keeps them.
+5. Order and links: levels top to bottom; within a level outer loops before
+   the loops they contain (nesting depth), then nearest first; each loop starts
+   at its point nearest to where the tool is. A pass is `linked` (the tool
+   feeds straight to it without retracting) when the straight move from the
+   previous pass's end is no longer than `max_link` (default two tool
+   diameters) and drop-cutter says the tool stays clear of the model all
+   along it (checked every sampling/2 mm); otherwise the tool retracts.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+import intaglio_native as ig
+
+from .cutters import offset_cutter
+from .toolpath import Pass, Toolpath
+from .tools import Tool
+
+DIRECTIONS = ("CLIMB", "CONVENTIONAL")
+# The lowest level sits this far above the bottom: a face exactly at a level
+# is touched, not cut, so without it a flat underside would get no loop.
+_BOTTOM_LIFT = 1e-6
+
+
+def _number(where: str, name: str, value: Any, positive: bool = False) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{where}: {name} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{where}: {name} must be finite, got {v}")
+    if positive and v <= 0:
+        raise ValueError(f"{where}: {name} must be positive, got {v:g} mm")
+    return v
+
+
+def as_surface(surface: Any, where: str) -> ig.Surface:
+    if not isinstance(surface, ig.Surface):
+        vertices, triangles = surface
+        surface = ig.Surface(np.asarray(vertices, dtype=np.float64), np.asarray(triangles))
+    if surface.triangle_count == 0:
+        raise ValueError(f"{where}: the surface has no usable triangles")
+    return surface
+
+
+def as_loops(boundary: Sequence[np.ndarray] | None, where: str) -> list[np.ndarray]:
+    loops: list[np.ndarray] = []
+    if boundary is None:
+        return loops
+    if isinstance(boundary, np.ndarray) and boundary.ndim == 2:
+        boundary = [boundary]
+    for i, loop in enumerate(boundary):
+        a = np.asarray(loop, dtype=np.float64)
+        if a.ndim != 2 or a.shape[1] != 2:
+            raise ValueError(f"{where}: boundary loop {i} must have shape (K, 2), got {a.shape}")
+        if not np.isfinite(a).all():
+            raise ValueError(f"{where}: boundary loop {i} has a point that is not finite")
+        if len(a) > 1 and np.array_equal(a[0], a[-1]):
+            a = a[:-1]
+        if len(a) < 3:
+            raise ValueError(f"{where}: boundary loop {i} has {len(a)} distinct points; a closed loop needs 3")
+        loops.append(a)
+    return loops
+
+
+def level_heights(top: float, bottom: float, stepdown: float) -> list[float]:
+    """Tip heights from just below `top` down to `bottom`, evenly, at most stepdown apart."""
+    if not top > bottom:
+        return []
+    n = max(1, math.ceil((top - bottom) / stepdown - 1e-9))
+    zs = [top - (top - bottom) * k / n for k in range(1, n + 1)]
+    zs[-1] = bottom + _BOTTOM_LIFT
+    return zs
+
+
+def inside_even_odd(loops: list[np.ndarray], pts: np.ndarray) -> np.ndarray:
+    """Even-odd point-in-polygons for (N, 2) points."""
+    inside = np.zeros(len(pts), dtype=bool)
+    x, y = pts[:, 0], pts[:, 1]
+    for loop in loops:
+        a, b = loop, np.roll(loop, -1, axis=0)
+        for (ax, ay), (bx, by) in zip(a, b):
+            crosses = (ay > y) != (by > y)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                xc = ax + (y - ay) * (bx - ax) / (by - ay)
+            inside ^= crosses & (x < xc)
+    return inside
+
+
+def clip_polyline(points: np.ndarray, loops: list[np.ndarray], closed: bool) -> list[np.ndarray]:
+    """Pieces of a polyline (N, 3) inside the boundary loops (even-odd)."""
+    pts = np.vstack([points, points[:1]]) if closed else points
+    edges_a = np.concatenate(loops)
+    edges_b = np.concatenate([np.roll(lp, -1, axis=0) for lp in loops])
+    out_pts: list[np.ndarray] = [pts[:1]]
+    for p, q in zip(pts[:-1], pts[1:]):
+        d = q[:2] - p[:2]
+        e = edges_b - edges_a
+        denom = d[0] * e[:, 1] - d[1] * e[:, 0]
+        w = edges_a - p[:2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]) / denom
+            s = (w[:, 0] * d[1] - w[:, 1] * d[0]) / denom
+        hit = (denom != 0) & (t > 0) & (t < 1) & (s >= 0) & (s <= 1)
+        for tt in np.sort(t[hit]):
+            out_pts.append((p + (q - p) * tt)[None, :])
+        out_pts.append(q[None, :])
+    dense = np.concatenate(out_pts)
+    mids = 0.5 * (dense[:-1, :2] + dense[1:, :2])
+    keep = inside_even_odd(loops, mids)
+    pieces: list[np.ndarray] = []
+    k = 0
+    while k < len(keep):
+        if not keep[k]:
+            k += 1
+            continue
+        j = k
+        while j < len(keep) and keep[j]:
+            j += 1
+        pieces.append(dense[k:j + 1])
+        k = j
+    if closed and len(pieces) > 1 and keep[0] and keep[-1]:
+        pieces[0] = np.vstack([pieces[-1], pieces[0][1:]])
+        pieces.pop()
+    return [p for p in pieces if len(p) >= 2]
+
+
+def link_is_clear(surface: ig.Surface, cutter: ig.Cutter, lift: float, a: np.ndarray, b: np.ndarray,
+                  step: float, threads: int = 0) -> bool:
+    """True when the tool moving straight from a to b (tip points) stays clear of the model."""
+    n = max(2, int(math.ceil(float(np.linalg.norm(b - a)) / step)) + 1)
+    t = np.linspace(0.0, 1.0, n)
+    pts = a[None, :] + (b - a)[None, :] * t[:, None]
+    h = ig.drop_cutter(surface, cutter, pts[:, :2], threads=threads) + lift
+    return bool(np.all(pts[:, 2] >= h - 1e-6))
+
+
+def _nesting_depth(loops: list[np.ndarray]) -> list[int]:
+    depth = []
+    for i, loop in enumerate(loops):
+        others = [lp[:, :2] for j, lp in enumerate(loops) if j != i]
+        d = 0
+        p = loop[:1, :2]
+        for o in others:
+            if inside_even_odd([o], p)[0]:
+                d += 1
+        depth.append(d)
+    return depth
+
+
+class StagedProgress:
+    """Maps stage i of n onto the caller's 0..1."""
+
+    def __init__(self, callback: Callable[[float], Any] | None, stages: int):
+        self.callback = callback
+        self.stages = max(1, stages)
+
+    def stage(self, i: int) -> Callable[[float], Any] | None:
+        if self.callback is None:
+            return None
+        cb, n = self.callback, self.stages
+        return lambda f: cb((i + f) / n)
+
+
+def order_and_link(surface: ig.Surface, cutter: ig.Cutter, lift: float, level_passes: list[list[tuple[np.ndarray, bool]]],
+                   max_link: float, step: float, threads: int = 0) -> list[Pass]:
+    """Order each level's passes (outer first, then nearest) and link where the straight move is clear.
+
+    level_passes: per level (top first), a list of (points (N, 3), closed) with closed loops not
+    repeating their first point. Closed loops are started at their point nearest the tool and
+    closed by repeating it at the end.
+    """
+    out: list[Pass] = []
+    here: np.ndarray | None = None
+    for passes in level_passes:
+        if not passes:
+            continue
+        closed_loops = [p for p, c in passes if c]
+        depth_of = {}
+        if closed_loops:
+            depths = _nesting_depth(closed_loops)
+            for p, d in zip(closed_loops, depths):
+                depth_of[id(p)] = d
+        remaining = [(depth_of.get(id(p), 0), p, c) for p, c in passes]
+        while remaining:
+            shallowest = min(d for d, _, _ in remaining)
+            candidates = [k for k, (d, _, _) in enumerate(remaining) if d == shallowest]
+            if here is None:
+                pick, start = candidates[0], 0
+            else:
+                best = None
+                for k in candidates:
+                    _, pts, closed = remaining[k]
+                    if closed:
+                        dist = np.linalg.norm(pts[:, :2] - here[:2], axis=1)
+                        s = int(np.argmin(dist))
+                        cand = (float(dist[s]), k, s)
+                    else:
+                        cand = (float(np.linalg.norm(pts[0, :2] - here[:2])), k, 0)
+                    if best is None or cand[0] < best[0]:
+                        best = cand
+                _, pick, start = best
+            _, pts, closed = remaining.pop(pick)
+            if closed:
+                pts = np.vstack([pts[start:], pts[:start], pts[start:start + 1]])
+            linked = False
+            if here is not None:
+                gap = float(np.linalg.norm(pts[0] - here))
+                if gap <= max_link:
+                    linked = link_is_clear(surface, cutter, lift, here, pts[0], step, threads)
+            out.append(Pass(points=pts, linked=linked))
+            here = pts[-1]
+    return out
+
+
+def waterline_finish(
+    surface: Any,
+    tool: Tool,
+    *,
+    stepdown: float = 1.0,
+    levels: Sequence[float] | None = None,
+    top: float | None = None,
+    bottom: float | None = None,
+    sampling: float = 0.2,
+    tolerance: float = 0.01,
+    stock_to_leave: float = 0.0,
+    direction: str = "CLIMB",
+    boundary: Sequence[np.ndarray] | None = None,
+    max_link: float | None = None,
+    safe_z: float | None = None,
+    name: str = "Waterline",
+    threads: int = 0,
+    progress: Callable[[float], Any] | None = None,
+    cancel: Any = None,
+) -> Toolpath:
+    """Waterline-finish `surface` with `tool`; see the module docstring.
+
+    surface: an intaglio_native.Surface or (vertices (N,3), triangles (M,3)) in mm.
+    levels: tip heights (mm) to cut at, any order (cut top first); else top/bottom/stepdown
+        (top/bottom default to the surface's highest and lowest points).
+    Returns a Toolpath of kind "WATERLINE"; closed loops end where they start. Raises
+    ValueError naming bad input; intaglio_native.Cancelled when cancelled.
+    """
+    where = "waterline"
+    if direction not in DIRECTIONS:
+        raise ValueError(f"{where}: unknown direction {direction!r} (expected CLIMB or CONVENTIONAL)")
+    sampling = _number(where, "sampling", sampling, positive=True)
+    tolerance = _number(where, "tolerance", tolerance, positive=True)
+    stock_to_leave = _number(where, "stock_to_leave", stock_to_leave)
+    surface = as_surface(surface, where)
+    cutter, lift = offset_cutter(tool, stock_to_leave)
+    loops_boundary = as_loops(boundary, where)
+    bounds = surface.bounds
+    if levels is not None:
+        zs = sorted({_number(where, "level", z) for z in levels}, reverse=True)
+    else:
+        stepdown = _number(where, "stepdown", stepdown, positive=True)
+        top_z = float(bounds[1, 2]) if top is None else _number(where, "top", top)
+        bottom_z = float(bounds[0, 2]) if bottom is None else _number(where, "bottom", bottom)
+        if top_z < bottom_z:
+            raise ValueError(f"{where}: the top {top_z:g} mm is below the bottom {bottom_z:g} mm")
+        zs = level_heights(top_z, bottom_z, stepdown)
+    max_link = 2.0 * tool.diameter if max_link is None else _number(where, "max_link", max_link)
+    staged = StagedProgress(progress, len(zs))
+
+    level_passes: list[list[tuple[np.ndarray, bool]]] = []
+    for i, z in enumerate(zs):
+        loops = ig.waterline(surface, cutter, z - lift, sampling, tolerance, threads=threads,
+                             progress=staged.stage(i), cancel=cancel)
+        passes: list[tuple[np.ndarray, bool]] = []
+        for loop in loops:
+            extent = loop[:, :2].max(axis=0) - loop[:, :2].min(axis=0)
+            if extent.max() < 2 * tolerance:
+                continue
+            pts = loop.copy()
+            pts[:, 2] = z
+            if direction == "CLIMB":
+                pts = pts[::-1].copy()
+            if loops_boundary:
+                passes.extend((piece, False) for piece in clip_polyline(pts, loops_boundary, closed=True))
+            else:
+                passes.append((pts, True))
+        level_passes.append(passes)
+
+    out = order_and_link(surface, cutter, lift, level_passes, max_link, 0.5 * sampling, threads)
+    toolpath = Toolpath(name=name, tool=tool, passes=out, safe_z=5.0, kind="WATERLINE")
+    if out:
+        top_cut = max(float(p.points[:, 2].max()) for p in out)
+        if safe_z is None:
+            toolpath.safe_z = max(top_cut, float(bounds[1, 2])) + 5.0
+        else:
+            safe_z = _number(where, "safe_z", safe_z)
+            if safe_z <= top_cut:
+                raise ValueError(f"{where}: safe_z {safe_z:g} mm is not above the highest cut point {top_cut:g} mm")
+            toolpath.safe_z = safe_z
+    return toolpath
+
+
+def depth_range(inputs: Any, params: dict[str, Any], surface: ig.Surface) -> tuple[float, float]:
+    """(top, bottom) of the cut: the model within the stock, or max_z/min_z when limit_depth."""
+    bounds = surface.bounds
+    top, bottom = float(bounds[1, 2]), float(bounds[0, 2])
+    lo = np.asarray(inputs.stock_min, dtype=np.float64)
+    hi = np.asarray(inputs.stock_max, dtype=np.float64)
+    if hi[2] > lo[2]:
+        top, bottom = min(top, float(hi[2])), max(bottom, float(lo[2]))
+    if params.get("limit_depth", False):
+        top = _number("waterline", "max_z", params.get("max_z", top))
+        bottom = _number("waterline", "min_z", params.get("min_z", bottom))
+        if bottom > top:
+            raise ValueError(f"waterline: min_z {bottom:g} mm is above max_z {top:g} mm")
+    return top, bottom
+
+
+def waterline_operation(inputs: Any, tool: Tool, params: dict[str, Any],
+                        progress: Callable[[float], Any] | None = None, cancel: Any = None) -> Toolpath:
+    """cam.operations.compute() entry point for the WATERLINE kind.
+
+    params: stepdown, sampling, tolerance, stock_to_leave, limit_depth, min_z, max_z; optional
+    "levels" (list of tip heights, overrides the stepdown levels), "direction" ("CLIMB" default
+    or "CONVENTIONAL"), "max_link" (mm), "name".
+    """
+    surface = as_surface((inputs.vertices, inputs.triangles), "waterline")
+    top, bottom = depth_range(inputs, params, surface)
+    return waterline_finish(
+        surface,
+        tool,
+        stepdown=params.get("stepdown", 1.0),
+        levels=params.get("levels"),
+        top=top,
+        bottom=bottom,
+        sampling=params.get("sampling", 0.2),
+        tolerance=params.get("tolerance", 0.01),
+        stock_to_leave=params.get("stock_to_leave", 0.0),
+        direction=params.get("direction", "CLIMB"),
+        boundary=list(inputs.boundary) or None,
+        max_link=params.get("max_link"),
+        name=params.get("name", "Waterline"),
+        progress=progress,
+        cancel=cancel,
+    )
