@@ -430,3 +430,19 @@ def test_same_bits_at_any_thread_count():
         out.append(s.mesh(simplify=1e-3, threads=threads))
     for V, T in out[1:]:
         assert np.array_equal(V, out[0][0]) and np.array_equal(T, out[0][1])
+
+
+def test_long_moves_are_bucketed_along_their_length():
+    # one 85 mm diagonal ramp through a large block: the buckets follow the move, not its bounding box
+    from cam.simulate import simulate_exact
+    from cam.toolpath import Pass, Toolpath
+
+    lo, hi = (0, 0, 0), (60, 60, 6)
+    path = np.array([[0.0, 0.0, 5.0], [60.0, 60.0, 3.0]])
+    s = ig.Stock(lo, hi, 0.2)
+    s.cut(ig.FlatCutter(4.0, 10.0), path)
+    tp = Toolpath("ramp", tool_for("flat"), [Pass(path)], safe_z=10.0)
+    Ve, Te = simulate_exact(lo, hi, [tp], segments=96)
+    exact_removed = 60 * 60 * 6 - manifold_of(Ve, Te).volume()
+    assert s.removed_volume() == pytest.approx(exact_removed, rel=0.01)
+    assert s.stored_brick_count < 0.2 * (60 / 1.6) ** 2 * 4 * 2

@@ -299,7 +299,7 @@ void Stock::cut(const CutterShape& shape, const double* points, std::size_t n, i
     if (ci == cutters_.size()) cutters_.emplace_back(shape);
     const std::size_t first = moves_.size();
     const std::size_t count = n == 1 ? 1 : n - 1;
-    if (first + count > std::size_t(INT32_MAX)) throw InputError("too many moves for one stock");
+    if (first + count > std::size_t(INT32_MAX) / 2) throw InputError("too many moves for one stock");
     moves_.reserve(first + count);
     for (std::size_t i = 0; i < count; ++i) {
         std::size_t j = n == 1 ? 0 : i + 1;
@@ -315,48 +315,64 @@ void Stock::cut(const CutterShape& shape, const double* points, std::size_t n, i
     std::vector<std::uint32_t> list;
     std::vector<std::uint32_t> touched;
     constexpr std::size_t kMoveChunk = 8192;
-    for (std::size_t c0 = first; c0 < first + count; c0 += kMoveChunk) {
-        if (progress) progress->throw_if_cancelled();
-        std::size_t c1 = std::min(first + count, c0 + kMoveChunk);
-        // Bucket the moves by the bricks their sweep (plus the band) can reach.
-        auto brick_range = [&](const Move& m, int lo[3], int hi[3]) {
-            double mn[3] = {std::min(m.a.x, m.b.x) - R - band_, std::min(m.a.y, m.b.y) - R - band_,
-                            std::min(m.a.z, m.b.z) - band_};
-            double mx[3] = {std::max(m.a.x, m.b.x) + R + band_, std::max(m.a.y, m.b.y) + R + band_, INFINITY};
+    constexpr std::size_t kMaxPairs = std::size_t(1) << 24;
+    std::vector<std::uint32_t> stamp(nbricks, UINT32_MAX);
+    // The bricks a move's sweep (plus the band) can reach: the move is cut into
+    // pieces no longer than a brick and each piece's box of bricks is visited,
+    // every brick once (stamped), skipping bricks that are all air.
+    auto for_bricks = [&](std::size_t mi, std::uint32_t tag, auto&& visit) {
+        const Move& m = moves_[mi];
+        double len = std::hypot(m.b.x - m.a.x, m.b.y - m.a.y);
+        int pieces = std::max(1, int(std::ceil(len / (kBrick * h_))));
+        for (int piece = 0; piece < pieces; ++piece) {
+            Vec3 pa = m.a + (m.b - m.a) * (double(piece) / pieces);
+            Vec3 pb = piece + 1 == pieces ? m.b : m.a + (m.b - m.a) * (double(piece + 1) / pieces);
+            double mn[3] = {std::min(pa.x, pb.x) - R - band_, std::min(pa.y, pb.y) - R - band_,
+                            std::min(pa.z, pb.z) - band_};
+            double mx[3] = {std::max(pa.x, pb.x) + R + band_, std::max(pa.y, pb.y) + R + band_, INFINITY};
+            int lo[3], hi[3];
+            bool empty = false;
             for (int a = 0; a < 3; ++a) {
                 double o = comp(origin_, a);
                 double l = std::floor((mn[a] - o) / h_ / kBrick);
                 double u = std::floor((mx[a] - o) / h_ / kBrick);
+                if (l > nb_[a] - 1 || u < 0) empty = true;
                 lo[a] = int(std::clamp(l, 0.0, double(nb_[a] - 1)));
-                hi[a] = int(std::clamp(u, -1.0, double(nb_[a] - 1)));
-                if (l > nb_[a] - 1 || u < 0) hi[a] = -1;
+                hi[a] = int(std::clamp(u, 0.0, double(nb_[a] - 1)));
             }
-        };
+            if (empty) continue;
+            for (int bk = lo[2]; bk <= hi[2]; ++bk)
+                for (int bj = lo[1]; bj <= hi[1]; ++bj)
+                    for (int bi = lo[0]; bi <= hi[0]; ++bi) {
+                        std::size_t b = brick_index(bi, bj, bk);
+                        if (stamp[b] == tag) continue;
+                        stamp[b] = tag;
+                        if (!bricks_[b] && air_[b]) continue;
+                        visit(b);
+                    }
+        }
+    };
+    std::size_t c0 = first;
+    while (c0 < first + count) {
+        if (progress) progress->throw_if_cancelled();
+        // Bucket the moves by brick: count (and end the chunk when it grows large), then fill.
         std::fill(start.begin(), start.end(), 0u);
-        for (int pass = 0; pass < 2; ++pass) {
-            if (pass == 1) {
-                std::uint32_t sum = 0;
-                for (std::size_t b = 0; b <= nbricks; ++b) {
-                    std::uint32_t cnt = start[b];
-                    start[b] = sum;
-                    sum += cnt;
-                }
-                list.resize(sum);
-            }
-            std::vector<std::uint32_t> fill;
-            if (pass == 1) fill.assign(start.begin(), start.end() - 1);
-            for (std::size_t mi = c0; mi < c1; ++mi) {
-                int lo[3], hi[3];
-                brick_range(moves_[mi], lo, hi);
-                for (int bk = lo[2]; bk <= hi[2]; ++bk)
-                    for (int bj = lo[1]; bj <= hi[1]; ++bj)
-                        for (int bi = lo[0]; bi <= hi[0]; ++bi) {
-                            std::size_t b = brick_index(bi, bj, bk);
-                            if (!bricks_[b] && air_[b]) continue;
-                            if (pass == 0) ++start[b];
-                            else list[fill[b]++] = std::uint32_t(mi);
-                        }
-            }
+        std::size_t c1 = c0, pairs = 0;
+        while (c1 < first + count && c1 - c0 < kMoveChunk && pairs < kMaxPairs) {
+            for_bricks(c1, std::uint32_t(2 * c1), [&](std::size_t b) { ++start[b]; ++pairs; });
+            ++c1;
+        }
+        std::uint32_t sum = 0;
+        for (std::size_t b = 0; b <= nbricks; ++b) {
+            std::uint32_t cnt = start[b];
+            start[b] = sum;
+            sum += cnt;
+        }
+        list.resize(sum);
+        {
+            std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+            for (std::size_t mi = c0; mi < c1; ++mi)
+                for_bricks(mi, std::uint32_t(2 * mi + 1), [&](std::size_t b) { list[fill[b]++] = std::uint32_t(mi); });
         }
         touched.clear();
         for (std::size_t b = 0; b < nbricks; ++b)
@@ -369,6 +385,7 @@ void Stock::cut(const CutterShape& shape, const double* points, std::size_t n, i
             }
         });
         if (progress) progress->advance(c1 - c0);
+        c0 = c1;
     }
     if (progress) progress->throw_if_cancelled();
 }
