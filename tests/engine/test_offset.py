@@ -92,11 +92,24 @@ def test_crossing_loops_are_named():
         intaglio_native.prepare_outlines([a, a + [2, 1]])
 
 
-def test_touching_loops_are_rejected():
+def test_tiny_touches_are_pulled_apart():
     a = np.array([[0, 0], [4, 0], [4, 4], [0, 4]], float)
-    b = np.array([[4, 1], [6, 1], [6, 3], [4, 3]], float)  # shares part of an edge
+    b = np.array([[4, 1], [6, 1], [6, 3], [4, 3]], float)  # two corners on a's right edge
+    out, depth, parent, source = intaglio_native.prepare_outlines([a, b])
+    assert list(depth) == [0, 0]
+    moved = out[1]
+    # the touching corners moved off the edge by a hair (1000 x the merge distance), outward
+    nearest = np.min(np.hypot(moved[:, None, 0] - b[None, :, 0], moved[:, None, 1] - b[None, :, 1]), axis=1)
+    assert np.all(nearest < 1e-5)
+    assert np.all(moved[:, 0] > 4.0)
+    assert Polygon(out[0]).disjoint(Polygon(out[1]))
+    # a loop pinched against itself: a vertex on its own far edge
+    pinch = np.array([[0, 0], [6, 0], [6, 4], [3, 4], [3, 0.0], [2, 4], [0, 4]], float)
+    (p,), _, _, _ = intaglio_native.prepare_outlines([pinch])
+    assert Polygon(p).is_valid and abs(Polygon(p).area - Polygon(pinch).buffer(0).area) < 1e-4
+    # a real overlap is an error
     with pytest.raises(ValueError, match="cross or touch"):
-        intaglio_native.prepare_outlines([a, b])
+        intaglio_native.prepare_outlines([a, np.array([[0.5, 0.5], [3, 0.5], [3, 5], [0.5, 5]], float)])
 
 
 def test_bad_loops_are_named():
@@ -225,8 +238,14 @@ def test_bad_offset_arguments():
 def test_levels_nest_inside_their_parents(words):
     _, loops, region = words
     ds = [0.1 + 0.08 * k for k in range(6)]
-    out, level, comp, parent = region.levels(ds, 0.005)
+    out, level, comp, parent, local_max = region.levels(ds, 0.005)
     assert set(level) <= set(range(len(ds)))
+    # local_max: the largest clearance inside the loop's region, at least its own distance,
+    # at most the region's maximum, and equal over a component
+    assert np.all(local_max >= np.asarray(ds)[level] - 1e-12)
+    assert np.all(local_max <= region.max_clearance + 1e-12)
+    assert np.allclose(local_max, local_max[comp])
+    assert np.max(local_max) == pytest.approx(region.max_clearance)
     polys = [Polygon(L) for L in out]
     for i, L in enumerate(out):
         ccw = signed_area(L) > 0
@@ -249,20 +268,19 @@ def test_levels_nest_inside_their_parents(words):
 
 @st.composite
 def star_polygons(draw):
-    n = draw(st.integers(5, 40))
-    angles = np.sort(np.array(draw(st.lists(st.floats(0, 2 * math.pi, exclude_max=True), min_size=n, max_size=n,
-                                            unique=True))))
-    if np.min(np.diff(np.concatenate([angles, [angles[0] + 2 * math.pi]]))) < 1e-3:
-        angles = np.linspace(0, 2 * math.pi, n, endpoint=False)
+    """A polygon star-shaped about the origin (angles jittered around the full turn), maybe with a hole."""
+    n = draw(st.integers(8, 40))
+    jitter = np.array(draw(st.lists(st.floats(0.0, 0.8), min_size=n, max_size=n)))
+    angles = (np.arange(n) + jitter) * 2 * math.pi / n
     radii = np.array(draw(st.lists(st.floats(2.0, 10.0), min_size=n, max_size=n)))
     outer = np.stack([radii * np.cos(angles), radii * np.sin(angles)], axis=1)
-    hole = draw(st.booleans())
     loops = [outer]
-    if hole:
-        r = 0.8 * float(radii.min())
+    if draw(st.booleans()):
+        # the widest gap between angles is 1.8 turns/n <= 0.45 turns... keep the hole well inside
+        r = 0.5 * float(radii.min()) * math.cos(math.pi * 1.8 / n)
         k = draw(st.integers(3, 12))
         t = np.linspace(0, 2 * math.pi, k, endpoint=False) + draw(st.floats(0, 1))
-        loops.append(np.stack([r * np.cos(t), r * np.sin(t)], axis=1) * 0.9)
+        loops.append(np.stack([r * np.cos(t), r * np.sin(t)], axis=1))
     return loops
 
 
@@ -276,8 +294,12 @@ def test_random_polygon_offsets_match_shapely(loops, distance):
     mine = intaglio_native.offset(loops, distance, tol)
     ref = poly.buffer(-distance, quad_segs=256)
     got = even_odd(mine)
-    if ref.is_empty:
-        assert got.area <= 1e-6
+    if not mine:
+        # GEOS 3.14's negative buffer is wrong here (a regular octagon of inradius 1.85 eroded by 2
+        # keeps 0.077 mm^2), so an empty offset is checked against the largest inscribed circle
+        assert distance > 0
+        assert shapely.maximum_inscribed_circle(poly, 1e-5).length <= distance + 1e-4
         return
+    assert not ref.is_empty
     assert got.boundary.hausdorff_distance(ref.boundary) <= tol + 2e-4
     assert abs(got.area - ref.area) <= tol * ref.length

@@ -13,11 +13,15 @@
 //     this repeats until nothing changes, so a hair-thin sliver collapses;
 //  4. a loop left with fewer than 3 vertices or an area below eps^2 raises
 //     InputError (it cannot bound anything).
-// Then every pair of segments (same loop, non-adjacent, or different loops)
-// that crosses or comes closer than eps raises InputError naming both loops
-// (by input index), the segments and the point ("loop 3 crosses itself at
-// (12.5, 4.25) (segments 17 and 40)"). Touching counts as crossing: a touch
-// makes the region's interior ambiguous and the diagram degenerate.
+// Then every pair of segments (same loop, non-adjacent, or different loops) is
+// checked. Tiny self-touches and touches between loops (a vertex within eps of
+// a segment it is not adjacent to, without a proper crossing) are cleaned: the
+// vertex moves 1000 eps straight away from that segment (to its neighbours'
+// side if it lies exactly on it) and the check runs again, up to 8 rounds. A
+// proper crossing, or a touch that does not go away (edges lying on each
+// other), raises InputError naming both loops (by input index), the segments
+// and the point ("loop 3 crosses or touches itself at (12.5, 4.25) (segments
+// 17 and 40 ...)").
 //
 // Nesting is even-odd: a loop inside k other loops has depth k; even depth
 // bounds material (an outer boundary, made counter-clockwise), odd depth is a
