@@ -205,46 +205,43 @@ private:
             for (int q = 0; q < np; ++q) dup |= prims[q] == prims[k];
             if (!dup) prims[np++] = prims[k];
         }
-        auto g = [&](double t) {
+        // The field along the edge from the primitives that decide its two corners, and its slope.
+        auto g = [&](double t, Vec3& grad) {
             Vec3 x = p0 + dir * t;
             double best = -INFINITY;
-            for (int q = 0; q < np; ++q) best = std::max(best, s_.primitive_field(prims[q], x, nullptr));
+            for (int q = 0; q < np; ++q) {
+                Vec3 gq;
+                double v = s_.primitive_field(prims[q], x, &gq);
+                if (v > best) { best = v; grad = gq; }
+            }
             return best;
         };
-        double t = f0 / (f0 - f1);
-        t = std::clamp(t, 0.0, 1.0);
-        double g0 = g(0), g1 = g(1);
-        bool m0 = f0 < 0, m1 = f1 < 0;
-        if ((g0 < 0) == m0 && (g1 < 0) == m1) {
-            // Illinois false position on the primitives that decide the two corners.
-            double tl = 0, gl = g0, tr = 1, gr = g1;
-            int side = 0;
-            for (int it = 0; it < 60; ++it) {
-                double gt = g(t);
-                if (gt == 0) break;
-                if ((gt < 0) == (gl < 0)) {
-                    tl = t; gl = gt;
-                    if (side == -1) gr *= 0.5;
-                    side = -1;
-                } else {
-                    tr = t; gr = gt;
-                    if (side == 1) gl *= 0.5;
-                    side = 1;
-                }
-                if (tr - tl < 1e-13 || std::fabs(gt) < 1e-13) break;
-                t = (tl * gr - tr * gl) / (gr - gl);
-                if (!(t > tl && t < tr)) t = 0.5 * (tl + tr);
-            }
+        const bool m0 = f0 < 0;
+        // Newton from the linear estimate (exact for planes), kept inside a bracket
+        // [tl, tr] with the material end at tl's side, bisecting when a step leaves it.
+        double t = std::clamp(f0 / (f0 - f1), 0.0, 1.0);
+        double tl = 0, tr = 1;
+        Vec3 n{0, 0, 0};
+        double gt = 0;
+        bool found = false;
+        for (int it = 0; it < 40; ++it) {
+            gt = g(t, n);
+            if (std::fabs(gt) <= 1e-12) { found = true; break; }
+            bool material = gt < 0;
+            if (material == m0) tl = t; else tr = t;
+            if (tr - tl < 1e-14) { found = true; break; }
+            double slope = dot(n, dir);
+            double next = slope != 0 ? t - gt / slope : 0.5 * (tl + tr);
+            if (!(next > tl && next < tr)) next = 0.5 * (tl + tr);
+            t = next;
+        }
+        if (!found || !std::isfinite(gt)) {
+            // The two primitives do not explain the corners' signs: keep the estimate.
+            t = std::clamp(f0 / (f0 - f1), 0.0, 1.0);
+            gt = g(t, n);
         }
         Crossing c;
         c.p = p0 + dir * t;
-        double best = -INFINITY;
-        Vec3 n{0, 0, 0};
-        for (int q = 0; q < np; ++q) {
-            Vec3 gq;
-            double v = s_.primitive_field(prims[q], c.p, &gq);
-            if (v > best) { best = v; n = gq; }
-        }
         double len = norm(n);
         if (!(len > 0)) {
             n = Vec3{double(d[0]), double(d[1]), double(d[2])} * (m0 ? 1.0 : -1.0);
@@ -285,6 +282,29 @@ private:
                         out.x.push_back(make_crossing(I, J, K, axis, f0, f1));
                     }
                 }
+    }
+
+    // Material flags of the brick's 9 x 9 x 9 corners (its own and the next bricks' first layer).
+    void load_signs(int bi, int bj, int bk, std::uint8_t (&m)[9][9][9]) const {
+        const Stock::Brick* br = s_.brick(s_.brick_index(bi, bj, bk));
+        for (int k = 0; k < 9; ++k)
+            for (int j = 0; j < 9; ++j)
+                for (int i = 0; i < 9; ++i) {
+                    float v;
+                    if (i < 8 && j < 8 && k < 8 && br) {
+                        v = br->value[Stock::local(i, j, k)];
+                    } else {
+                        int I = bi * B + i, J = bj * B + j, K = bk * B + k;
+                        if (I >= s_.corners(0) || J >= s_.corners(1) || K >= s_.corners(2)) v = 1.0f;
+                        else v = s_.value(I, J, K);
+                    }
+                    m[k][j][i] = v < 0 ? 1 : 0;
+                }
+    }
+    static int cube_mask(const std::uint8_t (&m)[9][9][9], int i, int j, int k) {
+        int mask = 0;
+        for (int c = 0; c < 8; ++c) mask |= m[k + (c >> 2)][j + ((c >> 1) & 1)][i + (c & 1)] << c;
+        return mask;
     }
 
     int corner_mask(int I, int J, int K) const {
@@ -339,6 +359,8 @@ private:
         const double h = s_.resolution();
         const Vec3 origin = s_.corner_position(I0, J0, K0);
         BrickCells& out = cells_[i];
+        std::uint8_t signs[9][9][9];
+        load_signs(bi, bj, bk, signs);
         std::vector<Qef> loop_qef;  // 4 per cell slot
         std::vector<std::int16_t> at(512, -1);
         loop_qef.reserve(256);
@@ -348,7 +370,7 @@ private:
                 for (int ii = 0; ii < B; ++ii) {
                     int I = I0 + ii, J = J0 + j, K = K0 + k;
                     if (!in_grid_cell(I, J, K)) continue;
-                    int mask = corner_mask(I, J, K);
+                    int mask = cube_mask(signs, ii, j, k);
                     if (mask == 0 || mask == 255) continue;
                     const cube::Pattern& p = cube::pattern(mask);
                     Cell c;
@@ -535,12 +557,14 @@ private:
         int bi, bj, bk;
         brick_coords(b, bi, bj, bk);
         BrickCells& out = cells_[i];
+        std::uint8_t signs[9][9][9];
+        load_signs(bi, bj, bk, signs);
         for (int k = 0; k < B; ++k)
             for (int j = 0; j < B; ++j)
                 for (int ii = 0; ii < B; ++ii) {
                     int I = bi * B + ii, J = bj * B + j, K = bk * B + k;
                     if (!in_grid_cell(I, J, K)) continue;
-                    int mask = corner_mask(I, J, K);
+                    int mask = cube_mask(signs, ii, j, k);
                     if (mask == 0 || mask == 255) continue;
                     const cube::Pattern& p = cube::pattern(mask);
                     for (int lp = 0; lp < p.loop_count; ++lp) {
