@@ -98,8 +98,9 @@ def inside_even_odd(loops, P):
     return count % 2 == 1
 
 
-def judge_region(surface, cutter, loops, z, lo, hi, step=0.37, band=0.05):
-    """Grid points away from the loops: drop height > z iff inside an odd number of loops."""
+def judge_region(surface, cutter, loops, z, lo, hi, step=0.37, band=0.05, height_band=0.0):
+    """Grid points away from the loops (farther than band in XY, and when height_band is given,
+    with a drop height farther than that from z): drop height > z iff inside an odd number of loops."""
     g0 = np.arange(lo[0], hi[0], step)
     g1 = np.arange(lo[1], hi[1], step)
     X, Y = np.meshgrid(g0, g1)
@@ -110,6 +111,7 @@ def judge_region(surface, cutter, loops, z, lo, hi, step=0.37, band=0.05):
         far = shapely.distance(lines, shapely.points(P)) > band
     else:
         far = np.ones(len(P), bool)
+    far &= np.abs(h - z) >= height_band
     inside = inside_even_odd(loops, P)
     wrong_in = far & inside & (h <= z)
     wrong_out = far & ~inside & (h > z)
@@ -233,6 +235,30 @@ def test_loops_on_heightfield(kind, z):
     h = ig.drop_cutter(s, c, pts[:, :2])
     assert np.abs(h - z).max() < 1e-6, "a loop point is not where the cutter touches at z"
     judge_region(s, c, loops, z, (-4.0, -4.0), (35.0, 35.0))
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**32 - 1), kind=st.sampled_from(list(CUTTERS)), z=st.floats(0.2, 3.8),
+       sampling=st.floats(0.25, 1.0), spacing=st.floats(0.7, 2.0))
+def test_loops_on_random_rough_terrain(seed, kind, z, sampling, spacing):
+    """Random heights on a grid (sharp creases and peaks everywhere): loops closed, simple and
+    disjoint, on the contour, and enclosing the gouge region. Features narrower than the finest
+    fiber spacing can fall between fibers: the region judge leaves out points within 0.05 mm of a
+    loop and points whose drop height is within 0.01 mm (the tolerance) of z."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(5, 12))
+    Z = rng.uniform(0, 4, (n, n))
+    Z[0, :] = Z[-1, :] = Z[:, 0] = Z[:, -1] = 0.0
+    V, T = grid_mesh(Z, spacing)
+    s = ig.Surface(V, T)
+    c = CUTTERS[kind]()
+    loops = ig.waterline(s, c, z, sampling, 0.01)
+    check_loops_simple(loops)
+    if loops:
+        pts = np.concatenate(loops)
+        assert np.abs(ig.drop_cutter(s, c, pts[:, :2]) - z).max() < 1e-6
+    hi = V.max(axis=0)[:2] + 4
+    judge_region(s, c, loops, z, (-4.0, -4.0), tuple(hi), step=0.29, height_band=0.01)
 
 
 def test_loop_orientation_single_hill():
