@@ -90,9 +90,18 @@ inline bool inside_xy(const Triangle& t, double qx, double qy) {
     return (c0 >= 0 && c1 >= 0 && c2 >= 0) || (c0 <= 0 && c1 <= 0 && c2 <= 0);
 }
 
+// The pruning bounds from tangents (concavity) are used only where the
+// profile's slope is below kBoundSlopeLimit, and prune only when they are
+// kBoundSlack below the best height: their rounding error (slope x size x
+// epsilon) then stays far inside the slack.
+constexpr double kBoundSlopeLimit = 1e4;
+constexpr double kBoundSlack = 1e-9;
+
 // Facets whose normal is this close to horizontal are walls: a vertical drop
-// meets them on their edges and corners only.
-constexpr double kWallNormalZ = 1e-10;
+// meets them on their edges and corners only. (Evaluating the plane of a
+// steeper facet divides rounding by n.z; skipping it changes the result only
+// for cutter locations within about height x n.z of the wall's foot.)
+constexpr double kWallNormalZ = 1e-6;
 
 // One drop query: a cutter location c, the best contact so far.
 template <CutterKind K>
@@ -246,9 +255,12 @@ struct DropQuery {
             const double ga = m - bull_slope(ra) * (ra > 0 ? xa / ra : 0.0);
             const double gb = m - bull_slope(rb) * (rb > 0 ? xb / rb : 0.0);
             if (ga <= 0 || gb >= 0) return;  // highest at an end: a corner (or no contact)
-            if (std::isfinite(ga) && std::isfinite(gb) && ga > gb) {
-                const double xt = (fb - fa + ga * xa - gb * xb) / (ga - gb);
-                if (fa + ga * (xt - xa) <= best.z) return;
+            // Tangents meet at xa + t; written so nothing cancels. Only with
+            // moderate slopes: near the rim h' is huge and rounding in the
+            // bound would outgrow the slack.
+            if (ga < kBoundSlopeLimit && -gb < kBoundSlopeLimit) {
+                const double bound = fa + ga * ((fb - fa) - gb * (xb - xa)) / (ga - gb);
+                if (bound + kBoundSlack <= best.z) return;
             }
             if (std::fabs(m) < 1e-10) {
                 // level to rounding: any point over the flat bottom is as good;
@@ -327,7 +339,7 @@ struct DropQuery {
             // gradient of h(rho(q)) at v; at the axis the profile has no
             // slope except for V, where dropping the term only loosens the bound
             const double sl = rho > 0 ? slope(rho) : 0.0;
-            if (!(sl < INFINITY)) continue;
+            if (!(sl < kBoundSlopeLimit)) continue;  // near the rim: rounding would spoil the bound
             gx[i] = rho > 0 ? sl * dx / rho : 0.0;
             gy[i] = rho > 0 ? sl * dy / rho : 0.0;
             base[i] = true;
@@ -345,8 +357,7 @@ struct DropQuery {
             }
             ub = dmin(ub, m);
         }
-        // a hair of slack for rounding in the bound
-        if (ub + 1e-9 <= best.z) return;
+        if (ub + kBoundSlack <= best.z) return;
         facet_test(t, tri);
         edges(t, tri);
     }
