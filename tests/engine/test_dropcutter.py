@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 import intaglio_native as ig
@@ -191,6 +191,9 @@ def _edge_max_1d(p1, p2, x, y, R, r):
 @given(p1=st.tuples(coord, coord, coord), p2=st.tuples(coord, coord, coord),
        slope=st.sampled_from([1.0, 1e-3, 1e-7, 30.0]),
        x=st.floats(-6, 6), y=st.floats(-6, 6), corner=st.floats(0.05, 3.0))
+# a nearly level edge whose footprint chord ends at the rim: a tangent bound
+# there once pruned the real contact by 2e-8 mm
+@example(p1=(0.0, 2.0, -2.75), p2=(3.5, -3.0, -3.0), slope=1e-07, x=2.0, y=-2.0, corner=0.99999)
 def test_torus_edge_matches_1d_maximum(p1, p2, slope, x, y, corner):
     """The offset-ellipse edge contact of the bull cutter, checked on a lone edge.
 
