@@ -106,15 +106,20 @@ def level_heights(top: float, bottom: float, stepdown: float) -> list[float]:
 
 def inside_even_odd(loops: list[np.ndarray], pts: np.ndarray) -> np.ndarray:
     """Even-odd point-in-polygons for (N, 2) points."""
+    pts = np.asarray(pts, dtype=np.float64)
     inside = np.zeros(len(pts), dtype=bool)
-    x, y = pts[:, 0], pts[:, 1]
-    for loop in loops:
-        a, b = loop, np.roll(loop, -1, axis=0)
-        for (ax, ay), (bx, by) in zip(a, b):
-            crosses = (ay > y) != (by > y)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                xc = ax + (y - ay) * (bx - ax) / (by - ay)
-            inside ^= crosses & (x < xc)
+    if len(pts) == 0:
+        return inside
+    a = np.concatenate([lp[:, :2] for lp in loops])
+    b = np.concatenate([np.roll(lp[:, :2], -1, axis=0) for lp in loops])
+    chunk = max(1, 2_000_000 // max(1, len(a)))
+    for k in range(0, len(pts), chunk):
+        x = pts[k:k + chunk, 0:1]
+        y = pts[k:k + chunk, 1:2]
+        crosses = (a[None, :, 1] > y) != (b[None, :, 1] > y)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xc = a[None, :, 0] + (y - a[None, :, 1]) * (b[None, :, 0] - a[None, :, 0]) / (b[None, :, 1] - a[None, :, 1])
+        inside[k:k + chunk] = (np.count_nonzero(crosses & (x < xc), axis=1) % 2) == 1
     return inside
 
 
