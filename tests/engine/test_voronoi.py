@@ -139,7 +139,7 @@ def test_star_10k():
     # spot-check the equidistance on a sample of vertices
     idx = np.random.default_rng(0).choice(len(d.vertices), 2000, replace=False)
     sub = d.vertices[idx]
-    D = site_distances(sub, distinct_points(None, S), S)
+    D = site_distances(sub, distinct_points(np.zeros((0, 2)), S), S)
     assert np.abs(D.min(axis=1) - d.clearance[idx]).max() < 1e-9
 
 

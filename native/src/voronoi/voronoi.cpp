@@ -83,6 +83,10 @@ struct Face {
     int site = -1, edge = -1;
 };
 
+// debugging switches, read once per build: INTAGLIO_VOR_STATS=<site>, INTAGLIO_VOR_VALIDATE=1
+bool g_stats = false, g_validate = false;
+int g_stats_site = -1;
+
 [[noreturn]] void internal(const std::string& what) {
     throw std::runtime_error("voronoi: internal topology error: " + what);
 }
@@ -105,8 +109,9 @@ public:
     int vinf = -1;
     double scale = 1;
     int last_site = 0;
-    std::size_t stat_walk = 0, stat_in = 0, stat_try = 0;
+    std::size_t stat_walk = 0, stat_in = 0, stat_try = 0, stat_iter = 0, stat_cut = 0;
     bool dbg = false;
+    double t_grow = 0, t_rebuild = 0, t_pre = 0;
     double pq_h_top = 0;
     std::vector<int> rejected;
 
@@ -406,9 +411,20 @@ public:
             for (double sg : {-1.0, 1.0}) quad_roots(0, be - sg * c.c1, al - sg * c.c0, lo, hi, roots_);
             for (double T : {0.0, s.len}) quad_roots(0, t1, t0 - T, lo, hi, roots_);
         }
+        // roots at the ends and rounding-level excesses are not a gap
+        double margin = 1e-9 * (hi - lo);
+        roots_.erase(std::remove_if(roots_.begin(), roots_.end(),
+                                    [&](double r) { return r < lo + margin || r > hi - margin; }),
+                     roots_.end());
+        auto significant = [&](double u, double fm) {
+            if (!(fm >= 0)) return false;
+            if (fm == INF) return true;
+            double cl = curve_clearance(c, u);
+            return fm > 1e-10 * cl * cl + 1e-24 * scale * scale;
+        };
         if (roots_.empty()) {
             double m = 0.5 * (lo + hi);
-            return conflict_sign(c, s, m) >= 0 ? m : NAN;
+            return significant(m, conflict_sign(c, s, m)) ? m : NAN;
         }
         std::sort(roots_.begin(), roots_.end());
         double prev = lo, best = NAN, bestf = -INF;
@@ -416,7 +432,7 @@ public:
         for (double r : roots_) {
             double m = 0.5 * (prev + r);
             double fm = conflict_sign(c, s, m);
-            if (fm >= 0 && fm > bestf) {
+            if (significant(m, fm) && fm > bestf) {
                 bestf = fm;
                 best = m;
             }
@@ -659,7 +675,7 @@ public:
             }
         }
         if (!started) {
-            if (std::getenv("INTAGLIO_VOR_STATS"))
+            if (g_stats)
                 for (auto& sd : seeds) {
                     int v = sd.second;
                     fprintf(stderr, "seed %d H %g at %g %g clr %g kind %d\n", v, sd.first, V[v].p.x, V[v].p.y, V[v].clr, V[v].kind);
@@ -713,9 +729,9 @@ public:
             pq.pop();
             if (is_in(v)) continue;
             if (try_add(v)) push_nb(v);
-            else if (std::getenv("INTAGLIO_VOR_VALIDATE") && pq_h_top < -1e-7) rejected.push_back(v);
+            else if (g_validate && pq_h_top < -1e-7) rejected.push_back(v);
         }
-        if (std::getenv("INTAGLIO_VOR_VALIDATE"))
+        if (g_validate)
             for (int v : rejected)
                 if (!is_in(v)) {
                     fprintf(stderr, "site %d: rejected vertex %d H %g at %g %g\n", si, v, H(v, s), V[v].p.x, V[v].p.y);
@@ -736,8 +752,21 @@ public:
     double solve_on_edge(int h, const Site& s, bool lo_is_pin) {
         const Curve& c = C[h >> 1];
         double lo = E[h].u, hi = E[h ^ 1].u;
+        // On an edge of an end point's face the segment wins exactly inside its
+        // slab, so the new vertex is where the edge crosses the end point's
+        // perpendicular: solve that (well conditioned) instead of the tangency.
+        int slab_end = -1;
+        if (s.kind == SK_SEG) {
+            int fa = F[E[h].face].site, fb = F[E[h ^ 1].face].site;
+            if (fa == s.pa || fb == s.pa) slab_end = 0;
+            else if (fa == s.pb || fb == s.pb) slab_end = 1;
+        }
         // sign of (distance to s)^2 - clearance^2: no cancellation at tangencies
         auto f = [&](double u) {
+            if (slab_end >= 0) {
+                double t = dot(curve_point(c, u) - s.a, s.d);
+                return slab_end == 0 ? -t : t - s.len;
+            }
             Vec2 x = curve_point(c, u);
             double d2;
             if (s.kind != SK_SEG) {
@@ -775,11 +804,41 @@ public:
             double u = (c.a * c.a - dot(w, w)) / den;
             if (std::isfinite(u) && u >= std::min(lo, hi) && u <= std::max(lo, hi)) return u;
         }
+        // Illinois regula falsi on the smooth part, bisection when it stalls or
+        // meets the jump at a segment's slab boundary
+        const double tol = 1e-18 * scale;
+        double flo = f(lo), fhi = f(hi);
+        if (!(flo < 0)) flo = -1e-300;
+        if (!(fhi >= 0)) fhi = 0;
+        int side = 0;
         for (int it = 0; it < 200; ++it) {
-            double mid = 0.5 * (lo + hi);
-            if (mid == lo || mid == hi) break;
-            if (f(mid) < 0) lo = mid;
-            else hi = mid;
+            ++stat_iter;
+            double w = std::fabs(hi - lo);
+            if (w <= 2.3e-16 * (std::fabs(lo) + std::fabs(hi)) + tol) break;
+            double m;
+            if (std::isfinite(fhi) && (it % 4) != 3 && fhi - flo > 0) {
+                m = lo + (hi - lo) * (-flo / (fhi - flo));
+                double lo_ = std::min(lo, hi), hi_ = std::max(lo, hi);
+                if (!(m > lo_ && m < hi_)) m = 0.5 * (lo + hi);
+            } else {
+                m = 0.5 * (lo + hi);
+            }
+            if (m == lo || m == hi) {
+                m = 0.5 * (lo + hi);
+                if (m == lo || m == hi) break;
+            }
+            double fm = f(m);
+            if (fm < 0) {
+                lo = m;
+                flo = fm;
+                if (side == -1 && std::isfinite(fhi)) fhi *= 0.5;
+                side = -1;
+            } else {
+                hi = m;
+                fhi = fm;
+                if (side == 1) flo *= 0.5;
+                side = 1;
+            }
         }
         return 0.5 * (lo + hi);
     }
@@ -805,7 +864,7 @@ public:
     std::vector<std::pair<double, int>> seeds;
     std::vector<std::pair<double, int>> pqv;
     struct Gap {
-        int f, ex, en;
+        int f, ex, en, via;
     };
     std::vector<Gap> gaps;
     std::vector<int> exits;
@@ -855,6 +914,7 @@ public:
         for (std::size_t i = 0; i < cuts.size(); ++i) {
             int h = cuts[i];
             sol[i] = {h, solve_on_edge(h, s, !is_in(E[h].origin))};
+            ++stat_cut;
         }
         for (auto& [h, u] : sol) {
             const Curve& c = C[h >> 1];
@@ -866,12 +926,21 @@ public:
         }
         // each exit opens a gap in its face that the next surviving half-edge closes
         for (int ex : exits) {
-            int n = E[ex].next, guard = 0;
+            int n = E[ex].next, guard = 0, via = -1;
+            int fsite = F[E[ex].face].site;
             while (e_rm[n >> 1] == epoch) {
+                // a segment's face keeps its pinned end point even when the edges on
+                // both sides of it go (a collinear continuation)
+                int o = dest(n);
+                if (S[fsite].kind == SK_SEG && pin_index(o) >= 0) {
+                    int ps = pins[pin_index(o)].site;
+                    if (S[fsite].pa == ps || S[fsite].pb == ps) via = o;
+                }
                 n = E[n].next;
                 if (++guard > 10000000) internal("gap walk does not end");
             }
-            gaps.push_back({E[ex].face, ex, n});
+            if (via >= 0 && (E[n].origin == via || dest(ex) == via)) via = -1;
+            gaps.push_back({E[ex].face, ex, n, via});
         }
         // a fresh end point goes into the gap of its face that straddles the segment
         int fresh_gap[2] = {-1, -1};
@@ -898,16 +967,21 @@ public:
             int A = dest(ex), B = E[en].origin;
             int fsite = F[f].site;
             int fk = fresh_gap[0] == int(g) ? 0 : (fresh_gap[1] == int(g) ? 1 : -1);
-            if (fk >= 0) {
-                Vec2 pp = S[fsite].a;
-                int P = new_vertex(pp, 0.0, VK_END);
-                pins[fk].vtx = P;
+            if (fk >= 0 || gaps[g].via >= 0) {
+                int P;
+                if (fk >= 0) {
+                    P = new_vertex(S[fsite].a, 0.0, VK_END);
+                    pins[fk].vtx = P;
+                    S[fsite].vtx = P;
+                } else {
+                    P = gaps[g].via;
+                }
                 int n1 = new_pair(), n2 = new_pair();
                 C[n1 >> 1] = make_curve(fsite, si, V[A].p);
                 C[n2 >> 1] = make_curve(fsite, si, V[B].p);
                 E[n1] = HE{A, n2, ex, f, param_of(C[n1 >> 1], V[A].p)};
-                E[n1 ^ 1] = HE{P, -1, n2 ^ 1, fn, 0.0};
-                E[n2] = HE{P, en, n1, f, 0.0};
+                E[n1 ^ 1] = HE{P, -1, n2 ^ 1, fn, param_of(C[n1 >> 1], V[P].p)};
+                E[n2] = HE{P, en, n1, f, param_of(C[n2 >> 1], V[P].p)};
                 E[n2 ^ 1] = HE{B, n1 ^ 1, -1, fn, param_of(C[n2 >> 1], V[B].p)};
                 E[ex].next = n1;
                 E[en].prev = n2;
@@ -917,7 +991,6 @@ public:
                 v_tmp[B] = n2 ^ 1;
                 fnew.push_back(n1 ^ 1);
                 fnew.push_back(n2 ^ 1);
-                S[fsite].vtx = P;
             } else {
                 int n = new_pair();
                 Vec2 hint = V[A].clr >= V[B].clr ? V[A].p : V[B].p;
@@ -955,6 +1028,8 @@ public:
         }
         for (int k = 0; k < 2; ++k)
             if (pins[k].active && !pins[k].fresh) V[pins[k].vtx].edge = v_tmp[pins[k].vtx];
+        for (auto& g : gaps)
+            if (g.via >= 0) V[g.via].edge = E[g.ex].next ^ 1;  // p -> A in the new face
         // faces left without a boundary vanish
         for (int h : removed) {
             for (int hh : {h, h ^ 1}) {
@@ -1035,6 +1110,7 @@ public:
         ++epoch;
         seg_mode = true;
         cur_site = si;
+        auto tseg0 = std::chrono::steady_clock::now();
         pin_conn[0] = pin_conn[1] = false;
         Site& s = S[si];
         seeds.clear();
@@ -1084,6 +1160,15 @@ public:
                 if (orient2d(p, endS, ej) >= 0) ic.push_back(hb);
                 if (ic.empty()) internal("no end point edge in conflict");
             }
+            if (g_stats && g_stats_site == si) {
+                fprintf(stderr, "seg %d end %d at %.17g %.17g other %.17g %.17g le180 %d m %d ic %zu\n", si, k, p.x, p.y, endS.x, endS.y, le180, m, ic.size());
+                for (int q2 : inc) fprintf(stderr, "   inc %d other %.17g %.17g\n", q2, other_end(q2, e).x, other_end(q2, e).y);
+                int hh = h0;
+                do {
+                    fprintf(stderr, "   out %d -> %d at %g %g faces %d/%d curve %d\n", hh, dest(hh), V[dest(hh)].p.x, V[dest(hh)].p.y, F[E[hh].face].site, F[E[hh^1].face].site, C[hh>>1].kind);
+                    hh = ccw_out(hh);
+                } while (hh != h0);
+            }
             for (int hc : ic) {
                 e_inc[hc >> 1] = epoch;
                 int w = dest(hc);
@@ -1091,15 +1176,21 @@ public:
                 double hw = H(w, s);
                 Vec2 r = V[w].p - p;
                 double t = dot(r, dirS);
-                if (hw >= 0 && t > -1e-9 * norm(r) && t < s.len) {
+                if (g_stats && g_stats_site == si)
+                    fprintf(stderr, "force? w %d hw %g t %.6g r %.6g o-q %.3g %.3g d %.17g %.17g ddotS %.6g kind %d\n", w, hw, t, norm(r), C[hc>>1].o.x-p.x, C[hc>>1].o.y-p.y, C[hc>>1].d.x, C[hc>>1].d.y, dot(C[hc>>1].d, dirS), C[hc>>1].kind);
+                if (hw >= 0 && t > -(1e-9 * norm(r) + 1e-12 * scale) && t < s.len) {
                     hw = -1e-300;
                     v_h[w] = hw;
                 }
                 seeds.push_back({hw, w});
             }
         }
+        auto tg0 = std::chrono::steady_clock::now();
         grow(si);
-        if (std::getenv("INTAGLIO_VOR_STATS"))
+        auto tg1 = std::chrono::steady_clock::now();
+        t_grow += std::chrono::duration<double>(tg1 - tg0).count();
+        t_pre += std::chrono::duration<double>(tg0 - tseg0).count();
+        if (g_stats)
             for (int k = 0; k < 2; ++k)
                 if (!pins[k].fresh && !pin_conn[k]) {
                     int p_v = pins[k].vtx, h0 = V[p_v].edge, h = h0;
@@ -1140,7 +1231,9 @@ public:
                 } while (h != h0);
                 if (!any) internal("end point face of segment " + std::to_string(si) + " not in conflict");
             }
+        auto tr0 = std::chrono::steady_clock::now();
         rebuild(si);
+        t_rebuild += std::chrono::duration<double>(std::chrono::steady_clock::now() - tr0).count();
         for (int k = 0; k < 2; ++k) {
             int e = pins[k].site;
             auto& inc = S[e].inc;
@@ -1408,9 +1501,12 @@ std::uint64_t hilbert(std::uint32_t x, std::uint32_t y, int order) {
 }  // namespace
 
 Diagram build_voronoi(const double* pts, std::size_t np, const double* segs, std::size_t ns, Progress* progress) {
+    g_stats = std::getenv("INTAGLIO_VOR_STATS") != nullptr;
+    g_validate = std::getenv("INTAGLIO_VOR_VALIDATE") != nullptr;
+    g_stats_site = g_stats ? std::atoi(std::getenv("INTAGLIO_VOR_STATS")) : -1;
     auto T0 = std::chrono::steady_clock::now();
     auto lap = [&](const char* what) {
-        if (!std::getenv("INTAGLIO_VOR_STATS")) return;
+        if (!g_stats) return;
         auto t = std::chrono::steady_clock::now();
         fprintf(stderr, "%s %.4f\n", what, std::chrono::duration<double>(t - T0).count());
     };
@@ -1524,7 +1620,7 @@ Diagram build_voronoi(const double* pts, std::size_t np, const double* segs, std
         std::size_t cnt = 0;
         for (auto& [key, id] : hk) {
             B.insert_point(id);
-            if (std::getenv("INTAGLIO_VOR_VALIDATE")) B.validate("point", id);
+            if (g_validate) B.validate("point", id);
             if (progress && (++cnt & 1023) == 0) {
                 progress->advance(1024);
                 progress->throw_if_cancelled();
@@ -1550,16 +1646,51 @@ Diagram build_voronoi(const double* pts, std::size_t np, const double* segs, std
         B.S.push_back(s);
         seg_sites[i] = int(B.S.size()) - 1;
     }
+    // segments in a fixed pseudo-random order (the expected work of a randomized
+    // incremental construction; the input order would be adversarial for polygons)
+    // BRIO: random rounds (each twice the previous), each round in Hilbert
+    // order of the segment midpoints for memory locality
+    std::vector<int> sorder(ns);
+    std::iota(sorder.begin(), sorder.end(), 0);
+    {
+        std::uint64_t st = 0x9E3779B97F4A7C15ull;
+        std::vector<int> round(ns);
+        for (std::size_t i = 0; i < ns; ++i) {
+            st ^= st << 13;
+            st ^= st >> 7;
+            st ^= st << 17;
+            // round r with probability 2^-(R-r): geometric in the random bits
+            int r = 0;
+            std::uint64_t bits = st;
+            while ((bits & 1) && r < 40) {
+                ++r;
+                bits >>= 1;
+            }
+            round[i] = r;
+        }
+        std::vector<std::uint64_t> key(ns);
+        for (std::size_t i = 0; i < ns; ++i) {
+            double mx = 0.5 * (segs[4 * i] + segs[4 * i + 2]), my = 0.5 * (segs[4 * i + 1] + segs[4 * i + 3]);
+            auto q = [](double f) { return std::uint32_t(std::clamp(f, 0.0, 1.0) * 65535.0); };
+            key[i] = hilbert(q((mx - xmin) / ext), q((my - ymin) / ext), 16);
+        }
+        std::sort(sorder.begin(), sorder.end(), [&](int a, int b) {
+            if (round[a] != round[b]) return round[a] > round[b];
+            if (key[a] != key[b]) return key[a] < key[b];
+            return a < b;
+        });
+    }
     for (std::size_t i = 0; i < ns; ++i) {
-        B.insert_segment(seg_sites[i]);
-        if (std::getenv("INTAGLIO_VOR_VALIDATE")) B.validate("segment", seg_sites[i]);
+        B.insert_segment(seg_sites[sorder[i]]);
+        if (g_validate) B.validate("segment", seg_sites[sorder[i]]);
         if (progress && (i & 1023) == 1023) {
             progress->advance(1024);
             progress->throw_if_cancelled();
         }
     }
-    if (std::getenv("INTAGLIO_VOR_STATS"))
-        fprintf(stderr, "walk %zu in %zu try %zu V %zu E %zu\n", B.stat_walk, B.stat_in, B.stat_try, B.V.size(), B.E.size());
+    if (g_stats)
+        fprintf(stderr, "pre %.3f grow %.3f rebuild %.3f\n", B.t_pre, B.t_grow, B.t_rebuild);
+        fprintf(stderr, "walk %zu in %zu try %zu iter %zu cut %zu V %zu E %zu\n", B.stat_walk, B.stat_in, B.stat_try, B.stat_iter, B.stat_cut, B.V.size(), B.E.size());
     lap("segments");
     B.split_apexes();
     Diagram out = B.output();
