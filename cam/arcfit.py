@@ -11,8 +11,9 @@ continuous and never drifts.
 A run is accepted only if the element stays within `tolerance` of the
 original polyline both ways:
 
-* line: every skipped vertex lies within tolerance of the chord (3D) and the
-  vertices advance along it (no doubling back);
+* line: every skipped vertex lies within tolerance of the chord segment (3D)
+  and the vertices advance along it (no doubling back by more than the
+  tolerance);
 * arc: the vertices advance monotonically around the centre in one
   direction (each segment subtends less than half a turn, the whole arc at
   most `max_sweep`), every vertex is within tolerance of the arc (radial and
@@ -132,7 +133,7 @@ def _line_ok(P: np.ndarray, i: int, j: int, tol: float) -> bool:
         return False
     q = P[i + 1 : j] - a
     t = (q @ d) / l2
-    off = q - t[:, None] * d
+    off = q - np.clip(t, 0.0, 1.0)[:, None] * d  # to the segment, not the infinite line
     if float(np.einsum("ij,ij->i", off, off).max()) > tol * tol:
         return False
     length = math.sqrt(l2)
