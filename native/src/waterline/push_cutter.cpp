@@ -336,40 +336,80 @@ void push_triangle(const CutterShape& c, const Vec3 p[3], double y0, double z0, 
     hi = std::fmax(hi, r.hi);
 }
 
+namespace {
+
+// The union of closed intervals found so far, sorted and disjoint.
+class IntervalUnion {
+public:
+    // Whether [lo, hi] lies inside one interval of the union.
+    bool covers(double lo, double hi) const {
+        auto it = std::upper_bound(v_.begin(), v_.end(), lo, [](double x, const Interval& iv) { return x < iv.lo; });
+        if (it == v_.begin()) return false;
+        --it;
+        return it->lo <= lo && hi <= it->hi;
+    }
+    void add(Interval iv) {
+        // first interval whose hi reaches iv.lo, last whose lo is within iv.hi
+        auto first = std::lower_bound(v_.begin(), v_.end(), iv.lo,
+                                      [](const Interval& a, double x) { return a.hi < x; });
+        auto last = first;
+        while (last != v_.end() && last->lo <= iv.hi) {
+            iv.lo = std::fmin(iv.lo, last->lo);
+            iv.hi = std::fmax(iv.hi, last->hi);
+            ++last;
+        }
+        first = v_.erase(first, last);
+        v_.insert(first, iv);
+    }
+    std::vector<Interval> take() { return std::move(v_); }
+
+private:
+    std::vector<Interval> v_;
+};
+
+}  // namespace
+
 std::vector<Interval> fiber_intervals(const Surface& surface, const CutterShape& c, FiberAxis axis, double coord,
                                       double z0) {
     const double R = c.radius;
     const bool along_y = axis == FiberAxis::Y;
-    std::vector<Interval> found;
+    IntervalUnion found;
     const auto& tris = surface.triangles();
+    // A triangle (or tree node) reaches at most R beyond its footprint along the fiber, so one
+    // whose reach lies inside what is already found cannot change the union: skip it.
+    auto along = [&](const Box3& b, double& lo, double& hi) {
+        lo = (along_y ? b.lo.y : b.lo.x) - R;
+        hi = (along_y ? b.hi.y : b.hi.x) + R;
+    };
     auto near = [&](const Box3& b) {
         if (!(b.hi.z > z0)) return false;
         if (along_y) return b.lo.x <= coord + R && b.hi.x >= coord - R;
         return b.lo.y <= coord + R && b.hi.y >= coord - R;
     };
-    surface.tree().walk([&](const TriangleTree::Node& node) { return near(node.box); },
-                        [&](std::uint32_t ti) {
-                            const Triangle& t = tris[ti];
-                            Vec3 p[3];
-                            for (int k = 0; k < 3; ++k)
-                                p[k] = along_y ? Vec3{t.p[k].y, t.p[k].x, t.p[k].z} : t.p[k];
-                            double zmax = std::fmax(p[0].z, std::fmax(p[1].z, p[2].z));
-                            if (!(zmax > z0)) return;
-                            double ymin = std::fmin(p[0].y, std::fmin(p[1].y, p[2].y));
-                            double ymax = std::fmax(p[0].y, std::fmax(p[1].y, p[2].y));
-                            if (ymin > coord + R || ymax < coord - R) return;
-                            double lo = kInf, hi = -kInf;
-                            push_triangle(c, p, coord, z0, lo, hi);
-                            if (hi - lo > kMinInterval) found.push_back({lo, hi});
-                        });
-    std::sort(found.begin(), found.end(),
-              [](const Interval& a, const Interval& b) { return a.lo < b.lo || (a.lo == b.lo && a.hi < b.hi); });
-    std::vector<Interval> merged;
-    for (const Interval& iv : found) {
-        if (!merged.empty() && iv.lo <= merged.back().hi) merged.back().hi = std::fmax(merged.back().hi, iv.hi);
-        else merged.push_back(iv);
-    }
-    return merged;
+    surface.tree().walk(
+        [&](const TriangleTree::Node& node) {
+            if (!near(node.box)) return false;
+            double lo, hi;
+            along(node.box, lo, hi);
+            return !found.covers(lo, hi);
+        },
+        [&](std::uint32_t ti) {
+            const Triangle& t = tris[ti];
+            Vec3 p[3];
+            for (int k = 0; k < 3; ++k) p[k] = along_y ? Vec3{t.p[k].y, t.p[k].x, t.p[k].z} : t.p[k];
+            double zmax = std::fmax(p[0].z, std::fmax(p[1].z, p[2].z));
+            if (!(zmax > z0)) return;
+            double ymin = std::fmin(p[0].y, std::fmin(p[1].y, p[2].y));
+            double ymax = std::fmax(p[0].y, std::fmax(p[1].y, p[2].y));
+            if (ymin > coord + R || ymax < coord - R) return;
+            double xmin = std::fmin(p[0].x, std::fmin(p[1].x, p[2].x));
+            double xmax = std::fmax(p[0].x, std::fmax(p[1].x, p[2].x));
+            if (found.covers(xmin - R, xmax + R)) return;
+            double lo = kInf, hi = -kInf;
+            push_triangle(c, p, coord, z0, lo, hi);
+            if (hi - lo > kMinInterval) found.add({lo, hi});
+        });
+    return found.take();
 }
 
 }  // namespace intaglio::waterline
