@@ -61,7 +61,7 @@ def maxrss_mb() -> float:
 def versus_ocl() -> None:
     V, T = relief(159)  # 49,928 triangles
     rng = np.random.default_rng(1)
-    xy = rng.uniform(0.0, 100.0, (2000, 2))
+    xy = rng.uniform(0.0, 100.0, (1000, 2))
     floor = -100.0
     print(f"1. {len(T)} triangles, {len(xy)} points, {THREADS} threads, index build included")
     t0 = time.perf_counter()
