@@ -1688,9 +1688,10 @@ Diagram build_voronoi(const double* pts, std::size_t np, const double* segs, std
             progress->throw_if_cancelled();
         }
     }
-    if (g_stats)
+    if (g_stats) {
         fprintf(stderr, "pre %.3f grow %.3f rebuild %.3f\n", B.t_pre, B.t_grow, B.t_rebuild);
         fprintf(stderr, "walk %zu in %zu try %zu iter %zu cut %zu V %zu E %zu\n", B.stat_walk, B.stat_in, B.stat_try, B.stat_iter, B.stat_cut, B.V.size(), B.E.size());
+    }
     lap("segments");
     B.split_apexes();
     Diagram out = B.output();

@@ -1,0 +1,93 @@
+"""Voronoi benchmark: intaglio_native.VoronoiDiagram against Boost.Polygon's
+Voronoi (pyvoronoi) and Qhull (scipy.spatial.Voronoi, points only), in the
+same run. Prints seconds, time per N*log2(N) (ns) and the ratios.
+
+    python bench/bench_voronoi.py [--max 1000000] [--repeat 1]
+
+Inputs: random points in the unit square, and random star polygons (one
+closed polygon of N segments; Boost gets integer coordinates on a 2^26 grid,
+as it requires, and so do we for the same input)."""
+import argparse
+import math
+import time
+
+import numpy as np
+
+import intaglio_native as m
+
+try:
+    import pyvoronoi
+except ImportError:  # pragma: no cover
+    pyvoronoi = None
+try:
+    from scipy.spatial import Voronoi as QhullVoronoi
+except ImportError:  # pragma: no cover
+    QhullVoronoi = None
+
+GRID = float(2 ** 26)
+
+
+def star(n, rng):
+    th = np.sort(rng.random(n)) * 2 * np.pi
+    r = 0.5 + 0.5 * rng.random(n)
+    P = np.round(np.c_[r * np.cos(th), r * np.sin(th)] * GRID)
+    keep = np.r_[True, np.any(np.diff(P, axis=0) != 0, axis=1)]
+    P = P[keep]
+    if np.all(P[0] == P[-1]):
+        P = P[:-1]
+    return np.stack([P, np.roll(P, -1, axis=0)], axis=1)
+
+
+def timed(fn, repeat):
+    best = math.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def boost_points(P):
+    pv = pyvoronoi.Pyvoronoi(1)
+    for x, y in P.astype(np.int64).tolist():
+        pv.AddPoint([x, y])
+    pv.Construct()
+    return pv
+
+
+def boost_segments(S):
+    pv = pyvoronoi.Pyvoronoi(1)
+    for (a, b) in S.astype(np.int64).tolist():
+        pv.AddSegment([a, b])
+    pv.Construct()
+    return pv
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--max", type=float, default=1e6)
+    ap.add_argument("--repeat", type=int, default=1)
+    args = ap.parse_args()
+    rng = np.random.default_rng(0)
+    sizes = [n for n in (1000, 10_000, 100_000, 1_000_000) if n <= args.max]
+    rows = []
+    for n in sizes:
+        P = np.unique(np.round(rng.random((n, 2)) * GRID), axis=0)
+        nlogn = n * math.log2(n)
+        t_ours = timed(lambda: m.VoronoiDiagram(points=P), args.repeat)
+        t_boost = timed(lambda: boost_points(P), args.repeat) if pyvoronoi else math.nan
+        t_qhull = timed(lambda: QhullVoronoi(P), args.repeat) if QhullVoronoi else math.nan
+        rows.append(("points", n, t_ours, t_boost, t_qhull, nlogn))
+        S = star(n, rng)
+        t_ours = timed(lambda: m.VoronoiDiagram(segments=S), args.repeat)
+        t_boost = timed(lambda: boost_segments(S), args.repeat) if pyvoronoi else math.nan
+        rows.append(("star", len(S), t_ours, t_boost, math.nan, nlogn))
+    print(f"{'input':8} {'N':>8} {'ours s':>9} {'boost s':>9} {'qhull s':>9} "
+          f"{'ours ns/NlgN':>13} {'boost/ours':>10} {'qhull/ours':>10}")
+    for kind, n, a, b, q, nl in rows:
+        print(f"{kind:8} {n:8d} {a:9.4f} {b:9.4f} {q:9.4f} {1e9 * a / nl:13.2f} {b / a:10.3f} {q / a:10.3f}")
+    print("boost/ours > 1 means we are faster; the target for 1e5 segments is boost/ours >= 0.5")
+
+
+if __name__ == "__main__":
+    main()
