@@ -83,11 +83,11 @@ def _two_opt(starts, ends, order, flipped, origin, max_passes):
     org = None if origin is None else np.asarray(origin, dtype=np.float64)[:2]
     for _ in range(max_passes):
         improved = False
-        for i in range(n - 1):
+        for i in range(n):
             prev = org if i == 0 else b[i - 1]
-            bj = b[i + 1:]
+            bj = b[i:]  # j from i (flip one path) to n - 1
             # the path after j (none for the last one)
-            an = a[i + 2:]
+            an = a[i + 1:]
             old_next = np.zeros(len(bj))
             new_next = np.zeros(len(bj))
             if len(an):
@@ -100,7 +100,7 @@ def _two_opt(starts, ends, order, flipped, origin, max_passes):
                          - np.hypot(prev[0] - a[i, 0], prev[1] - a[i, 1]) - old_next)
             k = int(np.argmin(delta))
             if delta[k] < -_EPS:
-                j = i + 1 + k
+                j = i + k
                 a[i:j + 1], b[i:j + 1] = b[i:j + 1][::-1].copy(), a[i:j + 1][::-1].copy()
                 order[i:j + 1] = order[i:j + 1][::-1].copy()
                 flipped[i:j + 1] = ~flipped[i:j + 1][::-1]
@@ -157,8 +157,9 @@ def _or_opt(starts, ends, order, flipped, origin, max_passes):
                     run_o, run_f = order[i:j + 1], flipped[i:j + 1]
                     rest_o = [order[x] for x in rest]
                     rest_f = [flipped[x] for x in rest]
-                    order = rest_o[:k + 1] + run_o + rest_o[k + 1:]
-                    flipped = rest_f[:k + 1] + run_f + rest_f[k + 1:]
+                    # cost index k = insert after rest[k - 1] (k = 0: at the front)
+                    order = rest_o[:k] + run_o + rest_o[k:]
+                    flipped = rest_f[:k] + run_f + rest_f[k:]
                     improved = True
                 i += 1
         if not improved:

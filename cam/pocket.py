@@ -19,6 +19,12 @@ the tool has just cleared at the previous pass's end, so it never leaves the
 cleared area and never cuts outside the pocket. Other moves are rapids; the
 separate pockets are ordered by the asymmetric TSP heuristic of cam.ordering.
 
+With offset_count = -1 and a stepover larger than the tool radius, offset loops
+alone would leave material where the pocket narrows between two levels (and in
+the middle of its innermost regions); axis_cleanup() adds passes along the
+medial axis there, so the whole pocket is cleared for any stepover up to the
+tool diameter.
+
 Loops are cut climb-milling for a clockwise spindle (the uncut material on
 the tool's left) unless params["climb"] is False.
 
@@ -58,13 +64,17 @@ def pocket_distances(first: float, stepover: float, offset_count: int, max_clear
     return out
 
 
-def plan_loops(loops, level, component, parent, radius: float, climb: bool = True, origin=None):
+def plan_loops(loops, level, component, parent, radius: float, climb: bool = True, origin=None, extra=None):
     """Order nested offset loops into branches.
 
     loops, level, component, parent: as returned by OutlineRegion.levels().
+    extra: {component: [open chains (K, 2)]} cut after the component's sub-pockets and
+    before its own loops, each from whichever end is nearer (axis_cleanup()).
     Returns a list of branches (one per separate pocket, i.e. per level-0
-    component), each a list of (points (K+1, 2) closed, linked) in cutting order.
+    component), each a list of (points (K, 2), linked) in cutting order (loops closed:
+    first point repeated).
     """
+    extra = extra or {}
     n = len(loops)
     level = np.asarray(level, dtype=np.int64)
     component = np.asarray(component, dtype=np.int64)
@@ -108,6 +118,20 @@ def plan_loops(loops, level, component, parent, radius: float, climb: bool = Tru
                 stack.append((child, list(children.get(child, []))))
                 continue
             stack.pop()
+            chains = list(extra.get(node, []))
+            while chains:
+                def end_distance(ch):
+                    if pos is None:
+                        return 0.0, False
+                    d0 = float(np.hypot(*(ch[0] - pos)))
+                    d1 = float(np.hypot(*(ch[-1] - pos)))
+                    return (d1, True) if d1 < d0 else (d0, False)
+                k = min(range(len(chains)), key=lambda j: end_distance(chains[j])[0])
+                ch = chains.pop(k)
+                dist, flip = end_distance(ch)
+                pts = ch[::-1] if flip else ch
+                out.append((pts, pos is not None and dist <= radius * (1 - 1e-9)))
+                pos = pts[-1]
             own = list(members[node])
             while own:
                 k = min(range(len(own)), key=lambda j: (nearest_distance(loops[own[j]], pos), own[j]))
@@ -143,51 +167,46 @@ def order_branches(branches, origin=None):
     return [branches[i] for i in order]
 
 
-def complete_levels(region, distances, tolerance: float, radius: float, finish: bool = True):
-    """region.levels(distances) plus, when `finish`, one more loop inside every innermost
-    region whose middle would stay further than the tool radius from its last loop (a
-    stepover larger than the radius): at the region's largest clearance minus half the
-    radius, so no island is left at the centre. Returns (loops, level, component, parent)."""
-    loops, level, comp, parent, local_max = region.levels(distances, tolerance)
-    loops = list(loops)
-    level, comp, parent = (np.asarray(a, dtype=np.int64).copy() for a in (level, comp, parent))
-    if not finish or not loops:
-        return loops, level, comp, parent
-    has_child = np.zeros(len(loops), dtype=bool)
-    has_child[parent[parent >= 0]] = True
-    need = {}
-    for i in range(len(loops)):
-        if comp[i] == i and not has_child[i]:
-            d = distances[int(level[i])]
-            if local_max[i] - d > radius * (1 - 1e-6):
-                need[i] = float(local_max[i] - 0.5 * radius)
-    if not need:
-        return loops, level, comp, parent
-    extra_d = sorted(set(need.values()))
-    x_loops, x_level, x_comp, _, _ = region.levels(extra_d, tolerance)
-    base = len(loops)
-    new_loops, new_level, new_comp, new_parent = [], [], [], []
-    index_of = {}
-    for leaf, d in need.items():
-        k = extra_d.index(d)
-        for j in range(len(x_loops)):
-            if int(x_level[j]) != k or int(x_comp[j]) != j:
-                continue
-            if not ol.point_in_loop(loops[leaf], x_loops[j][0]):
-                continue
-            members = [j] + [m for m in range(len(x_loops)) if int(x_comp[m]) == j and m != j]
-            for m in members:
-                index_of[m] = base + len(new_loops)
-                new_loops.append(x_loops[m])
-                new_level.append(int(level[leaf]) + 1)
-                new_parent.append(leaf)
-                new_comp.append(-2 - j)  # fixed below
-    new_comp = [index_of[-2 - c] for c in new_comp]
-    loops += new_loops
-    level = np.concatenate([level, np.asarray(new_level, dtype=np.int64)])
-    comp = np.concatenate([comp, np.asarray(new_comp, dtype=np.int64)])
-    parent = np.concatenate([parent, np.asarray(new_parent, dtype=np.int64)])
-    return loops, level, comp, parent
+def axis_cleanup(region, distances, loops, level, comp, radius: float, tolerance: float):
+    """Medial-axis passes that finish what the offset loops leave when stepover > radius.
+
+    A point farther than `radius` from every loop has its clearance between d_k + radius
+    and d_(k+1) for some level k (or above the last level + radius). Following the ray
+    from its nearest outline point onwards, the clearance grows until the medial axis;
+    if the axis comes first, it does so within d_(k+1) - d_k - radius <= radius (stepover
+    <= diameter), so a pass along the axis where its clearance lies in
+    [d_k + radius, d_(k+1)] reaches it; otherwise the ray meets the loop at d_(k+1)
+    within that distance. These passes (all axis edges but separators, filter angle 0)
+    never gouge: their clearance is at least the first distance. Returns {component:
+    [chain (K, 2)]}, each chain assigned to the level-k region that contains it.
+    """
+    out: dict[int, list[np.ndarray]] = {}
+    level = np.asarray(level)
+    comp = np.asarray(comp)
+    areas = [abs(_area(L)) for L in loops]
+    for k, d in enumerate(distances):
+        lo = d + radius
+        hi = distances[k + 1] if k + 1 < len(distances) else float("inf")
+        if lo >= hi or lo >= region.max_clearance:
+            continue
+        chains, _ = region.medial_axis(lo, hi, tolerance, 0.0)
+        if not chains:
+            continue
+        candidates = [i for i in range(len(loops)) if level[i] == k and comp[i] == i]
+        for ch in chains:
+            probe = ch[len(ch) // 2, :2]
+            best = None
+            for i in candidates:
+                if (best is None or areas[i] < areas[best]) and ol.point_in_loop(loops[i], probe):
+                    best = i
+            if best is not None:
+                out.setdefault(best, []).append(np.ascontiguousarray(ch[:, :2]))
+    return out
+
+
+def _area(L) -> float:
+    x, y = L[:, 0], L[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
 
 
 def pocket_passes(region, radius: float, params: dict[str, Any], top: float, tolerance: float,
@@ -202,9 +221,9 @@ def pocket_passes(region, radius: float, params: dict[str, Any], top: float, tol
     distances = pocket_distances(first, stepover, offset_count, region.max_clearance)
     if not distances:
         return []
-    loops, level, comp, parent = complete_levels(region, distances, tolerance, radius,
-                                                 finish=offset_count == -1)
-    branches = order_branches(plan_loops(loops, level, comp, parent, radius, climb))
+    loops, level, comp, parent, _ = region.levels(distances, tolerance)
+    extra = axis_cleanup(region, distances, loops, level, comp, radius, tolerance) if offset_count == -1 else {}
+    branches = order_branches(plan_loops(loops, level, comp, parent, radius, climb, extra=extra))
     passes: list[Pass] = []
     for branch in branches:
         for k, z in enumerate(ol.depth_levels(top, depth, stepdown)):

@@ -38,7 +38,7 @@ import numpy as np
 
 from . import ordering
 from . import outlines as ol
-from .pocket import complete_levels, order_branches, plan_loops
+from .pocket import axis_cleanup, order_branches, plan_loops
 from .toolpath import Pass, Toolpath
 from .tools import Tool
 
@@ -91,10 +91,12 @@ def vcarve_toolpaths(inputs, tool: Tool, params: dict[str, Any], progress=None, 
             d = first + len(distances) * stepover
         passes = []
         if distances:
-            loops, level, comp, parent = complete_levels(region, distances, tolerance,
-                                                         fradius if floor_tool is not None else 0.5 * stepover)
+            loops, level, comp, parent, _ = region.levels(distances, tolerance)
+            reach = fradius if floor_tool is not None else 0.5 * stepover
+            extra = axis_cleanup(region, distances, loops, level, comp, reach, tolerance)
             link_radius = fradius if floor_tool is not None else stepover * (1 + 1e-6)
-            for branch in order_branches(plan_loops(loops, level, comp, parent, link_radius, climb=True)):
+            for branch in order_branches(plan_loops(loops, level, comp, parent, link_radius, climb=True,
+                                                    extra=extra)):
                 for j, (pts, linked) in enumerate(branch):
                     passes.append(Pass(ol.with_z(pts, top - limit), linked=linked and j > 0))
         if floor_tool is not None:

@@ -14,6 +14,7 @@
 #include <cmath>
 #include <exception>
 #include <future>
+#include <limits>
 #include <memory>
 #include <string>
 #include <thread>
@@ -746,6 +747,30 @@ PYBIND11_MODULE(intaglio_native, m) {
                  "parent, local_max). local_max[i]: the largest clearance in the region loop i bounds. level[i]: index of loop i's distance; component[i]: the counter-clockwise loop of\n"
                  "the same level whose region loop i bounds (itself when it is counter-clockwise); parent[i]:\n"
                  "the counter-clockwise loop of the previous level whose region contains loop i (-1 at level 0).")
+            .def("medial_axis",
+                 [check_tol, to_array3](const off::Region& r, double lo, double hi, double tolerance,
+                                        double filter_angle) {
+                     check_tol(tolerance, "medial_axis");
+                     if (!(lo >= 0) || !(hi >= lo))
+                         throw InputError("medial_axis: need 0 <= lo <= hi, got lo=" + std::to_string(lo) +
+                                          " hi=" + std::to_string(hi));
+                     if (!(filter_angle >= 0 && filter_angle < 90))
+                         throw InputError("medial_axis: filter_angle must be in [0, 90) degrees");
+                     off::VCarvePaths v;
+                     {
+                         py::gil_scoped_release release;
+                         v = r.axis_chains(lo, hi, 1.0, tolerance, std::cos(filter_angle * 3.14159265358979323846 / 180.0),
+                                           std::numeric_limits<double>::quiet_NaN());
+                     }
+                     py::list paths;
+                     for (const auto& p : v.paths) paths.append(to_array3(p));
+                     return py::make_tuple(paths, py::cast(v.closed));
+                 },
+                 py::arg("lo") = 0.0, py::arg("hi") = INFINITY, py::arg("tolerance") = 0.01,
+                 py::arg("filter_angle") = 30.0,
+                 "The medial axis inside the material where its clearance is in [lo, hi], as chains\n"
+                 "(L, 3) of (x, y, clearance), closed ones repeating their first point; returns (paths, closed).\n"
+                 "Axis edges between segments turning by less than filter_angle degrees are left out.")
             .def("vcarve",
                  [check_tol, to_array3](const off::Region& r, double angle, double max_depth, double tolerance,
                                         double filter_angle) {

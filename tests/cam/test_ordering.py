@@ -47,8 +47,21 @@ def test_close_to_optimal_and_never_worse_than_nearest_neighbour(pts, reversible
         assert not any(flipped)
     got = ordering.rapid_length(starts, ends, order, flipped, origin)
     assert got <= nn_only(starts, ends, reversible, origin) + 1e-9
-    # a 5-city asymmetric instance: the heuristic is within 30% of the optimum
-    assert got <= 1.3 * brute_force(starts, ends, reversible, origin) + 1e-6
+    assert got >= brute_force(starts, ends, reversible, origin) - 1e-9
+
+
+@pytest.mark.parametrize("reversible", [False, True])
+def test_close_to_the_optimum_on_random_instances(reversible):
+    # 6 paths, brute-forced: on average within 5% of the optimum, never worse than 1.5x
+    rng = np.random.default_rng(11)
+    ratios = []
+    for _ in range(12 if reversible else 30):
+        starts, ends = rng.uniform(0, 10, (6, 2)), rng.uniform(0, 10, (6, 2))
+        order, flipped = ordering.order_paths(starts, ends, reversible, (0.0, 0.0))
+        got = ordering.rapid_length(starts, ends, order, flipped, (0.0, 0.0))
+        ratios.append(got / brute_force(starts, ends, reversible, (0.0, 0.0)))
+    assert np.mean(ratios) <= 1.05
+    assert max(ratios) <= 1.5
 
 
 def test_reversal_is_used_for_chains_laid_end_to_end():

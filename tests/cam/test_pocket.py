@@ -70,15 +70,26 @@ def test_whole_pocket_leaves_no_island(words, radius, stepover):
     assert cleared.difference(poly.buffer(TOL)).area <= 1e-4
 
 
-def test_large_stepover_islands_are_bounded_by_the_stepover(words):
-    # With stepover s > radius R a point is uncut only where its clearance lies between the
-    # last loop's distance + R and the next loop's distance, so an uncut island's inscribed
-    # radius is below s - R.
+@pytest.mark.parametrize("stepover", [0.3, 0.38])
+def test_stepover_above_the_radius_is_finished_along_the_medial_axis(words, stepover):
+    # Offsets spaced more than the radius apart leave material where the letters narrow
+    # between two levels; the medial-axis passes clear it.
     loops, poly = words
-    radius, stepover = 0.2, 0.3
-    cleared = cleared_area(run(loops, radius, stepover), radius)
+    radius = 0.2
+    tp = run(loops, radius, stepover)
+    cleared = cleared_area(tp, radius)
     worst = max((inradius(g) for g in uncut_pieces(poly, cleared, radius)), default=0.0)
-    assert worst <= stepover - radius + 2 * TOL
+    assert worst <= 2 * TOL
+    assert cleared.difference(poly.buffer(TOL)).area <= 1e-4
+    # without them (offset loops only) islands as large as stepover - radius remain
+    from intaglio.cam import outlines as ol
+    region = ol.region(loops)
+    ds = pocket.pocket_distances(radius, stepover, -1, region.max_clearance)
+    only_loops, *_ = region.levels(ds, TOL)
+    bare = unary_union([LineString(np.vstack([L, L[:1]])).buffer(radius, quad_segs=32) for L in only_loops])
+    bare_worst = max((inradius(g) for g in uncut_pieces(poly, bare, radius)), default=0.0)
+    assert bare_worst > 0.5 * (stepover - radius)
+    assert bare_worst <= stepover - radius + 2 * TOL
 
 
 def test_tool_centres_stay_a_radius_from_the_outline(words):

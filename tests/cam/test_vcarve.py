@@ -91,11 +91,17 @@ def test_depth_limit_with_tip_floor(words):
     z = np.concatenate([p.points[:, 2] for p in tp.passes])
     assert z.min() == pytest.approx(TOP - 0.25)
     tan_half = math.tan(math.radians(30))
-    cut = footprint(tp.passes, tan_half)
+    # floor passes run at least r0 + stepover / 2 from the outline; the walls' passes (the
+    # axis and the floor's edge at r0) closer
+    r0 = 0.25 * tan_half
+    boundary = poly.boundary
+    at_floor = [bool(np.all(p.points[:, 2] == TOP - 0.25)) and
+                boundary.distance(Point(p.points[0, :2])) > r0 + 0.025 for p in tp.passes]
+    cut = footprint([p for p, f in zip(tp.passes, at_floor) if not f], tan_half)
     # the walls and the V-bit's floor passes together clear the letters
     floor_r0 = 0.25 * tan_half
-    floor = unary_union([LineString(p.points[:, :2]).buffer(0.05 / 2 + 1e-3)
-                         for p in tp.passes if np.all(p.points[:, 2] == TOP - 0.25)])
+    floor = unary_union([LineString(p.points[:, :2]).buffer(0.05 / 2 + 1e-3, quad_segs=4)
+                         for p, f in zip(tp.passes, at_floor) if f])
     covered = unary_union([cut, floor]).intersection(poly).area
     assert covered >= 0.97 * poly.area
     assert poly.buffer(-floor_r0).difference(unary_union([cut, floor])).area <= 0.03 * poly.area

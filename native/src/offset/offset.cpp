@@ -346,91 +346,90 @@ VCarvePaths Region::vcarve(double half_angle, double max_depth, double tolerance
     const double tanh = std::tan(half_angle);
     const bool clamp = std::isfinite(max_depth) && max_depth > 0;
     const double r0 = clamp ? max_depth * tanh : std::numeric_limits<double>::infinity();
-    const double cos_filter = std::cos(filter_angle);
+    VCarvePaths out = axis_chains(0.0, r0, -1.0 / tanh, tolerance, std::cos(filter_angle),
+                                  clamp ? r0 : std::numeric_limits<double>::quiet_NaN());
+    out.floor_clearance = r0;
+    return out;
+}
+
+VCarvePaths Region::axis_chains(double lo, double hi, double z_scale, double tolerance, double cos_filter,
+                                double contour_at) const {
+    if (!(tolerance > 0)) throw InputError("axis: tolerance must be positive");
     const std::int64_t nv = std::int64_t(vd_.vclear.size());
     const std::size_t ne = vd_.e_origin.size();
+    const std::int64_t lo_node = nv + std::int64_t(ne / 2);  // + k: edge k crosses `lo`
+    const double zs = std::fabs(z_scale);
 
     struct GEdge {
         std::int64_t n0, n1;
         std::vector<Vec3> pts;
     };
     std::vector<GEdge> g;
-    auto zof = [&](double c) { return -std::min(c, r0) / tanh; };
 
     for (std::size_t k = 0; 2 * k < ne; ++k) {
         const std::int64_t e = std::int64_t(2 * k);
         if (!half_edge_on_axis(e, cos_filter)) continue;
         const std::int64_t o = vd_.e_origin[std::size_t(e)], dst = vd_.e_origin[std::size_t(e ^ 1)];
         const double c0 = vd_.vclear[std::size_t(o)], c1 = vd_.vclear[std::size_t(dst)];
-        const bool a0 = c0 > r0, a1 = c1 > r0;
-        if (a0 && a1) continue;
+        // -1: below lo, 0: in [lo, hi], 1: above hi
+        auto band = [&](double c) { return c > hi ? 1 : (c < lo ? -1 : 0); };
+        const int b0 = band(c0), b1 = band(c1);
+        if (b0 == b1 && b0 != 0) continue;
         const voronoi::Curve& c = vd_.e_curve[std::size_t(e)];
-        double ua = vd_.e_u[2 * e], ub = vd_.e_u[2 * e + 1];
-        std::int64_t na = o, nb = dst;
-        if (a0 || a1) {
-            double ur = voronoi::curve_param_at_clearance(c, ua, ub, r0);
-            if (std::isnan(ur)) ur = a0 ? ua : ub;
-            if (a0) {
-                ua = ur;
-                na = nv + std::int64_t(k);
-            } else {
-                ub = ur;
-                nb = nv + std::int64_t(k);
-            }
-        }
+        const double u0 = vd_.e_u[2 * e], u1 = vd_.e_u[2 * e + 1];
+        struct End {
+            double u, cl;
+            Vec2 p;
+            std::int64_t node;
+        };
+        auto end_of = [&](int b, std::int64_t v, double cv, double uv) -> End {
+            if (b == 0) return {uv, cv, vertex_xy(vd_, v), v};
+            const double t = b > 0 ? hi : lo;
+            double u = voronoi::curve_param_at_clearance(c, u0, u1, t);
+            if (std::isnan(u)) u = uv;
+            return {u, t, crossing(e, t), (b > 0 ? nv : lo_node) + std::int64_t(k)};
+        };
+        const End A = end_of(b0, o, c0, u0), B = end_of(b1, dst, c1, u1);
         double h;
         switch (c.kind) {
-            case voronoi::CURVE_LINE: h = std::sqrt(8 * tolerance * c.a * tanh); break;
-            case voronoi::CURVE_PARABOLA:
-                h = std::sqrt(8 * tolerance * c.a / std::sqrt(1 + 1 / (tanh * tanh)));
+            case voronoi::CURVE_LINE:
+                h = zs > 0 ? std::sqrt(8 * tolerance * c.a / zs) : std::numeric_limits<double>::infinity();
                 break;
+            case voronoi::CURVE_PARABOLA: h = std::sqrt(8 * tolerance * c.a / std::sqrt(1 + zs * zs)); break;
             default: h = std::numeric_limits<double>::infinity();
         }
         int n = 1;
-        if (std::isfinite(h) && h > 0) n = int(std::min(1e5, std::ceil(std::fabs(ub - ua) / h)));
+        if (std::isfinite(h) && h > 0) n = int(std::min(1e5, std::ceil(std::fabs(B.u - A.u) / h)));
         n = std::max(n, 1);
-        GEdge ge{na, nb, {}};
-        for (int i = 0; i <= n; ++i) {
-            Vec2 p;
-            double cl;
-            if (i == 0 && !a0) {
-                p = vertex_xy(vd_, o);
-                cl = c0;
-            } else if (i == n && !a1) {
-                p = vertex_xy(vd_, dst);
-                cl = c1;
-            } else if ((i == 0 && a0) || (i == n && a1)) {
-                p = crossing(e, r0);
-                cl = r0;
-            } else {
-                double u = ua + (ub - ua) * double(i) / double(n);
-                p = voronoi::curve_point(c, u);
-                cl = voronoi::curve_clearance(c, u);
-            }
-            ge.pts.push_back({p.x, p.y, zof(cl)});
+        GEdge ge{A.node, B.node, {}};
+        ge.pts.push_back({A.p.x, A.p.y, A.cl * z_scale});
+        for (int i = 1; i < n; ++i) {
+            double u = A.u + (B.u - A.u) * double(i) / double(n);
+            Vec2 p = voronoi::curve_point(c, u);
+            ge.pts.push_back({p.x, p.y, voronoi::curve_clearance(c, u) * z_scale});
         }
+        ge.pts.push_back({B.p.x, B.p.y, B.cl * z_scale});
         g.push_back(std::move(ge));
     }
     VCarvePaths out;
-    out.floor_clearance = r0;
-    if (clamp && r0 < max_clearance_) {
-        for (const OffsetLoop& L : offset(r0)) {
+    if (std::isfinite(contour_at) && contour_at < max_clearance_) {
+        for (const OffsetLoop& L : offset(contour_at)) {
             const std::size_t m = L.pieces.size();
             for (std::size_t i = 0; i < m; ++i) {
                 OffsetLoop one;
                 one.pieces.push_back(L.pieces[i]);
                 std::vector<Vec2> pts = sample(one, tolerance);
                 GEdge ge{nv + L.cross_edges[i], nv + L.cross_edges[(i + 1) % m], {}};
-                for (Vec2 p : pts) ge.pts.push_back({p.x, p.y, -max_depth});
+                for (Vec2 p : pts) ge.pts.push_back({p.x, p.y, contour_at * z_scale});
                 Vec2 end = L.pieces[i].p1;
-                ge.pts.push_back({end.x, end.y, -max_depth});
+                ge.pts.push_back({end.x, end.y, contour_at * z_scale});
                 g.push_back(std::move(ge));
             }
         }
     }
 
     // Pair the edges at every node into straight-through continuations.
-    const std::size_t nn = std::size_t(nv) + ne / 2 + 1;
+    const std::size_t nn = std::size_t(nv) + ne + 1;
     std::vector<std::vector<std::pair<std::size_t, int>>> at(nn);  // (edge, end)
     for (std::size_t i = 0; i < g.size(); ++i) {
         at[std::size_t(g[i].n0)].push_back({i, 0});

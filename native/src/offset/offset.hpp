@@ -96,6 +96,14 @@ public:
 
     VCarvePaths vcarve(double half_angle, double max_depth, double tolerance, double filter_angle) const;
 
+    // The medial axis (as for V-carve, edges between segments closer than acos(cos_filter)
+    // to parallel left out) clipped to clearance in [lo, hi], as chains with
+    // z = clearance * z_scale, sampled within tolerance in 3D; plus, when contour_at is
+    // finite, the offset at contour_at (z = contour_at * z_scale) joined to the axis
+    // pieces that end there (contour_at must then equal hi).
+    VCarvePaths axis_chains(double lo, double hi, double z_scale, double tolerance, double cos_filter,
+                            double contour_at) const;
+
 private:
     struct SiteInfo {
         bool segment = false;
