@@ -395,3 +395,18 @@ def test_progress_and_cancel():
         ig.waterline(s, c, 1.9, 0.2, 0.01, cancel=token)
     with pytest.raises(ig.Cancelled):
         ig.waterline(s, c, 1.9, 0.05, 0.001, progress=lambda f: False)
+
+
+def test_same_loops_far_from_the_origin():
+    """Moving the model far away moves the loops and nothing else (no absolute epsilons that bite)."""
+    V, T = bumps()
+    base = {k: ig.waterline(ig.Surface(V, T), c(), 1.9, 0.5, 0.01) for k, c in CUTTERS.items()}
+    for off in (np.array([1000.3, -2000.7, 50.1]), np.array([-12345.6, 7890.1, -300.2])):
+        s = ig.Surface(V + off, T)
+        for k, c in CUTTERS.items():
+            loops = ig.waterline(s, c(), 1.9 + off[2], 0.5, 0.01)
+            assert len(loops) == len(base[k])
+            assert sum(len(L) for L in loops) == sum(len(L) for L in base[k])
+            check_loops_simple(loops)
+            for a, b in zip(sorted(loops, key=len), sorted(base[k], key=len)):
+                assert abs(Polygon(a[:, :2]).area - Polygon(b[:, :2]).area) < 1e-6
