@@ -16,9 +16,10 @@ raster_operation(inputs, tool, params, progress=None, cancel=None) -> Toolpath
 How a raster is made
 --------------------
 1. Region: the cutter location (the tool's axis) stays inside the stock
-   rectangle (xmin, ymin, xmax, ymax) and, when boundary loops are given,
-   inside them (even-odd: a loop inside another is a hole). Without either,
-   the surface's XY bounds are the stock.
+   rectangle (xmin, ymin, xmax, ymax) when one is given and inside the
+   boundary loops when they are given (even-odd: a loop inside another is a
+   hole); with both, inside both. With neither, the surface's XY bounds are
+   the region.
 2. Lines: in a frame turned by `angle` degrees from +X, parallel lines
    `stepover` apart (evenly spread so the first and last lie on the region's
    extremes, never more than stepover apart) are cut by the region's outline
@@ -176,8 +177,9 @@ def raster_finish(
     sampling: largest mm between drop points along a pass (> 0).
     tolerance: mm the straight moves may be off the dropped heights (> 0).
     min_spacing: smallest mm between points refinement inserts (default sampling / 32).
-    stock: (xmin, ymin, xmax, ymax) rectangle the cutter axis stays in (default: surface bounds).
-    boundary: closed (K, 2) loops the cutter axis stays inside (even-odd), clipped by stock if both.
+    stock: (xmin, ymin, xmax, ymax) rectangle the cutter axis stays in (default: the surface's
+        XY bounds, unless a boundary is given).
+    boundary: closed (K, 2) loops the cutter axis stays inside (even-odd); with stock, inside both.
     stock_to_leave: mm of material left on the model (>= 0).
     min_z, max_z: clamp the tip height (None: no clamp; the floor is then the surface's lowest point).
     safe_z: rapid height recorded in the toolpath (default 5 mm above the highest cut point);
@@ -212,15 +214,21 @@ def raster_finish(
     cutter, lift = offset_cutter(tool, stock_to_leave)
     bounds = surface.bounds
 
+    loops = _as_loops(boundary)
     if stock is None:
-        stock = (bounds[0, 0], bounds[0, 1], bounds[1, 0], bounds[1, 1])
+        if loops:
+            # the boundary alone decides: a rectangle around it clips nothing
+            pts = np.concatenate(loops)
+            pad = 1.0 + float(np.abs(pts).max()) * 1e-6
+            stock = (pts[:, 0].min() - pad, pts[:, 1].min() - pad, pts[:, 0].max() + pad, pts[:, 1].max() + pad)
+        else:
+            stock = (bounds[0, 0], bounds[0, 1], bounds[1, 0], bounds[1, 1])
     stock = tuple(_finite("stock", v) for v in stock)
     if len(stock) != 4:
         raise ValueError(f"raster: stock must be (xmin, ymin, xmax, ymax), got {len(stock)} numbers")
     xmin, ymin, xmax, ymax = stock
     if not (xmin < xmax and ymin < ymax):
         raise ValueError(f"raster: stock rectangle ({xmin:g}, {ymin:g})-({xmax:g}, {ymax:g}) is empty")
-    loops = _as_loops(boundary)
 
     c, s = math.cos(math.radians(angle)), math.sin(math.radians(angle))
     rect = _rotate(np.array([[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax]]), c, s)

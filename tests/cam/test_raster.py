@@ -268,3 +268,15 @@ def test_operation_adapter():
     assert pts[:, 2].min() >= 0.5 - 1e-12 and pts[:, 2].max() <= 6.0 + 1e-12
     assert pts[:, 0].min() >= 5 - 1e-6 and pts[:, 0].max() <= 35 + 1e-6
     assert all(p.points[-1, 1] > p.points[0, 1] for p in tp.passes)  # along +Y at 90 degrees
+
+
+def test_boundary_alone_may_reach_past_the_mesh():
+    V, T = plane(1.0, size=20.0)
+    loop = np.array([[-5, -5], [25, -5], [25, 25], [-5, 25.0]])
+    tp = raster.raster_finish((V, T), FLAT, stepover=2.0, sampling=1.0, boundary=[loop], min_z=-3.0)
+    pts = all_points(tp)
+    assert pts[:, 0].min() == pytest.approx(-5.0) and pts[:, 1].max() == pytest.approx(25.0, abs=1e-5)
+    # off the mesh by more than the radius (2 mm) the tool goes down to min_z (the floor)
+    off = np.hypot(pts[:, 0] - np.clip(pts[:, 0], 0, 20), pts[:, 1] - np.clip(pts[:, 1], 0, 20))
+    assert np.all(pts[off > 2 + 1e-9, 2] == -3.0) and np.all(pts[off <= 2, 2] == 1.0)
+    assert (off > 2 + 1e-9).sum() > 50
