@@ -133,12 +133,15 @@ def _line_ok(P: np.ndarray, i: int, j: int, tol: float) -> bool:
         return False
     q = P[i + 1 : j] - a
     t = (q @ d) / l2
-    off = q - np.clip(t, 0.0, 1.0)[:, None] * d  # to the segment, not the infinite line
-    if float(np.einsum("ij,ij->i", off, off).max()) > tol * tol:
+    tc = np.minimum(np.maximum(t, 0.0), 1.0)  # to the segment, not the infinite line
+    off = q - tc[:, None] * d
+    if float(np.max(np.einsum("ij,ij->i", off, off))) > tol * tol:
         return False
-    length = math.sqrt(l2)
-    tt = np.concatenate([[0.0], t, [1.0]]) * length
-    return bool((np.diff(tt) >= -tol).all())
+    # the vertices advance along the chord (doubling back by at most tol)
+    slack = tol / math.sqrt(l2)
+    if t[0] < -slack or t[-1] > 1.0 + slack:
+        return False
+    return len(t) < 2 or bool(np.min(t[1:] - t[:-1]) >= -slack)
 
 
 def _arc_fit(P, i, j, tol, helical, min_r, max_r, max_sweep):
@@ -222,13 +225,21 @@ def _arc_fit(P, i, j, tol, helical, min_r, max_r, max_sweep):
     return (float(c[0]), float(c[1])), sign > 0, sweep
 
 
-def _gallop(ok, lo: int, hi: int) -> int:
+def _gallop(ok, lo: int, hi: int, guess: int = 1) -> int:
     """Largest j in [lo, hi] reached by doubling then bisection, given ok(lo)
-    is True. The predicate need not be monotone; the result satisfies ok."""
+    is True, first trying lo + guess - 1 (the length of the previous run).
+    The predicate need not be monotone; the result satisfies ok."""
     good = lo
     step = 1
     bad = None
-    while good < hi:
+    first = min(lo + guess - 1, hi)
+    if first > lo:
+        if ok(first):
+            good = first
+            step = max(1, guess)
+        else:
+            bad = first
+    while bad is None and good < hi:
         cand = min(good + step, hi)
         if ok(cand):
             good = cand
@@ -283,9 +294,10 @@ def fit_polyline(
     sweeps: list[float] = []
     nan2 = (math.nan, math.nan)
     i = 0
+    guess = 1  # vertices covered by the previous element
     while i < n - 1:
         if merge_lines:
-            j_line = _gallop(lambda j: _line_ok(P, i, j, tolerance), i + 1, n - 1)
+            j_line = _gallop(lambda j: _line_ok(P, i, j, tolerance), i + 1, n - 1, guess)
         else:
             j_line = i + 1
         best = None
@@ -299,7 +311,7 @@ def fit_polyline(
                 return cache[j] is not None
 
             if lo <= n - 1 and arc_ok(lo):
-                j_arc = _gallop(arc_ok, lo, n - 1)
+                j_arc = _gallop(arc_ok, lo, n - 1, max(1, guess - (lo - i) + 1))
                 best = (j_arc, cache[j_arc])
         if best is not None:
             j, (c, is_ccw, sweep) = best
@@ -308,6 +320,7 @@ def fit_polyline(
             centers.append(c)
             ccw.append(is_ccw)
             sweeps.append(sweep)
+            guess = j - i
             i = j
         else:
             ends.append(j_line)
@@ -315,6 +328,7 @@ def fit_polyline(
             centers.append(nan2)
             ccw.append(False)
             sweeps.append(0.0)
+            guess = j_line - i
             i = j_line
     return FittedPath(
         points=P,

@@ -227,17 +227,19 @@ def test_clean_arcs_become_few_arcs(r, sweep, tol, pitch):
     pts = np.column_stack([r * np.cos(a), r * np.sin(a), pitch * a])
     fit = fit_polyline(pts, tol)
     assert fit.element_count <= math.ceil(sweep / DEFAULT_MAX_SWEEP) + 1
-    if not fit.is_arc.all():  # only when one straight line is within tolerance of it all
-        assert fit.element_count == 1
-        d = pts[-1] - pts[0]
-        t = np.clip((pts - pts[0]) @ d / (d @ d), 0, 1)
-        assert np.linalg.norm(pts - pts[0] - t[:, None] * d, axis=1).max() <= tol
-        return
-    assert fit.ccw.all()
+    for k in np.flatnonzero(~fit.is_arc):  # lines only where one is within tolerance
+        s, e = fit.starts()[k], fit.ends[k]
+        seg = fit.points[s:e + 1]
+        d = seg[-1] - seg[0]
+        t = np.clip((seg - seg[0]) @ d / (d @ d), 0, 1)
+        assert np.linalg.norm(seg - seg[0] - t[:, None] * d, axis=1).max() <= tol
+    assert fit.ccw[fit.is_arc].all()
     # every point of every fitted arc is within tolerance of the polygon,
     # which is within tol/2 of the true helix: so within 1.5 tol of the helix
     # (measured analytically on 2000 samples per arc, whatever its length)
     for k, (s, e) in enumerate(zip(fit.starts(), fit.ends)):
+        if not fit.is_arc[k]:
+            continue
         c = fit.centers[k]
         p0 = fit.points[s]
         rk = np.hypot(*(p0[:2] - c))
