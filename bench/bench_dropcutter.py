@@ -17,6 +17,7 @@ Run: make bench (or PYTHONPATH=build/dropcutter:build/pkgroot python bench/bench
 from __future__ import annotations
 
 import math
+import os
 import resource
 import sys
 import time
@@ -108,29 +109,31 @@ def full_size() -> None:
     g = np.arange(0.0, 100.0 + 1e-9, step)
     X, Y = np.meshgrid(g, g)
     xy = np.stack([X.ravel(), Y.ravel()], axis=1)
-    print(f"2. {len(T)} triangles over 100 x 100 mm, {len(xy)} points at {step} mm, {THREADS} threads")
+    print(f"2. {len(T)} triangles over 100 x 100 mm, {len(xy)} points at {step} mm, {THREADS} threads "
+          f"(load average now {os.getloadavg()[0]:.1f})")
     rss0 = maxrss_mb()
     for name, cutter in [("ball d6", ig.BallCutter(6.0, 20.0)), ("bull d6 r1", ig.BullCutter(6.0, 1.0, 20.0)),
                          ("flat d6", ig.FlatCutter(6.0, 20.0)), ("V d6 90deg", ig.VCutter(6.0, 90.0, 20.0))]:
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         s = ig.Surface(V, T)
         t1 = time.perf_counter()
         z = ig.drop_cutter(s, cutter, xy, floor=float(V[:, 2].min()), threads=THREADS)
-        t2 = time.perf_counter()
+        c2, t2 = time.process_time(), time.perf_counter()
         del s
+        # CPU seconds over all threads: on a busy machine the wall time says more about the others
         print(f"   engine {name:11s} build {t1 - t0:5.2f} s + drop {t2 - t1:5.2f} s = {t2 - t0:5.2f} s "
-              f"(target < 10 s)   {1e6 * (t2 - t1) / len(xy):.1f} us/point")
+              f"(target < 10 s)   {1e6 * (t2 - t1) / len(xy):.1f} us/point   CPU {c2 - c0:5.2f} s")
         assert np.isfinite(z).all()
     print(f"   maxrss {maxrss_mb():.0f} MB (mesh arrays alone: {rss0:.0f} MB before the engine)")
     tool = Tool(name="ball 6", kind="BALL", diameter=6.0)
     tracemalloc.start()
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     tp = raster.raster_finish((V, T), tool, stepover=step, sampling=step, tolerance=0.01,
                               stock=(0.0, 0.0, 100.0, 100.0), threads=THREADS)
-    t1 = time.perf_counter()
+    c1, t1 = time.process_time(), time.perf_counter()
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    print(f"   cam.raster.raster_finish ball d6: {t1 - t0:.2f} s end to end, {len(tp.passes)} passes, "
+    print(f"   cam.raster.raster_finish ball d6: {t1 - t0:.2f} s end to end (CPU {c1 - c0:.2f} s), {len(tp.passes)} passes, "
           f"{tp.point_count} points after refinement; Python-side peak {peak / 2**20:.0f} MB, "
           f"maxrss {maxrss_mb():.0f} MB")
 
