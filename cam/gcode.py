@@ -80,6 +80,7 @@ __all__ = [
     "program_text",
     "write_program",
     "format_number",
+    "tool_table",
 ]
 
 PLUNGE = "PLUNGE"
@@ -386,12 +387,21 @@ class _Writer:
         ox, oy, oz = (self.conv(a, float(end[a])) for a in range(3))
         if None in self.pos:
             raise AssertionError("an arc needs a known start position")
-        if ox == self.pos[0] and oy == self.pos[1]:
-            # the chord vanished in rounding: a line keeps the path (the arc is shorter than a digit)
-            self.move("G1", end[0], end[1], end[2], feed_mm)
-            return
         cx = self.conv(0, center[0])
         cy = self.conv(1, center[1])
+        # The controller sees only the rounded start, end and centre. When the
+        # chord is a few digits long, rounding could move the end behind the
+        # start and turn a sliver into a full circle: write a line instead
+        # (such an arc is within chord^2 / 8r, far below a digit, of its chord).
+        # The same if the rounded numbers give another sweep than the fit.
+        unit = 10.0 ** -self.dec
+        a0 = math.atan2(self.pos[1] - cy, self.pos[0] - cx)
+        a1 = math.atan2(oy - cy, ox - cx)
+        seen = ((a1 - a0) if ccw else (a0 - a1)) % (2 * math.pi)
+        r_out = math.hypot(self.pos[0] - cx, self.pos[1] - cy)
+        if math.hypot(ox - self.pos[0], oy - self.pos[1]) < 20 * unit or abs(seen - sweep) > 0.05 + 10 * unit / max(r_out, unit):
+            self.move("G1", end[0], end[1], end[2], feed_mm)
+            return
         i = cx - self.pos[0]
         j = cy - self.pos[1]
         code = "G3" if ccw else "G2"
@@ -594,6 +604,28 @@ def build_program(toolpaths: Sequence[Toolpath], settings: JobSettings | None = 
     w.info.line_count = len(w.lines)
     w.info.byte_count = len(text.encode("ascii"))
     return text, w.info
+
+
+def tool_table(toolpaths: Sequence[Toolpath], units: str = "MM") -> str:
+    """A LinuxCNC tool table (tool.tbl) listing every tool of the job, one
+    `T<n> P<n> D<diameter> Z0 ;<name>` line each (pocket = tool number, zero
+    length offset: measure lengths on the machine). LinuxCNC refuses `M6` to a
+    tool missing from its table. Diameters in the given units."""
+    u = _norm_units(units)
+    k = 1.0 if u == "MM" else 1.0 / MM_PER_INCH
+    seen: dict[int, Tool] = {}
+    for tp in toolpaths:
+        if tp.passes:
+            other = seen.setdefault(int(tp.tool.number), tp.tool)
+            if other != tp.tool:
+                raise ValueError(f"tools '{other.name}' and '{tp.tool.name}' are different but share the number "
+                                 f"T{tp.tool.number}")
+    lines = []
+    for n in sorted(seen):
+        t = seen[n]
+        name = "".join(ch if 32 <= ord(ch) < 127 else "?" for ch in t.name)
+        lines.append(f"T{n} P{n} D{format_number(t.diameter * k, _decimals(u))} Z0 ;{name}")
+    return "\n".join(lines) + "\n"
 
 
 def program_text(toolpaths: Sequence[Toolpath], settings: JobSettings | None = None) -> str:

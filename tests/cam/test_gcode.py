@@ -340,3 +340,23 @@ def test_posts_table():
     assert POSTS["mach3"].extension == "tap"
     for key, post in POSTS.items():
         assert post.name == key and post.label
+
+
+def test_arc_sliver_becomes_a_line():
+    """An arc whose chord is a few output digits long is written as G1: the
+    rounded end could otherwise fall behind the start and read as a circle."""
+    w = gcode._Writer(JobSettings(), get_post("linuxcnc"))
+    w.move("G0", 0.0, 0.0, -1.0)
+    w.arc(np.array([0.0009, 0.0, -1.0]), (0.00045, -5.0), True, 0.00018, np.array([0.0, 0.0, -1.0]), 500.0)
+    assert w.lines[-1] == "G1 X0.0009 F500"
+    # a sweep that the rounded numbers do not give (nearly a whole turn) is refused too
+    w.arc(np.array([0.5009, 0.0, -1.0]), (0.3009, 0.0), True, 2 * math.pi - 0.01, np.array([0.0009, 0.0, -1.0]),
+          500.0)
+    assert w.lines[-1] == "X0.5009"
+    w.arc(np.array([0.6009, 0.1, -1.0]), (0.5009, 0.1), True, math.pi / 2, np.array([0.5009, 0.0, -1.0]), 500.0)
+    assert w.lines[-1] == "G3 X0.6009 Y0.1 I0 J0.1"
+
+
+def test_tool_table():
+    assert gcode.tool_table(small_job()).splitlines() == ["T1 P1 D6 Z0 ;flat 6", "T2 P2 D3 Z0 ;ball 3"]
+    assert gcode.tool_table(small_job(), "INCH").splitlines()[1] == "T2 P2 D0.11811 Z0 ;ball 3"

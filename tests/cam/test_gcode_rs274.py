@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 import shapely
 
-from cam.gcode import PLUNGE, POSTS, RAMP, JobSettings, build_program, write_program
+from cam.gcode import PLUNGE, POSTS, RAMP, JobSettings, build_program, tool_table, write_program
 from cam.toolpath import Pass, Toolpath
 from cam.tools import Tool
 
@@ -114,7 +114,8 @@ def run_rs274(text: str, tmp_path, tools) -> list[tuple[str, list[str]]]:
     prog = tmp_path / "prog.ngc"
     prog.write_text(text)
     tbl = tmp_path / "tool.tbl"
-    tbl.write_text("".join(f"T{t.number} P{t.number} D{t.diameter:.4f} Z0 ;{t.name}\n" for t in tools))
+    tbl.write_text(tools if isinstance(tools, str) else
+                   "".join(f"T{t.number} P{t.number} D{t.diameter:.4f} Z0 ;{t.name}\n" for t in tools))
     canon = tmp_path / "canon.txt"
     res = subprocess.run([RS274, "-t", str(tbl), "-g", str(prog), str(canon)], cwd=tmp_path,
                          capture_output=True, text=True, timeout=120, stdin=subprocess.DEVNULL)
@@ -416,10 +417,13 @@ def test_arcs_shrink_the_program(job, tmp_path):
 
 
 def test_write_program_file_is_interpreted(job, tmp_path):
+    """The written file, with the tool table our tool_table() writes."""
     path = tmp_path / "demo.ngc"
     info = write_program(path, job, JobSettings())
     assert info.path == str(path) and path.stat().st_size == info.byte_count
-    calls = run_rs274(path.read_text(), tmp_path, tools_of(job))
+    table = tool_table(job)
+    assert table.splitlines() == ["T1 P1 D6 Z0 ;6 mm flat", "T2 P2 D6 Z0 ;60 deg V"]
+    calls = run_rs274(path.read_text(), tmp_path, table)
     assert sum(1 for c in calls if c[0] == "ARC_FEED") == info.arc_moves
 
 
