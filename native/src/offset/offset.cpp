@@ -235,12 +235,8 @@ std::vector<Vec2> Region::sample(const OffsetLoop& loop, double tolerance) {
     return out;
 }
 
-double Region::far_side_max(std::int64_t k, double t) const {
-    // The diagram inside the far region (clearance > t) of one component is connected and
-    // never reaches the other side of the outline (edges meet the outline only at clearance 0).
-    std::int64_t a = vd_.e_origin[std::size_t(2 * k)], b = vd_.e_origin[std::size_t(2 * k + 1)];
-    std::int64_t start = (a >= 0 && vd_.vclear[std::size_t(a)] > t) ? a : b;
-    if (start < 0) return std::numeric_limits<double>::infinity();
+double Region::far_side_max_from(std::int64_t start, double t) const {
+    if (start < 0) return t;
     double best = vd_.vclear[std::size_t(start)];
     std::vector<std::int64_t> stack{start};
     std::vector<char> seen(vd_.vclear.size(), 0);
@@ -250,8 +246,7 @@ double Region::far_side_max(std::int64_t k, double t) const {
         stack.pop_back();
         for (std::int64_t j = v_first_[std::size_t(v)]; j < v_first_[std::size_t(v) + 1]; ++j) {
             std::int64_t w = vd_.e_origin[std::size_t(v_out_[std::size_t(j)] ^ 1)];
-            if (w < 0) return std::numeric_limits<double>::infinity();
-            if (seen[std::size_t(w)] || !(vd_.vclear[std::size_t(w)] > t)) continue;
+            if (w < 0 || seen[std::size_t(w)] || !(vd_.vclear[std::size_t(w)] > t)) continue;
             seen[std::size_t(w)] = 1;
             best = std::max(best, vd_.vclear[std::size_t(w)]);
             stack.push_back(w);
@@ -261,58 +256,119 @@ double Region::far_side_max(std::int64_t k, double t) const {
 }
 
 std::vector<LevelLoop> Region::levels(const std::vector<double>& distances, double tolerance) const {
+    // The nesting comes from the diagram: the part of the diagram inside one component of
+    // the far region {clearance > d} is connected (and never crosses the outline), so
+    // labelling the diagram vertices above d by a flood from each counter-clockwise loop
+    // names the component of every vertex. A loop's own component (and, one level down,
+    // its parent) is the label of the vertex above the first diagram edge it crosses.
     std::vector<std::vector<LevelLoop>> per(distances.size());
+    std::vector<std::vector<std::int64_t>> seed(distances.size());
     parallel_for(distances.size(), 1, 0, nullptr, [&](std::size_t b, std::size_t e) {
         for (std::size_t i = b; i < e; ++i) {
-            for (const OffsetLoop& o : offset(distances[i])) {
+            const double d = distances[i];
+            for (const OffsetLoop& o : offset(d)) {
                 LevelLoop L;
                 L.points = sample(o, tolerance);
                 if (L.points.size() < 2) continue;
                 L.level = int(i);
                 L.ccw = signed_area(L.points) > 0;
-                L.local_max = o.cross_edges.empty() || o.cross_edges[0] < 0 ? distances[i]
-                                                                            : far_side_max(o.cross_edges[0], distances[i]);
+                std::int64_t v = -1;
+                if (!o.cross_edges.empty() && o.cross_edges[0] >= 0) {
+                    std::int64_t a = vd_.e_origin[std::size_t(2 * o.cross_edges[0])];
+                    std::int64_t c = vd_.e_origin[std::size_t(2 * o.cross_edges[0] + 1)];
+                    v = (a >= 0 && vd_.vclear[std::size_t(a)] > d) ? a : c;
+                    if (v >= 0 && !(vd_.vclear[std::size_t(v)] > d)) v = -1;
+                }
                 per[i].push_back(std::move(L));
+                seed[i].push_back(v);
             }
         }
     });
     std::vector<LevelLoop> out;
+    std::vector<std::int64_t> start;
     std::vector<std::size_t> first(distances.size() + 1, 0);
     for (std::size_t i = 0; i < per.size(); ++i) {
         first[i] = out.size();
-        for (LevelLoop& L : per[i]) out.push_back(std::move(L));
+        for (std::size_t j = 0; j < per[i].size(); ++j) {
+            out.push_back(std::move(per[i][j]));
+            start.push_back(seed[i][j]);
+        }
     }
     first[per.size()] = out.size();
-    std::vector<std::array<double, 4>> box(out.size());
-    std::vector<double> area(out.size());
-    for (std::size_t i = 0; i < out.size(); ++i) {
-        double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
-        for (Vec2 p : out[i].points) {
-            x0 = std::min(x0, p.x); y0 = std::min(y0, p.y);
-            x1 = std::max(x1, p.x); y1 = std::max(y1, p.y);
+
+    const std::size_t nvd = vd_.vclear.size();
+    std::vector<int> label_prev, label(nvd, -1);
+    std::vector<double> comp_max(out.size(), 0);
+    std::vector<char> fallback(out.size(), 0);
+    for (std::size_t lv = 0; lv < distances.size(); ++lv) {
+        const double d = distances[lv];
+        label_prev.swap(label);
+        label.assign(nvd, -1);
+        for (std::size_t i = first[lv]; i < first[lv + 1]; ++i) {
+            if (!out[i].ccw) continue;
+            const std::int64_t v0 = start[i];
+            if (v0 < 0 || label[std::size_t(v0)] >= 0) {
+                fallback[i] = 1;
+                continue;
+            }
+            double best = vd_.vclear[std::size_t(v0)];
+            std::vector<std::int64_t> stack{v0};
+            label[std::size_t(v0)] = int(i);
+            while (!stack.empty()) {
+                std::int64_t v = stack.back();
+                stack.pop_back();
+                for (std::int64_t j = v_first_[std::size_t(v)]; j < v_first_[std::size_t(v) + 1]; ++j) {
+                    std::int64_t w = vd_.e_origin[std::size_t(v_out_[std::size_t(j)] ^ 1)];
+                    if (w < 0 || label[std::size_t(w)] >= 0 || !(vd_.vclear[std::size_t(w)] > d)) continue;
+                    label[std::size_t(w)] = int(i);
+                    best = std::max(best, vd_.vclear[std::size_t(w)]);
+                    stack.push_back(w);
+                }
+            }
+            comp_max[i] = best;
         }
-        box[i] = {x0, y0, x1, y1};
-        area[i] = std::fabs(signed_area(out[i].points));
+        for (std::size_t i = first[lv]; i < first[lv + 1]; ++i) {
+            LevelLoop& L = out[i];
+            const std::int64_t v0 = start[i];
+            if (L.ccw) {
+                L.component = int(i);
+            } else {
+                L.component = v0 >= 0 ? label[std::size_t(v0)] : -1;
+                if (L.component < 0 || !out[std::size_t(L.component)].ccw) fallback[i] = 1;
+            }
+            L.parent = -1;
+            if (lv > 0) {
+                L.parent = v0 >= 0 ? label_prev[std::size_t(v0)] : -1;
+                if (L.parent < 0) fallback[i] = 1;
+            }
+        }
     }
-    // The innermost counter-clockwise loop of level `lv` containing p.
+    // Containment tests of the sampled loops, only where the diagram gave no answer
+    // (a loop whose crossings all sit on vertices exactly at its distance).
+    std::vector<double> area(out.size());
+    for (std::size_t i = 0; i < out.size(); ++i) area[i] = std::fabs(signed_area(out[i].points));
     auto container = [&](std::size_t lv, Vec2 p, std::size_t self) -> int {
         int best = -1;
         for (std::size_t j = first[lv]; j < first[lv + 1]; ++j) {
             if (j == self || !out[j].ccw) continue;
-            const auto& b = box[j];
-            if (p.x < b[0] || p.x > b[2] || p.y < b[1] || p.y > b[3]) continue;
             if (point_in_loop(out[j].points, p) && (best < 0 || area[j] < area[std::size_t(best)])) best = int(j);
         }
         return best;
     };
-    parallel_for(out.size(), 64, 0, nullptr, [&](std::size_t b, std::size_t e) {
-        for (std::size_t i = b; i < e; ++i) {
-            LevelLoop& L = out[i];
-            const std::size_t lv = std::size_t(L.level);
-            L.component = L.ccw ? int(i) : container(lv, L.points[0], i);
-            L.parent = lv > 0 ? container(lv - 1, L.points[0], out.size()) : -1;
-        }
-    });
+    for (std::size_t i = 0; i < out.size(); ++i) {
+        if (!fallback[i]) continue;
+        LevelLoop& L = out[i];
+        const std::size_t lv = std::size_t(L.level);
+        L.component = L.ccw ? int(i) : container(lv, L.points[0], i);
+        L.parent = lv > 0 ? container(lv - 1, L.points[0], out.size()) : -1;
+        if (L.ccw && comp_max[i] == 0) comp_max[i] = far_side_max_from(start[i], distances[lv]);
+    }
+    for (std::size_t i = 0; i < out.size(); ++i) {
+        const int c = out[i].component;
+        out[i].local_max = c >= 0 ? comp_max[std::size_t(c)] : distances[std::size_t(out[i].level)];
+        if (!(out[i].local_max >= distances[std::size_t(out[i].level)]))
+            out[i].local_max = distances[std::size_t(out[i].level)];
+    }
     return out;
 }
 

@@ -67,6 +67,7 @@ struct LevelLoop {
     int level = 0;      // index of its distance in the list
     int component = -1; // the counter-clockwise loop (same level) whose region it bounds (itself if ccw)
     int parent = -1;    // the counter-clockwise loop of the previous level whose region contains it
+                        // (both read off the diagram: see levels())
     bool ccw = true;
     double local_max = 0;  // the largest clearance inside the region this loop bounds (its far side)
 };
@@ -122,7 +123,7 @@ private:
     std::vector<Vec2> seg_a_, seg_b_;
     std::vector<std::int64_t> seg_v0_, seg_v1_;  // global vertex ids of segment ends
     std::vector<std::int64_t> v_first_, v_out_;  // CSR: half-edges leaving each diagram vertex
-    double far_side_max(std::int64_t undirected_edge, double t) const;
+    double far_side_max_from(std::int64_t vertex, double t) const;
     double max_clearance_ = 0;
 };
 
