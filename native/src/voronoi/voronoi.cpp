@@ -263,9 +263,11 @@ public:
     }
 
     // ---------------------------------------------------------------- setup
+    // the three far sites sit at an angle no input is likely to align with
+    static constexpr double kFarAngle = 1.2345678901234567;
     void init(Vec2 center, double R) {
         for (int k = 0; k < 3; ++k) {
-            double th = (90.0 + 120.0 * k) * M_PI / 180.0;
+            double th = kFarAngle + (120.0 * k) * M_PI / 180.0;
             Site s;
             s.kind = SK_FAR;
             s.a = center + Vec2(std::cos(th), std::sin(th)) * R;
@@ -282,7 +284,7 @@ public:
             int a = k, b = (k + 1) % 3;
             Curve c = make_curve(a, b, center);
             C[h >> 1] = c;
-            double th = (150.0 + 120.0 * k) * M_PI / 180.0;
+            double th = kFarAngle + (60.0 + 120.0 * k) * M_PI / 180.0;
             Vec2 dir(std::cos(th), std::sin(th));
             E[h].origin = v0;
             E[h].u = param_of(c, center);
@@ -499,13 +501,18 @@ public:
     }
     bool try_add_seg(int v) {
         const Site& s = S[cur_site];
+        if (g_stats_site == cur_site)
+            fprintf(stderr, "  try %d at %g %g H %g\n", v, V[v].p.x, V[v].p.y, H(v, s));
         // edges to the tree that are not in conflict all along get a split vertex
         int h0 = V[v].edge, h = h0, guard = 0;
         do {
             int u = dest(h);
             if (is_in(u)) {
                 double us = edge_gap(h, s);
-                if (!std::isnan(us)) splits.push_back(split_edge(h, us, VK_SPLIT));
+                if (!std::isnan(us)) {
+                    if (g_stats_site == cur_site) fprintf(stderr, "    split edge %d to %d at u %g\n", h, u, us);
+                    splits.push_back(split_edge(h, us, VK_SPLIT));
+                }
             }
             h = ccw_out(h);
             if (++guard > 100000) internal("vertex rotation does not close");
@@ -527,7 +534,7 @@ public:
             h = ccw_out(h);
         } while (h != h0);
         if (!inlist.empty() && ct == 0) {
-            if (dbg) fprintf(stderr, "   reject %d: not connected to the tree\n", v);
+            if (dbg || g_stats_site == cur_site) fprintf(stderr, "   reject %d: not connected to the tree\n", v);
             return false;
         }
         bool cycle = ct >= 2 || cp[0] >= 2 || cp[1] >= 2;
@@ -541,7 +548,7 @@ public:
                 h = ccw_out(h);
             } while (h != h0);
             if (!ok) {
-                if (dbg) fprintf(stderr, "   reject %d: cycle ct %d cp %d %d\n", v, ct, cp[0], cp[1]);
+                if (dbg || g_stats_site == cur_site) fprintf(stderr, "   reject %d: cycle ct %d cp %d %d\n", v, ct, cp[0], cp[1]);
                 return false;
             }
         }
@@ -702,7 +709,9 @@ public:
         push_nb(inlist[0]);
         drain(pq, push_nb, si);
     }
-    void grow_from(std::size_t idx) {
+    // grows from inlist[idx..]; relax > 0 also takes vertices whose conflict is
+    // within relax * (clearance + scale) of undecided
+    void grow_from(std::size_t idx, double relax = 0) {
         const Site& s = S[cur_site];
         using QE = std::pair<double, int>;
         std::priority_queue<QE, std::vector<QE>, std::greater<QE>> pq;
@@ -712,12 +721,13 @@ public:
                 int u = dest(h);
                 if (!is_in(u) && V[u].kind == VK_REG) {
                     double hu = H(u, s);
-                    if (hu < 0) pq.push({hu, u});
+                    if (hu < relax * (V[u].clr + scale)) pq.push({hu, u});
                 }
                 h = ccw_out(h);
             } while (h != h0);
         };
-        push_nb(inlist[idx]);
+        std::size_t n = inlist.size();
+        for (std::size_t i = idx; i < n; ++i) push_nb(inlist[i]);
         drain(pq, push_nb, cur_site);
     }
     template <class PQ, class PN>
@@ -1195,6 +1205,15 @@ public:
                 if (!pins[k].fresh && !pin_conn[k]) {
                     int p_v = pins[k].vtx, h0 = V[p_v].edge, h = h0;
                     fprintf(stderr, "pin %d (site %d) not joined; seg %d in %zu\n", k, pins[k].site, si, inlist.size());
+                    for (int iv : inlist) {
+                        int g0 = V[iv].edge, g = g0;
+                        do {
+                            int u = dest(g);
+                            fprintf(stderr, "  IN %d nb %d kind %d at %.17g %.17g clr %.17g H %g faces %d|%d\n", iv, u, V[u].kind, V[u].p.x, V[u].p.y, V[u].clr,
+                                    V[u].kind == VK_REG ? H(u, s) : 0.0, F[E[g].face].site, F[E[g ^ 1].face].site);
+                            g = ccw_out(g);
+                        } while (g != g0);
+                    }
                     do {
                         int w = dest(h);
                         fprintf(stderr, "  edge %d inc %d -> %d kind %d H %g in %d at %g %g\n", h, inconf(h), w, V[w].kind,
@@ -1205,6 +1224,14 @@ public:
                         h = ccw_out(h);
                     } while (h != h0);
                 }
+        for (int k = 0; k < 2; ++k) {
+            if (pins[k].fresh || pin_conn[k]) continue;
+            // undecided (near-degenerate) vertices may be what links the pin to the tree
+            for (double relax : {1e-12, 1e-9}) {
+                if (pin_conn[k]) break;
+                grow_from(0, relax);
+            }
+        }
         for (int k = 0; k < 2; ++k) {
             if (pins[k].fresh || pin_conn[k]) continue;
             // a pinned end point must join the tree: try the far ends of its edges in conflict
