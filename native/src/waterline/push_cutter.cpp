@@ -371,6 +371,11 @@ private:
 
 std::vector<Interval> fiber_intervals(const Surface& surface, const CutterShape& c, FiberAxis axis, double coord,
                                       double z0) {
+    return fiber_intervals_window(surface, c, axis, coord, z0, -kInf, kInf);
+}
+
+std::vector<Interval> fiber_intervals_window(const Surface& surface, const CutterShape& c, FiberAxis axis,
+                                             double coord, double z0, double w_lo, double w_hi) {
     const double R = c.radius;
     const bool along_y = axis == FiberAxis::Y;
     IntervalUnion found;
@@ -391,6 +396,7 @@ std::vector<Interval> fiber_intervals(const Surface& surface, const CutterShape&
             if (!near(node.box)) return false;
             double lo, hi;
             along(node.box, lo, hi);
+            if (hi < w_lo || lo > w_hi) return false;
             return !found.covers(lo, hi);
         },
         [&](std::uint32_t ti) {
@@ -404,6 +410,7 @@ std::vector<Interval> fiber_intervals(const Surface& surface, const CutterShape&
             if (ymin > coord + R || ymax < coord - R) return;
             double xmin = std::fmin(p[0].x, std::fmin(p[1].x, p[2].x));
             double xmax = std::fmax(p[0].x, std::fmax(p[1].x, p[2].x));
+            if (xmax + R < w_lo || xmin - R > w_hi) return;
             if (found.covers(xmin - R, xmax + R)) return;
             double lo = kInf, hi = -kInf;
             push_triangle(c, p, coord, z0, lo, hi);

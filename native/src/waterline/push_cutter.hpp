@@ -49,4 +49,9 @@ void push_triangle(const CutterShape& c, const Vec3 p[3], double y0, double z0, 
 std::vector<Interval> fiber_intervals(const Surface& surface, const CutterShape& c, FiberAxis axis, double coord,
                                       double z0);
 
+// The same, exact inside the window [lo, hi] along the fiber (only triangles
+// whose reach overlaps the window are pushed; intervals may extend beyond it).
+std::vector<Interval> fiber_intervals_window(const Surface& surface, const CutterShape& c, FiberAxis axis,
+                                             double coord, double z0, double lo, double hi);
+
 }  // namespace intaglio::waterline

@@ -11,8 +11,11 @@
 #include "waterline/waterline.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <set>
 #include <limits>
 #include <string>
 
@@ -320,6 +323,74 @@ void chord_requests(const Weave& w, const Fibers& rows, const Fibers& cols, doub
     }
 }
 
+// Fibers asked for by the mid-chord test: the loop between two neighbouring
+// points is a straight chord across a cell, and the contour may bulge or
+// notch away from it in the middle of the cell, where no fiber looks. A short
+// fiber through the chord's midpoint, across the chord, finds the contour
+// there; where it is farther than the tolerance from the chord, a row and a
+// column through the midpoint are asked for.
+// Chords found within tolerance in an earlier round (their ends did not move)
+// are not looked at again.
+using ChordKey = std::array<std::uint64_t, 4>;
+
+ChordKey chord_key(Vec2 a, Vec2 b) {
+    ChordKey k;
+    std::memcpy(&k[0], &a.x, 8);
+    std::memcpy(&k[1], &a.y, 8);
+    std::memcpy(&k[2], &b.x, 8);
+    std::memcpy(&k[3], &b.y, 8);
+    return k;
+}
+
+void midchord_requests(const Weave& w, const Surface& surface, const CutterShape& cutter, double z, double tolerance,
+                       double min_gap, int threads, Progress* progress, std::vector<double>& new_xs,
+                       std::vector<double>& new_ys, std::set<ChordKey>& checked) {
+    struct Chord {
+        Vec2 a, b;
+    };
+    std::vector<Chord> chords;
+    for (const auto& L : w.loops)
+        for (std::size_t k = 0; k < L.size(); ++k) {
+            Vec2 a = L[k], b = L[(k + 1) % L.size()];
+            if (norm(b - a) > 2 * min_gap && !checked.count(chord_key(a, b))) chords.push_back({a, b});
+        }
+    std::vector<std::uint8_t> off(chords.size(), 0);
+    parallel_for(chords.size(), 64, threads, nullptr,
+                 [&](std::size_t begin, std::size_t end) {
+                     for (std::size_t k = begin; k < end; ++k) {
+                         if (progress && progress->cancelled()) return;
+                         Vec2 a = chords[k].a, b = chords[k].b;
+                         Vec2 d = b - a;
+                         double len = norm(d);
+                         Vec2 u = d / len;
+                         Vec2 m = (a + b) * 0.5;
+                         // a fiber across the chord: along X when the chord runs more along Y
+                         bool along_x = std::fabs(u.y) >= std::fabs(u.x);
+                         double at = along_x ? m.x : m.y;
+                         double across = along_x ? std::fabs(u.y) : std::fabs(u.x);
+                         double reach = 0.5 * len;  // look this far along the fiber either way
+                         auto iv = fiber_intervals_window(surface, cutter, along_x ? FiberAxis::X : FiberAxis::Y,
+                                                          along_x ? m.y : m.x, z, at - reach, at + reach);
+                         double best = INFINITY;
+                         for (const Interval& v : iv) {
+                             best = std::fmin(best, std::fabs(v.lo - at));
+                             best = std::fmin(best, std::fabs(v.hi - at));
+                         }
+                         if (best * across > tolerance) off[k] = 1;
+                     }
+                 });
+    if (progress) progress->throw_if_cancelled();
+    for (std::size_t k = 0; k < chords.size(); ++k) {
+        if (!off[k]) {
+            checked.insert(chord_key(chords[k].a, chords[k].b));
+            continue;
+        }
+        Vec2 m = (chords[k].a + chords[k].b) * 0.5;
+        new_xs.push_back(m.x);
+        new_ys.push_back(m.y);
+    }
+}
+
 // Sorted, unique requests that keep at least min_gap from existing fibers.
 std::vector<double> filter_requests(std::vector<double> req, const std::vector<double>& have, double min_gap) {
     std::sort(req.begin(), req.end());
@@ -383,9 +454,13 @@ std::vector<std::vector<Vec2>> waterline_loops(const Surface& surface, const Cut
 
     const double min_gap = std::fmax(tolerance, sampling / 64);
     std::size_t done = rows.coord.size() + cols.coord.size();
+    std::set<ChordKey> checked_chords;
     for (int round = 0;; ++round) {
         Weave w = weave(rows, cols);
         chord_requests(w, rows, cols, tolerance, min_gap, w.new_xs, w.new_ys);
+        if (round < kMaxRounds)
+            midchord_requests(w, surface, cutter, z, tolerance, min_gap, threads, progress, w.new_xs, w.new_ys,
+                              checked_chords);
         std::vector<double> add_x = filter_requests(std::move(w.new_xs), cols.coord, min_gap);
         std::vector<double> add_y = filter_requests(std::move(w.new_ys), rows.coord, min_gap);
         if (round >= kMaxRounds || (add_x.empty() && add_y.empty()) ||
