@@ -9,8 +9,12 @@
 // joins the crossings on its sides with chords, "inside" kept on the left),
 // which makes every loop closed and simple and no two loops cross. Where the
 // grid cannot tell how to join (two crossings on one cell side, a saddle
-// cell) or where the loop bends more than the tolerance allows, fibers are
-// inserted between their neighbours and the grid is woven again.
+// cell), where the loop bends more than the tolerance allows or turns sharply
+// beside a long chord, or where a short push across a chord's midpoint finds
+// the contour farther than the tolerance from the chord, fibers are inserted
+// and the grid is woven again (at most 8 rounds, fibers no closer than
+// max(tolerance, sampling / 64)). Features that no fiber and no mid-chord
+// probe meets (smaller than the grid's cells) are not seen.
 #pragma once
 #include <cstddef>
 #include <vector>
