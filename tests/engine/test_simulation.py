@@ -445,3 +445,29 @@ def test_long_moves_are_bucketed_along_their_length():
     Ve, Te = simulate_exact(lo, hi, [tp], segments=96)
     exact_removed = 60 * 60 * 6 - manifold_of(Ve, Te).volume()
     assert s.removed_volume() == pytest.approx(exact_removed, rel=0.01)
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(name=st.sampled_from(sorted(CUTTERS)), seed=st.integers(0, 2**31))
+def test_move_order_does_not_matter(name, seed):
+    # a chained path (where the simulator skips what the previous move already swept)
+    # against the same moves cut one by one in reverse order (no chain to exploit)
+    rng = np.random.default_rng(seed)
+    path = np.cumsum(rng.uniform([-0.4, -0.4, -0.15], [0.6, 0.6, 0.15], size=(30, 3)), axis=0) + [2, 2, 2.5]
+    path = np.vstack([path, path[-1] + [0, 0, 3.0]])  # and a retract
+    a = ig.Stock((0, 0, 0), (12, 12, 3), 0.2)
+    a.cut(CUTTERS[name](), path)
+    b = ig.Stock((0, 0, 0), (12, 12, 3), 0.2)
+    for k in range(len(path) - 2, -1, -1):
+        b.cut(CUTTERS[name](), path[k:k + 2][::-1])
+    Va, Ta = a.mesh()
+    Vb, Tb = b.mesh()
+    # Same surface: the same cells, so the same vertices in the same order. A few
+    # may move where a corner remembers a different (equally near) move, which
+    # changes the primitives an edge crossing is solved on; around a flat cutter's
+    # swept rim that can shift a vertex's QEF minimum by a fraction of a cell.
+    assert Va.shape == Vb.shape and len(Ta) == len(Tb)
+    moved = np.linalg.norm(Va - Vb, axis=1)
+    assert moved.max() < 0.75 * 0.2
+    assert (moved > 1e-6).mean() < 0.01
+    assert a.removed_volume() == pytest.approx(b.removed_volume(), rel=1e-4)

@@ -197,19 +197,38 @@ private:
         d[axis] = 1;
         Vec3 p0 = s_.corner_position(I, J, K);
         Vec3 dir = Vec3{double(d[0]), double(d[1]), double(d[2])} * s_.resolution();
-        std::int32_t prims[3] = {-1, s_.prim(I, J, K), s_.prim(I + d[0], J + d[1], K + d[2])};
+        // Candidate primitives: the box and the moves that decide the edge's two
+        // corners and the corners beside them (a move that shapes the surface between
+        // two corners nearly always decides one of these).
+        std::int32_t prims[11] = {-1};
         int np = 1;
-        for (int k = 1; k < 3; ++k) {
-            if (prims[k] < 0) continue;
-            bool dup = false;
-            for (int q = 0; q < np; ++q) dup |= prims[q] == prims[k];
-            if (!dup) prims[np++] = prims[k];
+        auto add_prim = [&](int a, int b, int c) {
+            if (a < 0 || b < 0 || c < 0 || a >= s_.corners(0) || b >= s_.corners(1) || c >= s_.corners(2)) return;
+            std::int32_t p = s_.prim(a, b, c);
+            if (p < 0) return;
+            for (int q = 0; q < np; ++q)
+                if (prims[q] == p) return;
+            prims[np++] = p;
+        };
+        add_prim(I, J, K);
+        add_prim(I + d[0], J + d[1], K + d[2]);
+        {
+            const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+            for (int end = 0; end < 2; ++end)
+                for (int side = 0; side < 4; ++side) {
+                    int g3[3] = {I + end * d[0], J + end * d[1], K + end * d[2]};
+                    int step = (side & 1) ? 1 : -1;
+                    g3[side < 2 ? a1 : a2] += step;
+                    add_prim(g3[0], g3[1], g3[2]);
+                }
         }
-        // The field along the edge from the primitives that decide its two corners, and its slope.
+        const int n_base = std::min(np, 3);  // the box and the two corners' own moves come first
+        int use = n_base;
+        // The field along the edge from the first `use` candidates, and its gradient.
         auto g = [&](double t, Vec3& grad) {
             Vec3 x = p0 + dir * t;
             double best = -INFINITY;
-            for (int q = 0; q < np; ++q) {
+            for (int q = 0; q < use; ++q) {
                 Vec3 gq;
                 double v = s_.primitive_field(prims[q], x, &gq);
                 if (v > best) { best = v; grad = gq; }
@@ -219,26 +238,39 @@ private:
         const bool m0 = f0 < 0;
         // Newton from the linear estimate (exact for planes), kept inside a bracket
         // [tl, tr] with the material end at tl's side, bisecting when a step leaves it.
-        double t = std::clamp(f0 / (f0 - f1), 0.0, 1.0);
-        double tl = 0, tr = 1;
-        Vec3 n{0, 0, 0};
-        double gt = 0;
-        bool found = false;
-        for (int it = 0; it < 40; ++it) {
-            gt = g(t, n);
-            if (std::fabs(gt) <= 1e-12) { found = true; break; }
-            bool material = gt < 0;
-            if (material == m0) tl = t; else tr = t;
-            if (tr - tl < 1e-14) { found = true; break; }
-            double slope = dot(n, dir);
-            double next = slope != 0 ? t - gt / slope : 0.5 * (tl + tr);
-            if (!(next > tl && next < tr)) next = 0.5 * (tl + tr);
-            t = next;
-        }
-        if (!found || !std::isfinite(gt)) {
-            // The two primitives do not explain the corners' signs: keep the estimate.
+        auto solve = [&](double& t, Vec3& n) {
             t = std::clamp(f0 / (f0 - f1), 0.0, 1.0);
-            gt = g(t, n);
+            double tl = 0, tr = 1, gt = 0;
+            for (int it = 0; it < 40; ++it) {
+                gt = g(t, n);
+                if (std::fabs(gt) <= 1e-12) return true;
+                bool material = gt < 0;
+                if (material == m0) tl = t; else tr = t;
+                if (tr - tl < 1e-14) return std::isfinite(gt);
+                double slope = dot(n, dir);
+                double next = slope != 0 ? t - gt / slope : 0.5 * (tl + tr);
+                if (!(next > tl && next < tr)) next = 0.5 * (tl + tr);
+                t = next;
+            }
+            return false;
+        };
+        double t;
+        Vec3 n{0, 0, 0};
+        bool found = solve(t, n);
+        if (np > n_base) {
+            // Does a neighbouring corner's move cut deeper at the point found? Then solve on all.
+            Vec3 x = p0 + dir * t;
+            bool deeper = !found;
+            for (int q = n_base; q < np && !deeper; ++q) deeper = s_.primitive_field(prims[q], x, nullptr) > 1e-12;
+            if (deeper) {
+                use = np;
+                found = solve(t, n);
+            }
+        }
+        if (!found) {
+            // The candidates do not explain the corners' signs: keep the linear estimate.
+            t = std::clamp(f0 / (f0 - f1), 0.0, 1.0);
+            g(t, n);
         }
         Crossing c;
         c.p = p0 + dir * t;

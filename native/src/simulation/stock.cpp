@@ -197,11 +197,22 @@ void Stock::update_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0,
 // The ball cutter's version of update_block: the eight children (or corners)
 // of a block are evaluated together by BallSweep::eval8. d is the distance
 // at the block's centre.
+//
+// chain: the move before this one ended where this one starts (same cutter)
+// and has been applied. Then wherever this sweep's nearest point is the
+// cutter at the start (behind the start, and not below it on a descending
+// move), this move's distance is no smaller than the previous move's, so
+// the block cannot change and is skipped.
 void Stock::ball_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, int size, std::uint32_t mi,
-                       const BallSweep& ball, double d) {
+                       const BallSweep& ball, double d, bool chain) {
     const double half = 0.5 * (size - 1);
     const double hd = half * kSqrt3 * h_;
     if (d >= hd + band_) return;
+    if (chain && !ball.vertical) {
+        Vec3 c = corner0 + Vec3{i0 + half, j0 + half, k0 + half} * h_ - ball.base;
+        double sc = c.x * ball.hx + c.y * ball.hy;
+        if (sc + hd <= 0 && (ball.v.z >= 0 || c.z - hd >= 0)) return;
+    }
     if (d <= -(hd + band_)) {
         fill_air(br, i0, j0, k0, size, mi);
         return;
@@ -239,7 +250,7 @@ void Stock::ball_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, i
         int a = i0 + s * (c & 1), b = j0 + s * ((c >> 1) & 1), e = k0 + s * (c >> 2);
         std::uint64_t bits = block_bits(a, b, e, s);
         if ((br.air_mask & bits) == bits) continue;
-        ball_block(br, corner0, a, b, e, s, mi, ball, out[c]);
+        ball_block(br, corner0, a, b, e, s, mi, ball, out[c], chain);
     }
 }
 
@@ -273,7 +284,10 @@ void Stock::cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t cou
             br = bricks_[b].get();
         }
         if (br->air_mask == ~std::uint64_t(0)) break;  // all air: collapses below
-        if (cutter.is_ball()) ball_block(*br, corner0, 0, 0, 0, kBrick, mi, ball, ball(c));
+        const bool chain = mi > 0 && moves_[mi - 1].cutter == m.cutter && moves_[mi - 1].b == m.a;
+        // Going straight up after the previous move sweeps nothing new (the shaft is endless).
+        if (chain && m.b.x == m.a.x && m.b.y == m.a.y && m.b.z >= m.a.z) continue;
+        if (cutter.is_ball()) ball_block(*br, corner0, 0, 0, 0, kBrick, mi, ball, ball(c), chain);
         else update_block(*br, corner0, 0, 0, 0, kBrick, mi, dist_general);
     }
     collapse_if_uniform(b);
