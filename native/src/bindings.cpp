@@ -719,7 +719,8 @@ PYBIND11_MODULE(intaglio_native, m) {
                  "ccw): kind 0 a line, 1 an arc about (cx, cy) from (x0, y0) to (x1, y1), counter-clockwise\n"
                  "when ccw is 1 (less than a full turn); pieces follow each other end to start, loop closed.")
             .def("levels",
-                 [check_tol, to_array2](const off::Region& r, const std::vector<double>& distances, double tolerance) {
+                 [check_tol, to_array2](const off::Region& r, const std::vector<double>& distances, double tolerance,
+                                        int threads) {
                      check_tol(tolerance, "levels");
                      for (double d : distances)
                          if (!(d > 0) || !std::isfinite(d))
@@ -727,7 +728,7 @@ PYBIND11_MODULE(intaglio_native, m) {
                      std::vector<off::LevelLoop> lv;
                      {
                          py::gil_scoped_release release;
-                         lv = r.levels(distances, tolerance);
+                         lv = r.levels(distances, tolerance, threads);
                      }
                      py::list loops;
                      py::array_t<std::int64_t> level(py::ssize_t(lv.size())), comp(py::ssize_t(lv.size())),
@@ -742,7 +743,7 @@ PYBIND11_MODULE(intaglio_native, m) {
                      }
                      return py::make_tuple(loops, level, comp, parent, local_max);
                  },
-                 py::arg("distances"), py::arg("tolerance") = 0.01,
+                 py::arg("distances"), py::arg("tolerance") = 0.01, py::arg("threads") = 0,
                  "Offsets at each of the distances (> 0) with their nesting: returns (loops, level, component,\n"
                  "parent, local_max). local_max[i]: the largest clearance in the region loop i bounds. level[i]: index of loop i's distance; component[i]: the counter-clockwise loop of\n"
                  "the same level whose region loop i bounds (itself when it is counter-clockwise); parent[i]:\n"

@@ -303,3 +303,16 @@ def test_random_polygon_offsets_match_shapely(loops, distance):
     assert not ref.is_empty
     assert got.boundary.hausdorff_distance(ref.boundary) <= tol + 2e-4
     assert abs(got.area - ref.area) <= tol * ref.length
+
+
+def test_levels_are_the_same_at_any_thread_count(words):
+    _, _, region = words
+    ds = [0.05 * (k + 1) for k in range(8)]
+    one = region.levels(ds, 0.005, threads=1)
+    two = region.levels(ds, 0.005, threads=2)
+    many = region.levels(ds, 0.005, threads=0)
+    for other in (two, many):
+        assert len(one[0]) == len(other[0])
+        assert all(np.array_equal(a, b) for a, b in zip(one[0], other[0]))
+        for k in range(1, 5):
+            assert np.array_equal(one[k], other[k])

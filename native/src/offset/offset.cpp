@@ -255,7 +255,7 @@ double Region::far_side_max_from(std::int64_t start, double t) const {
     return best;
 }
 
-std::vector<LevelLoop> Region::levels(const std::vector<double>& distances, double tolerance) const {
+std::vector<LevelLoop> Region::levels(const std::vector<double>& distances, double tolerance, int threads) const {
     // The nesting comes from the diagram: the part of the diagram inside one component of
     // the far region {clearance > d} is connected (and never crosses the outline), so
     // labelling the diagram vertices above d by a flood from each counter-clockwise loop
@@ -263,7 +263,7 @@ std::vector<LevelLoop> Region::levels(const std::vector<double>& distances, doub
     // its parent) is the label of the vertex above the first diagram edge it crosses.
     std::vector<std::vector<LevelLoop>> per(distances.size());
     std::vector<std::vector<std::int64_t>> seed(distances.size());
-    parallel_for(distances.size(), 1, 0, nullptr, [&](std::size_t b, std::size_t e) {
+    parallel_for(distances.size(), 1, threads, nullptr, [&](std::size_t b, std::size_t e) {
         for (std::size_t i = b; i < e; ++i) {
             const double d = distances[i];
             for (const OffsetLoop& o : offset(d)) {

@@ -93,7 +93,8 @@ public:
     static std::vector<Vec2> sample(const OffsetLoop& loop, double tolerance);
 
     // Offsets at each distance (>0), nested (see LevelLoop).
-    std::vector<LevelLoop> levels(const std::vector<double>& distances, double tolerance) const;
+    // threads: 0 = all cores; the same bits at any thread count (one task per level).
+    std::vector<LevelLoop> levels(const std::vector<double>& distances, double tolerance, int threads = 0) const;
 
     VCarvePaths vcarve(double half_angle, double max_depth, double tolerance, double filter_angle) const;
 
