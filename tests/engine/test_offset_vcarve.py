@@ -15,6 +15,7 @@ intaglio_native = pytest.importorskip("intaglio_native")
 shapely = pytest.importorskip("shapely")
 from shapely.geometry import MultiPoint, Point, Polygon  # noqa: E402
 from shapely.ops import unary_union  # noqa: E402
+from hypothesis import given, settings, strategies as st  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fixtures"))
 import lettering  # noqa: E402
@@ -192,3 +193,28 @@ def test_vcarve_cancel_and_progress():
     seen = []
     intaglio_native.vcarve(loops, 90.0, progress=lambda f: seen.append(f) or True)
     assert seen and seen[-1] == 1.0
+
+
+@st.composite
+def star_polygons(draw):
+    n = draw(st.integers(6, 30))
+    jitter = np.array(draw(st.lists(st.floats(0.0, 0.8), min_size=n, max_size=n)))
+    angles = (np.arange(n) + jitter) * 2 * math.pi / n
+    radii = np.array(draw(st.lists(st.floats(2.0, 10.0), min_size=n, max_size=n)))
+    return [np.stack([radii * np.cos(angles), radii * np.sin(angles)], axis=1)]
+
+
+@settings(max_examples=25, deadline=None)
+@given(star_polygons(), st.sampled_from([60.0, 90.0, 120.0]))
+def test_random_polygons_vcarve(loops, angle):
+    poly = even_odd(loops)
+    tan_half = math.tan(math.radians(angle) / 2)
+    paths, _ = intaglio_native.vcarve(loops, angle, tolerance=0.01)
+    a, b = segments_of(loops)
+    for P in paths:
+        for p in P:
+            d, _ = feet(p[:2], a, b)
+            assert abs(d.min() - (-p[2]) * tan_half) <= 1e-6 * max(1.0, d.min())
+            assert poly.buffer(1e-9).contains(Point(p[:2]))
+    cleared = cone_footprint(paths, tan_half)
+    assert cleared.intersection(poly).area >= 0.97 * poly.area
