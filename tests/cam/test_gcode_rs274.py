@@ -335,7 +335,8 @@ def check_against_job(canon: Canon, toolpaths, settings: JobSettings):
             assert len(hits), f"toolpath '{tp.name}' pass {k} end is never reached after the previous pass"
             idx += int(hits[0])
     # rapids: vertical, or at or above the lowest safe height; never down into the work
-    low = min(tp.safe_z for tp in toolpaths)
+    # (rs274 prints 4 decimals: 0.00127 mm in inches)
+    low = min(tp.safe_z for tp in toolpaths) - 1e-3
     for s, e in canon.traverses:
         vertical = np.hypot(*(e[:2] - s[:2])) < 1e-6
         assert e[2] >= low - 1e-3, f"rapid from {s} ends at {e}, below the safe heights"
@@ -443,3 +444,60 @@ def test_check_catches_a_shifted_path(job, tmp_path):
     calls = run_rs274(build_program(moved, JobSettings())[0], tmp_path, tools_of(job))
     with pytest.raises(AssertionError, match="mm from the"):
         check_against_job(Canon(calls, (0, 0, 0)), job, JobSettings())
+
+
+# ------------------------------------------------- property: through rs274
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@st.composite
+def random_pass(draw):
+    """A pass of chained pieces: noisy arcs (some helical), straight runs and
+    jitter, like offsets, V-carve strokes and drop-cutter rows."""
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    p = np.array([draw(st.floats(-50, 50)), draw(st.floats(-50, 50)), draw(st.floats(-3, 0))])
+    heading = draw(st.floats(-math.pi, math.pi))
+    pieces = [p[None]]
+    for _ in range(draw(st.integers(1, 6))):
+        kind = draw(st.sampled_from(["arc", "line", "jitter"]))
+        n = draw(st.integers(2, 60))
+        if kind == "arc":
+            r = draw(st.floats(0.1, 40.0))
+            sweep = draw(st.floats(0.1, 2.5 * math.pi)) * draw(st.sampled_from([1.0, -1.0]))
+            dz = draw(st.sampled_from([0.0, draw(st.floats(-1.0, 1.0))]))
+            c = p[:2] + r * np.array([-math.sin(heading), math.cos(heading)]) * np.sign(sweep)
+            a0 = math.atan2(p[1] - c[1], p[0] - c[0])
+            a = a0 + np.linspace(0, sweep, n + 1)[1:]
+            noise = rng.uniform(-0.002, 0.002, n)
+            seg = np.column_stack([c[0] + (r + noise) * np.cos(a), c[1] + (r + noise) * np.sin(a),
+                                   p[2] + dz * np.linspace(0, 1, n + 1)[1:]])
+            heading += sweep
+        elif kind == "line":
+            length = draw(st.floats(0.05, 30.0))
+            f = np.linspace(0, 1, n + 1)[1:]
+            d = np.array([math.cos(heading), math.sin(heading), draw(st.floats(-0.05, 0.05))]) * length
+            seg = p + f[:, None] * d
+        else:
+            seg = p + np.cumsum(rng.normal(size=(n, 3)) * [0.2, 0.2, 0.05], axis=0)
+        seg[:, 2] = np.minimum(seg[:, 2], 1.0)
+        pieces.append(seg)
+        p = seg[-1]
+        if len(seg) > 1:
+            heading = math.atan2(seg[-1, 1] - seg[-2, 1], seg[-1, 0] - seg[-2, 0])
+    return np.concatenate(pieces)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                   HealthCheck.function_scoped_fixture])
+@given(passes=st.lists(random_pass(), min_size=1, max_size=3), post=st.sampled_from(POST_NAMES),
+       units=st.sampled_from(["MM", "INCH"]), entry=st.sampled_from([PLUNGE, RAMP]),
+       linked=st.booleans(), zero=st.tuples(st.floats(-20, 20), st.floats(-20, 20), st.floats(-5, 5)))
+def test_rs274_traces_random_paths(tmp_path, passes, post, units, entry, linked, zero):
+    tool = Tool(name="t", number=3, diameter=3.0, feed=700.0, plunge_feed=150.0)
+    tp = Toolpath("random", tool, [Pass(p, linked=linked and k > 0) for k, p in enumerate(passes)], safe_z=2.0)
+    settings_ = JobSettings(post=post, units=units, entry=entry, program_zero=zero, clearance_z=6.0,
+                            ramp_angle=10.0)
+    text, info = build_program([tp], settings_)
+    canon = Canon(run_rs274(text, tmp_path, [tool]), zero)
+    check_against_job(canon, [tp], settings_)
