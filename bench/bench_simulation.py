@@ -17,6 +17,7 @@ Run: PYTHONPATH=build/simulation python bench/bench_simulation.py [--quick]
 """
 from __future__ import annotations
 
+import os
 import resource
 import sys
 import time
@@ -99,12 +100,12 @@ def part2(quick: bool) -> None:
     t0 = time.perf_counter()
     stock = ig.Stock((0.0, 0.0, 0.0), (size, size, 20.0), 0.1)
     t_setup = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     stock.cut(cutter, path, threads=THREADS)
-    t_cut = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    t_cut, c_cut = time.perf_counter() - t0, time.process_time() - c0
+    t0, c0 = time.perf_counter(), time.process_time()
     V, T = stock.mesh(threads=THREADS)
-    t_mesh = time.perf_counter() - t0
+    t_mesh, c_mesh = time.perf_counter() - t0, time.process_time() - c0
     n_plain = len(T)
     del V, T
     t0 = time.perf_counter()
@@ -115,6 +116,8 @@ def part2(quick: bool) -> None:
           + (" (quick: 40 lines)" if quick else ""))
     print(f"   set-up {t_setup:.2f} s, cut {t_cut:.2f} s, mesh {t_mesh:.2f} s ({n_plain} triangles), "
           f"total {total:.2f} s (target < 30 s)")
+    print(f"   CPU time (all threads): cut {c_cut:.2f} s, mesh {c_mesh:.2f} s; machine load average "
+          f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (other work stretches the wall times)")
     print(f"   simplified mesh (1e-3): {t_simp:.2f} s, {len(Ts)} triangles")
     print(f"   field: {stock.stored_brick_count} stored bricks, ~{stock.memory_bytes / 2**20:.0f} MiB; "
           f"peak RSS {peak_mb():.0f} MiB")

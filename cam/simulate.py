@@ -207,4 +207,5 @@ def simulate_fast(stock_min, stock_max, toolpaths: Sequence[Toolpath], resolutio
     """Remaining stock by the engine's distance field: (vertices (V,3) float64, triangles (T,3) int32)."""
     stock = simulate_stock(stock_min, stock_max, toolpaths, resolution, progress=None if progress is None else
                            (lambda f: progress(0.9 * f)), cancel=cancel, threads=threads)
-    return stock.mesh(simplify=simplify, threads=threads, cancel=cancel)
+    return stock.mesh(simplify=simplify, threads=threads, cancel=cancel,
+                      progress=None if progress is None else (lambda f: progress(0.9 + 0.1 * f)))
