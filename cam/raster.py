@@ -4,7 +4,7 @@ Entry points
 ------------
 raster_finish(surface, tool, *, stepover, angle=0.0, pattern="ZIGZAG", sampling=0.2,
               tolerance=0.01, min_spacing=None, stock=None, boundary=None,
-              stock_to_leave=0.0, min_z=None, max_z=None, safe_z=None,
+              stock_to_leave=0.0, min_z=None, max_z=None, safe_z=None, link=True,
               name="Raster finish", threads=0, progress=None, cancel=None) -> Toolpath
 
 raster_operation(inputs, tool, params, progress=None, cancel=None) -> Toolpath
@@ -40,8 +40,13 @@ How a raster is made
    max_z lowers the tip where the model is higher: use it for a band below a
    height, knowing the model above it is cut flat there.
 6. Order: zig-zag reverses every other line (and the order of its passes);
-   one-way runs all passes along +angle. Passes are not linked: the tool
-   retracts to safe_z between passes.
+   one-way runs all passes along +angle.
+7. Links (zig-zag, link=True): where a pass ends and the next line's pass
+   starts at most 3 stepovers away, and the straight XY segment between them
+   stays inside the region, the tool stays down: the segment is sampled,
+   dropped and refined like a pass, and its points lead the next pass, which
+   is marked `linked` (a feed move from the previous end, no retract). Other
+   passes are reached by a retract to safe_z.
 """
 from __future__ import annotations
 
@@ -133,6 +138,40 @@ def _intersect(a: list[tuple[float, float]], b: list[tuple[float, float]]) -> li
     return out
 
 
+class _Region:
+    """Even-odd inside test for the raster region (rectangle and loops), with a tolerance."""
+
+    def __init__(self, rect: tuple[float, float, float, float], loops: list[np.ndarray], tol: float):
+        self.rect = rect
+        self.tol = tol
+        if loops:
+            self.a = np.concatenate(loops)
+            self.b = np.concatenate([np.roll(loop, -1, axis=0) for loop in loops])
+        else:
+            self.a = self.b = None
+
+    def contains(self, xy: np.ndarray) -> np.ndarray:
+        x, y = xy[:, 0], xy[:, 1]
+        xmin, ymin, xmax, ymax = self.rect
+        t = self.tol
+        ok = (x >= xmin - t) & (x <= xmax + t) & (y >= ymin - t) & (y <= ymax + t)
+        if self.a is None:
+            return ok
+        a, b = self.a[None, :, :], self.b[None, :, :]
+        px, py = x[:, None], y[:, None]
+        straddle = (a[..., 1] > py) != (b[..., 1] > py)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xc = a[..., 0] + (py - a[..., 1]) / (b[..., 1] - a[..., 1]) * (b[..., 0] - a[..., 0])
+        inside = (np.count_nonzero(straddle & (px < xc), axis=1) % 2) == 1
+        # on an outline (within tol) counts as inside
+        d = b - a
+        dd = np.maximum((d ** 2).sum(axis=2), 1e-300)
+        w = np.stack([px - a[..., 0], py - a[..., 1]], axis=2)
+        tt = np.clip((w * d).sum(axis=2) / dd, 0.0, 1.0)
+        near = (np.hypot(w[..., 0] - tt * d[..., 0], w[..., 1] - tt * d[..., 1]) <= t).any(axis=1)
+        return ok & (inside | near)
+
+
 class _Progress:
     """Maps the engine calls' fractions onto one 0..1 for the caller."""
 
@@ -164,6 +203,7 @@ def raster_finish(
     min_z: float | None = None,
     max_z: float | None = None,
     safe_z: float | None = None,
+    link: bool = True,
     name: str = "Raster finish",
     threads: int = 0,
     progress: Callable[[float], Any] | None = None,
@@ -184,6 +224,8 @@ def raster_finish(
     min_z, max_z: clamp the tip height (None: no clamp; the floor is then the surface's lowest point).
     safe_z: rapid height recorded in the toolpath (default 5 mm above the highest cut point);
         it must be above every cut point.
+    link: zig-zag only: join neighbouring passes along the surface where that is short and
+        stays inside the region (linked passes); False retracts between all passes.
     threads, progress, cancel: as for intaglio_native.drop_cutter (progress is 0..1 over the whole job).
     Returns a Toolpath (kind "RASTER") whose passes hold (N, 3) cutter-tip points in mm; it is
     empty when the region misses the lines entirely. Raises ValueError naming bad input;
@@ -254,8 +296,12 @@ def raster_finish(
     vs[0] += nudge
     vs[-1] -= nudge
 
-    # passes as (line index, v, u samples)
-    passes: list[tuple[int, float, np.ndarray]] = []
+    # pieces: straight XY runs origin + u * direction, sampled at u; lines first
+    origins: list[np.ndarray] = []
+    dirs: list[np.ndarray] = []
+    us: list[np.ndarray] = []
+    line_of: list[int] = []
+    along = np.array([c, s])
     for li, v in enumerate(vs):
         ivs = _intervals(_crossings(*rect_edges, v))
         if loops:
@@ -264,9 +310,53 @@ def raster_finish(
             if u1 - u0 < min_spacing:
                 continue  # a sliver at a corner: nothing to cut along
             n = max(1, math.ceil((u1 - u0) / sampling - 1e-9))
-            passes.append((li, float(v), np.linspace(u0, u1, n + 1)))
-    if not passes:
+            origins.append(np.array([-v * s, v * c]))
+            dirs.append(along)
+            us.append(np.linspace(u0, u1, n + 1))
+            line_of.append(li)
+    if not us:
         return toolpath
+    n_lines_pieces = len(us)
+
+    # cutting order: zig-zag reverses odd lines (and the order of their passes)
+    order: list[tuple[int, bool]] = []
+    i = 0
+    while i < n_lines_pieces:
+        j = i
+        while j < n_lines_pieces and line_of[j] == line_of[i]:
+            j += 1
+        group = [(k, False) for k in range(i, j)]
+        if pattern == "ZIGZAG" and line_of[i] % 2 == 1:
+            group = [(k, True) for k in reversed(range(i, j))]
+        order.extend(group)
+        i = j
+
+    def end_xy(k: int, at_start: bool) -> np.ndarray:
+        u = us[k][0] if at_start else us[k][-1]
+        return origins[k] + u * dirs[k]
+
+    region = _Region((xmin, ymin, xmax, ymax), loops, 1e-6 * scale)
+    # zig-zag links: from a pass's end to the next line's pass start, along the
+    # surface, when short and inside the region (checked again after refinement)
+    link_before: dict[int, int] = {}  # position in order -> link piece
+    if pattern == "ZIGZAG" and link:
+        for pos in range(1, len(order)):
+            (ka, ra), (kb, rb) = order[pos - 1], order[pos]
+            if abs(line_of[ka] - line_of[kb]) != 1:
+                continue
+            a, b = end_xy(ka, at_start=ra), end_xy(kb, at_start=not rb)
+            length = float(np.hypot(*(b - a)))
+            if not (0 < length <= 3 * stepover + 1e-9):
+                continue
+            n = max(1, math.ceil(length / sampling - 1e-9))
+            u = np.linspace(0.0, length, n + 1)
+            if not region.contains(a + u[:, None] * ((b - a) / length)).all():
+                continue
+            link_before[pos] = len(us)
+            origins.append(a)
+            dirs.append((b - a) / length)
+            us.append(u)
+            line_of.append(-1)
 
     floor = (min_z if min_z is not None else float(bounds[0, 2])) - lift
     stages = _Progress(progress)
@@ -280,64 +370,60 @@ def raster_finish(
             z = np.minimum(z, max_z)
         return z
 
-    # initial samples, all passes in one engine call
-    xy = np.concatenate([_unrotate(u, v, c, s) for _, v, u in passes])
-    z_all = heights(xy)
-    us, zs, offs = [], [], 0
-    for _, _, u in passes:
-        us.append(u)
+    def xy_of(k: int, u: np.ndarray) -> np.ndarray:
+        return origins[k] + u[:, None] * dirs[k]
+
+    # initial samples, all pieces in one engine call
+    z_all = heights(np.concatenate([xy_of(k, u) for k, u in enumerate(us)]))
+    zs, offs = [], 0
+    for u in us:
         zs.append(z_all[offs:offs + len(u)])
         offs += len(u)
 
-    # adaptive refinement, one engine call per round over all passes
-    check = [np.ones(len(u) - 1, dtype=bool) for u in us]  # segments still to check
-    for i, u in enumerate(us):
-        check[i] &= (np.diff(u) * 0.5) >= min_spacing
+    # adaptive refinement, one engine call per round over all pieces
+    check = [(np.diff(u) * 0.5) >= min_spacing for u in us]  # segments still to check
     while any(ch.any() for ch in check):
         mids, owners = [], []
-        for i, (u, ch) in enumerate(zip(us, check)):
+        for k, (u, ch) in enumerate(zip(us, check)):
             if ch.any():
-                k = np.flatnonzero(ch)
-                mids.append(_unrotate(0.5 * (u[k] + u[k + 1]), passes[i][1], c, s))
-                owners.append((i, k))
+                idx = np.flatnonzero(ch)
+                mids.append(xy_of(k, 0.5 * (u[idx] + u[idx + 1])))
+                owners.append((k, idx))
         zm_all = heights(np.concatenate(mids))
         offs = 0
-        for i, k in owners:
-            u, z = us[i], zs[i]
-            zm = zm_all[offs:offs + len(k)]
-            offs += len(k)
-            off = np.abs(zm - 0.5 * (z[k] + z[k + 1])) > tolerance
+        for k, idx in owners:
+            u, z = us[k], zs[k]
+            zm = zm_all[offs:offs + len(idx)]
+            offs += len(idx)
+            off = np.abs(zm - 0.5 * (z[idx] + z[idx + 1])) > tolerance
             new_check = np.zeros(len(u) - 1, dtype=bool)
             if off.any():
-                ins = k[off]
-                um = 0.5 * (u[ins] + u[ins + 1])
-                us[i] = np.insert(u, ins + 1, um)
-                zs[i] = np.insert(z, ins + 1, zm[off])
+                ins = idx[off]
+                us[k] = np.insert(u, ins + 1, 0.5 * (u[ins] + u[ins + 1]))
+                zs[k] = np.insert(z, ins + 1, zm[off])
                 # both halves of every split segment are checked next round
                 half_ok = (0.5 * (u[ins + 1] - u[ins]) * 0.5) >= min_spacing
-                new_check = np.zeros(len(us[i]) - 1, dtype=bool)
-                pos = ins + np.arange(len(ins))  # index of the left half after insertion
-                new_check[pos] = half_ok
-                new_check[pos + 1] = half_ok
-            check[i] = new_check
+                new_check = np.zeros(len(us[k]) - 1, dtype=bool)
+                at = ins + np.arange(len(ins))  # index of the left half after insertion
+                new_check[at] = half_ok
+                new_check[at + 1] = half_ok
+            check[k] = new_check
 
-    # order
     out: list[Pass] = []
-    line_of = [li for li, _, _ in passes]
-    start = 0
-    while start < len(passes):
-        li = line_of[start]
-        end = start
-        while end < len(passes) and line_of[end] == li:
-            end += 1
-        group = []
-        for i in range(start, end):
-            pts = np.column_stack([_unrotate(us[i], passes[i][1], c, s), zs[i]])
-            group.append(pts)
-        if pattern == "ZIGZAG" and li % 2 == 1:
-            group = [g[::-1] for g in reversed(group)]
-        out.extend(Pass(points=g) for g in group)
-        start = end
+    for pos, (k, rev) in enumerate(order):
+        pts = np.column_stack([xy_of(k, us[k]), zs[k]])
+        if rev:
+            pts = pts[::-1]
+        lk = link_before.get(pos)
+        if lk is not None:
+            link_xy = xy_of(lk, us[lk])
+            if region.contains(link_xy).all():
+                # the link's inner points lead into the pass; its ends are the
+                # previous pass's end and this pass's start
+                inner = np.column_stack([link_xy, zs[lk]])[1:-1]
+                out.append(Pass(points=np.concatenate([inner, pts]), linked=True))
+                continue
+        out.append(Pass(points=pts))
     toolpath.passes = out
     top = max(float(p.points[:, 2].max()) for p in out)
     if safe_z is None:

@@ -136,7 +136,8 @@ def test_boundary_with_hole_splits_passes():
     outer = np.array([[10, 10], [50, 10], [50, 50], [10, 50.0]])
     hole = np.array([[25, 25], [35, 25], [35, 35], [25, 35.0]])[::-1]
     tp = raster.raster_finish((V, T), FLAT, stepover=1.0, sampling=1.0, boundary=[outer, hole],
-                              stock=(0, 0, 60, 60))
+                              stock=(0, 0, 60, 60), link=False)
+    assert not any(p.linked for p in tp.passes)
     region = Polygon(outer, [hole])
     pts = all_points(tp)
     inside = shapely.contains_xy(region.buffer(1e-6), pts[:, 0], pts[:, 1])
@@ -280,3 +281,34 @@ def test_boundary_alone_may_reach_past_the_mesh():
     off = np.hypot(pts[:, 0] - np.clip(pts[:, 0], 0, 20), pts[:, 1] - np.clip(pts[:, 1], 0, 20))
     assert np.all(pts[off > 2 + 1e-9, 2] == -3.0) and np.all(pts[off <= 2, 2] == 1.0)
     assert (off > 2 + 1e-9).sum() > 50
+
+
+def test_zigzag_links_follow_the_surface_inside_the_region():
+    V, T = bump(n=41, height=6.0)
+    tp = raster.raster_finish((V, T), BALL, stepover=1.0, sampling=0.5, stock=(2, 2, 38, 38))
+    assert not tp.passes[0].linked and all(p.linked for p in tp.passes[1:])
+    cutter = cutters.engine_cutter(BALL)
+    s = ig.Surface(V, T)
+    for prev, p in zip(tp.passes, tp.passes[1:]):
+        # the link runs along the stock edge from the previous end to this line
+        joined = np.concatenate([prev.points[-1:], p.points])
+        step = np.linalg.norm(np.diff(joined[:, :2], axis=0), axis=1)
+        assert step.max() <= 0.5 + 1e-9
+        lead = p.points[:np.argmax(np.abs(np.diff(p.points[:, 0])) > 1e-9) + 1]
+        assert np.allclose(lead[:, 0], prev.points[-1, 0])
+        # and its points are dropped heights (the link cuts like a pass)
+        np.testing.assert_allclose(lead[:, 2], ig.drop_cutter(s, cutter, lead[:, :2], floor=0.0), atol=1e-12)
+    one = raster.raster_finish((V, T), BALL, stepover=1.0, sampling=0.5, stock=(2, 2, 38, 38), pattern="ONE_WAY")
+    assert not any(p.linked for p in one.passes)
+
+
+def test_links_stay_out_of_holes():
+    V, T = plane(1.0, size=60.0)
+    outer = np.array([[10, 10], [50, 10], [50, 50], [10, 50.0]])
+    hole = np.array([[20, 20], [40, 20], [40, 40], [20, 40.0]])
+    tp = raster.raster_finish((V, T), FLAT, stepover=1.5, sampling=1.0, boundary=[outer, hole], angle=20.0)
+    region = Polygon(outer, [hole]).buffer(1e-5)
+    linked = [p for p in tp.passes if p.linked]
+    assert len(linked) > 10 and len(linked) < len(tp.passes) - 1
+    for p in linked:
+        assert shapely.contains_xy(region, p.points[:, 0], p.points[:, 1]).all()
