@@ -64,7 +64,8 @@ def pocket_distances(first: float, stepover: float, offset_count: int, max_clear
     return out
 
 
-def plan_loops(loops, level, component, parent, radius: float, climb: bool = True, origin=None, extra=None):
+def plan_loops(loops, level, component, parent, radius: float, climb: bool = True, origin=None, extra=None,
+               skip=()):
     """Order nested offset loops into branches.
 
     loops, level, component, parent: as returned by OutlineRegion.levels().
@@ -72,9 +73,11 @@ def plan_loops(loops, level, component, parent, radius: float, climb: bool = Tru
     before its own loops, each from whichever end is nearer (axis_cleanup()).
     Returns a list of branches (one per separate pocket, i.e. per level-0
     component), each a list of (points (K, 2), linked) in cutting order (loops closed:
-    first point repeated).
+    first point repeated). skip: loop indices that shape the tree but are cut
+    elsewhere (not emitted).
     """
     extra = extra or {}
+    skip = set(skip)
     n = len(loops)
     level = np.asarray(level, dtype=np.int64)
     component = np.asarray(component, dtype=np.int64)
@@ -132,7 +135,7 @@ def plan_loops(loops, level, component, parent, radius: float, climb: bool = Tru
                 pts = ch[::-1] if flip else ch
                 out.append((pts, pos is not None and dist <= radius * (1 - 1e-9)))
                 pos = pts[-1]
-            own = list(members[node])
+            own = [m for m in members[node] if m not in skip]
             while own:
                 k = min(range(len(own)), key=lambda j: (nearest_distance(loops[own[j]], pos), own[j]))
                 idx = own.pop(k)

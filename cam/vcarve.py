@@ -91,12 +91,19 @@ def vcarve_toolpaths(inputs, tool: Tool, params: dict[str, Any], progress=None, 
             d = first + len(distances) * stepover
         passes = []
         if distances:
+            skip = ()
+            if floor_tool is None:
+                # The V-bit's own pass along the floor's edge (r0) is the first level of the tip's
+                # floor pocket: it shapes the tree and the clean-up, and is not cut twice.
+                distances = [r0] + distances
             loops, level, comp, parent, _ = region.levels(distances, tolerance)
+            if floor_tool is None:
+                skip = [i for i in range(len(loops)) if level[i] == 0]
             reach = fradius if floor_tool is not None else 0.5 * stepover
             extra = axis_cleanup(region, distances, loops, level, comp, reach, tolerance)
             link_radius = fradius if floor_tool is not None else stepover * (1 + 1e-6)
             for branch in order_branches(plan_loops(loops, level, comp, parent, link_radius, climb=True,
-                                                    extra=extra)):
+                                                    extra=extra, skip=skip)):
                 for j, (pts, linked) in enumerate(branch):
                     passes.append(Pass(ol.with_z(pts, top - limit), linked=linked and j > 0))
         if floor_tool is not None:

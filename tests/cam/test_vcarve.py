@@ -104,7 +104,19 @@ def test_depth_limit_with_tip_floor(words):
                          for p, f in zip(tp.passes, at_floor) if f])
     covered = unary_union([cut, floor]).intersection(poly).area
     assert covered >= 0.97 * poly.area
-    assert poly.buffer(-floor_r0).difference(unary_union([cut, floor])).area <= 0.03 * poly.area
+    # every point of the floor lies within stepover / 2 of a move at floor depth (the ridges the
+    # tip leaves are at most stepover / (2 tan(angle / 2)) high): the offsets, the floor's edge
+    # and the medial-axis clean-up where the letters narrow
+    moves = []
+    for p in tp.passes:
+        P = p.points
+        low = (P[:-1, 2] == TOP - 0.25) & (P[1:, 2] == TOP - 0.25)
+        moves += [LineString([P[i, :2], P[i + 1, :2]]) for i in np.flatnonzero(low)]
+    reach = unary_union([m.buffer(0.05 / 2 + 1e-3, quad_segs=8) for m in moves])
+    left = poly.buffer(-floor_r0).difference(reach)
+    worst = max((shapely.maximum_inscribed_circle(g, 1e-4).length
+                 for g in getattr(left, "geoms", [left]) if g.area > 1e-10), default=0.0)
+    assert worst <= 2 * TOL
 
 
 def test_depth_limit_with_floor_tool(words):
