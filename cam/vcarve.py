@@ -19,8 +19,16 @@ than r0 from the outline) is then cleared at the depth limit:
   that tool (offsets r0 + its radius + k * stepover, nested and linked as in
   cam.pocket), returned as a second Toolpath in `toolpath.floor`;
 * without it: with the V-bit's own tip, at offsets r0 + k * stepover in the
-  same toolpath (this leaves ridges stepover / (2 tan(angle / 2)) high
-  between the passes; pick a small stepover or a floor tool).
+  same toolpath, plus medial-axis passes where the floor narrows between two
+  offsets (cam.pocket.axis_cleanup with reach stepover / 2), so every floor
+  point is within stepover / 2 of a pass: ridges at most
+  stepover / (2 tan(angle / 2)) high remain (pick a small stepover, or a
+  floor tool).
+
+Both floors are nested and linked as in cam.pocket (inside out, one branch at
+a time, tool kept down for moves within the link radius: the floor tool's
+radius, or the stepover for the tip, whose moves stay at least r0 from the
+outline so its cone never touches the walls).
 
 The chains are ordered (and reversed where that helps) by the TSP heuristic
 of cam.ordering to shorten the rapids.
