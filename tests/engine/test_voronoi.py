@@ -164,6 +164,19 @@ def test_points_match_qhull():
     assert same_sets(ours[np.linalg.norm(ours - 0.5, axis=1) < 1e3], q.vertices[far], 1e-9)
 
 
+def comparable_vertices(d, segments):
+    """Our regular vertices and the end points shared by two or more segments
+    (Boost.Polygon has no vertex at the free end of a segment)."""
+    V = d.vertices
+    k = d.vertex_kind
+    keep = k == m.VORONOI_VERTEX_REGULAR
+    if len(segments):
+        ends, counts = np.unique(np.asarray(segments, float).reshape(-1, 2), axis=0, return_counts=True)
+        shared = {tuple(p) for p, c in zip(ends, counts) if c >= 2}
+        keep |= np.array([kk == m.VORONOI_VERTEX_ENDPOINT and tuple(v) in shared for v, kk in zip(V, k)], bool)
+    return V[keep]
+
+
 def boost_vertices(points, segments):
     pyvoronoi = pytest.importorskip("pyvoronoi")
     pv = pyvoronoi.Pyvoronoi(1)
@@ -190,8 +203,7 @@ def test_segments_match_boost(seed):
     d = m.VoronoiDiagram(points=pts, segments=S)
     check_diagram(d, pts, S)
     B = boost_vertices(pts, S)
-    ours = d.vertices[np.isin(d.vertex_kind, (0, 1))]
-    assert same_sets(ours, B, 1e-6 * 100000)
+    assert same_sets(comparable_vertices(d, S), B, 1e-6 * 100000)
 
 
 def test_points_match_boost_integer_grid():
@@ -212,7 +224,7 @@ def test_polygon_with_holes_match_boost():
     S = np.concatenate([outer, hole1, hole2])
     d = m.VoronoiDiagram(segments=S)
     check_diagram(d, None, S)
-    assert same_sets(d.vertices[np.isin(d.vertex_kind, (0, 1))], boost_vertices([], S), 1e-6)
+    assert same_sets(comparable_vertices(d, S), boost_vertices([], S), 1e-6)
 
 
 # ---------------------------------------------------------------- metamorphic
@@ -274,7 +286,7 @@ def test_hypothesis_delaunay_edge_subsets(coords, keep):
     check_diagram(d, lone, S)
     if len(S):
         B = boost_vertices(lone, S)
-        ours = d.vertices[np.isin(d.vertex_kind, (0, 1))]
+        ours = comparable_vertices(d, S)
         near = lambda V: V[np.linalg.norm(V - 30, axis=1) < 500]  # noqa: E731
         assert same_sets(near(ours), near(B), 1e-6)
 

@@ -1540,12 +1540,33 @@ Diagram build_voronoi(const double* pts, std::size_t np, const double* segs, std
     for (std::size_t i = 0; i < np; ++i)
         if (!std::isfinite(pts[2 * i]) || !std::isfinite(pts[2 * i + 1]))
             throw InputError("point " + std::to_string(i) + " is not finite");
-    for (std::size_t i = 0; i < ns; ++i) {
+    for (std::size_t i = 0; i < ns; ++i)
         for (int k = 0; k < 4; ++k)
             if (!std::isfinite(segs[4 * i + k])) throw InputError("segment " + std::to_string(i) + " is not finite");
+    // Coordinates are rounded to a grid of 2^-40 of the drawing's extent (about
+    // 1e-12 of it): sites closer than that merge, and no computation has to
+    // resolve differences below what double precision can carry.
+    std::vector<double> pcopy(pts, pts + 2 * np), scopy(segs, segs + 4 * ns);
+    {
+        double lo[2] = {INF, INF}, hi[2] = {-INF, -INF};
+        for (std::size_t i = 0; i < 2 * np; ++i) lo[i & 1] = std::min(lo[i & 1], pcopy[i]), hi[i & 1] = std::max(hi[i & 1], pcopy[i]);
+        for (std::size_t i = 0; i < 4 * ns; ++i) lo[i & 1] = std::min(lo[i & 1], scopy[i]), hi[i & 1] = std::max(hi[i & 1], scopy[i]);
+        double e = std::max(hi[0] - lo[0], hi[1] - lo[1]);
+        if (e > 0 && std::isfinite(e)) {
+            double q = std::ldexp(1.0, std::ilogb(e) - 40);
+            auto snap = [q](double& x) {
+                double t = x / q;
+                if (std::fabs(t) < 4.5e15) x = std::nearbyint(t) * q;
+            };
+            for (double& x : pcopy) snap(x);
+            for (double& x : scopy) snap(x);
+        }
+    }
+    pts = pcopy.data();
+    segs = scopy.data();
+    for (std::size_t i = 0; i < ns; ++i)
         if (segs[4 * i] == segs[4 * i + 2] && segs[4 * i + 1] == segs[4 * i + 3])
             throw InputError("segment " + std::to_string(i) + " has zero length");
-    }
     // distinct points: input points first, then segment end points
     struct PRec {
         Vec2 p;
