@@ -11,9 +11,7 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
-import tempfile
 from pathlib import Path
 
 
@@ -142,15 +140,11 @@ def main(argv=None):
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
 
-    user = tempfile.mkdtemp(prefix="intaglio-demo-user-")
-    os.environ["BLENDER_USER_RESOURCES"] = user  # a fresh Blender user folder, before bpy loads
-    import bpy
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from batch_job import install_extension
 
+    bpy, user = install_extension(args.zip)  # a fresh Blender user folder: the engine comes from the zip
     bpy.ops.wm.read_homefile(use_empty=True)
-    result = bpy.ops.extensions.package_install_files(filepath=str(args.zip.resolve()), repo="user_default",
-                                                      enable_on_install=True)
-    if result != {"FINISHED"} or not hasattr(bpy.types.Scene, "intaglio"):
-        sys.exit(f"demo: installing {args.zip} failed ({result})")
     import intaglio_native
 
     if not Path(intaglio_native.__file__).resolve().is_relative_to(Path(user).resolve()):
