@@ -292,3 +292,14 @@ def test_suzanne_no_gouge_and_tight():
     xy = rng.uniform([-30, -22], [30, 22], (120, 2))
     for name in ("ball", "bull", "v30", "flat"):
         _check(V, T, CUTTERS[name], xy, spacing=0.1)
+
+
+def test_translation_far_from_the_origin():
+    """Moving mesh and points by (1e4, -2e4, 100) mm moves the result by 100 mm, to rounding."""
+    V, T = ref.relief(41, size=40.0, amplitude=1.5)
+    xy = np.random.default_rng(3).uniform(-2, 42, (1000, 2))
+    off = np.array([1e4, -2e4, 100.0])
+    for cutter in CUTTERS.values():
+        z0 = ig.drop_cutter(ig.Surface(V, T), cutter, xy, floor=-50.0)
+        z1 = ig.drop_cutter(ig.Surface(V + off, T), cutter, xy + off[:2], floor=50.0)
+        np.testing.assert_allclose(z1 - 100.0, z0, rtol=0, atol=1e-9)
