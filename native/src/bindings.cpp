@@ -339,12 +339,14 @@ PYBIND11_MODULE(intaglio_native, m) {
                 d["rounds"] = st.rounds;
                 d["node_disagreements"] = st.node_disagreements;
                 d["dropped_pairs"] = st.dropped_pairs;
+                d["broken_chains"] = st.broken_chains;
                 return d;
             },
             py::arg("surface"), py::arg("cutter"), py::arg("z"), py::arg("sampling"), py::arg("tolerance") = 0.01,
             py::arg("threads") = 0,
             "Diagnostics of a waterline call: fiber counts of the final grid, refinement rounds, grid nodes\n"
-            "where X and Y fibers disagreed by rounding, crossing pairs dropped at the finest spacing.");
+            "where X and Y fibers disagreed by rounding, crossing pairs dropped at the finest spacing,\n"
+            "chains of chords that failed to close (never expected; such a chain would be left out).");
         m.def(
             "waterline_fiber",
             [](const Surface& surface, const CutterShape& cutter, double z, const std::string& axis,

@@ -254,6 +254,7 @@ def test_loops_on_random_rough_terrain(seed, kind, z, sampling, spacing):
     c = CUTTERS[kind]()
     loops = ig.waterline(s, c, z, sampling, 0.01)
     check_loops_simple(loops)
+    assert ig.waterline_stats(s, c, z, sampling, 0.01)["broken_chains"] == 0
     if loops:
         pts = np.concatenate(loops)
         assert np.abs(ig.drop_cutter(s, c, pts[:, :2]) - z).max() < 1e-6

@@ -161,7 +161,7 @@ struct Weave {
     std::vector<std::vector<Vec2>> loops;
     std::vector<std::vector<std::uint64_t>> loop_keys;
     std::vector<double> new_xs, new_ys;
-    std::size_t disagreements = 0, dropped = 0;
+    std::size_t disagreements = 0, dropped = 0, broken = 0;
 };
 
 Weave weave(const Fibers& rows, const Fibers& cols) {
@@ -277,6 +277,8 @@ Weave weave(const Fibers& rows, const Fibers& cols) {
         if (closed && loop.size() >= 3) {
             w.loops.push_back(std::move(loop));
             w.loop_keys.push_back(std::move(keys));
+        } else {
+            ++w.broken;  // cannot happen when every crossing has one way in and one way out
         }
     }
     return w;
@@ -471,6 +473,7 @@ std::vector<std::vector<Vec2>> waterline_loops(const Surface& surface, const Cut
                 stats->rounds = round;
                 stats->node_disagreements = w.disagreements;
                 stats->dropped_pairs = w.dropped;
+                stats->broken_chains = w.broken;
             }
             return std::move(w.loops);
         }

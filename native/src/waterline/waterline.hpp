@@ -30,6 +30,7 @@ struct WaterlineStats {
     int rounds = 0;                          // refinement rounds run
     std::size_t node_disagreements = 0;      // grid nodes where the X and Y fibers disagreed (rounding)
     std::size_t dropped_pairs = 0;           // crossing pairs closer than the finest grid could separate
+    std::size_t broken_chains = 0;           // chains of chords that did not close (always 0; checked by tests)
 };
 
 // Loops at tip height z, each a list of tip positions (x, y), first point not
