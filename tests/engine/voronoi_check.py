@@ -7,9 +7,10 @@ import numpy as np
 import intaglio_native as m
 
 
-def site_distances(x, points, segments):
+def site_distances(x, points, segments, slack=1e-9):
     """(V, P + S) distances from the rows of x to every distinct point, then to every
-    open segment (inf where x does not project onto the segment's closed extent)."""
+    open segment (inf where x does not project onto the segment's closed extent,
+    widened by `slack` mm at each end)."""
     x = np.asarray(x, float).reshape(-1, 2)
     cols = []
     if len(points):
@@ -22,7 +23,7 @@ def site_distances(x, points, segments):
         t = ((x[:, None, :] - a) * ab).sum(-1) / L2
         foot = a + t[..., None] * ab
         d = np.sqrt(((x[:, None, :] - foot) ** 2).sum(-1))
-        eps = 1e-9
+        eps = slack / np.sqrt(L2)
         d = np.where((t >= -eps) & (t <= 1 + eps), d, np.inf)
         cols.append(d)
     return np.concatenate(cols, axis=1) if cols else np.zeros((len(x), 0))
@@ -74,7 +75,7 @@ def check_diagram(d, points=None, segments=None, tol=1e-9, check_sites=True, max
                 assert cerr <= 1e3 * atol + 1e-12, f"edge clearance off its vertex by {cerr}"
     # vertices: clearance = distance to nearest site, >= 3 sites there (regular)
     if check_sites and len(V) and (len(P) + len(segments)) * len(V) <= max_brute * max_brute * 4:
-        D = site_distances(V, P, segments)
+        D = site_distances(V, P, segments, slack=atol)
         dmin = D.min(axis=1)
         assert np.all(np.abs(dmin - clr) <= atol + 1e-9 * clr), \
             f"clearance is not the nearest-site distance (worst {np.abs(dmin - clr).max()})"

@@ -1741,7 +1741,9 @@ Diagram build_voronoi(const double* pts, std::size_t np, const double* segs, std
         fprintf(stderr, "walk %zu in %zu try %zu iter %zu cut %zu V %zu E %zu\n", B.stat_walk, B.stat_in, B.stat_try, B.stat_iter, B.stat_cut, B.V.size(), B.E.size());
     }
     lap("segments");
+    if (g_validate) B.validate("all segments", -1);
     B.split_apexes();
+    if (g_validate) B.validate("apexes", -1);
     Diagram out = B.output();
     lap("output");
     return out;
