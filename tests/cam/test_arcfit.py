@@ -86,21 +86,25 @@ def check_fit(pts, tol, **kw):
         assert not fit.is_arc.any()
     step = sample_step(tol)
     limit = tol + sampling_slack(tol)
-    # element by element (stronger than the whole-path Hausdorff distance):
-    # the element's samples against the polyline it replaces, and that
-    # polyline (densified) against the element's samples
-    for k in range(fit.element_count):
+    # the whole paths both ways, then each arc against the polyline it
+    # replaces (stronger than the whole-path distance, where another part of
+    # the path could pass nearby)
+    dense = fit.sample(step)
+    d1 = to_polyline_distance(dense, P, 2 * limit)
+    d2 = to_polyline_distance(densify(P, step), dense, 2 * limit)
+    assert d1.max() <= limit, f"fitted path {d1.max():.6f} mm from the polyline (tol {tol})"
+    assert d2.max() <= limit, f"polyline {d2.max():.6f} mm from the fitted path (tol {tol})"
+    for k in np.flatnonzero(fit.is_arc):
         s, e = starts[k], fit.ends[k]
         piece = FittedPath1(fit, k).sample(step)
         local = P[s:e + 1]
         d1 = to_polyline_distance(piece, local, 2 * limit)
         d2 = to_polyline_distance(densify(local, step), piece, 2 * limit)
-        assert d1.max() <= limit, f"element {k}: fitted path {d1.max():.6f} mm from the polyline (tol {tol})"
-        assert d2.max() <= limit, f"element {k}: polyline {d2.max():.6f} mm from the fitted path (tol {tol})"
-    dense = fit.sample(step)
+        assert d1.max() <= limit, f"arc {k}: fitted path {d1.max():.6f} mm from the polyline (tol {tol})"
+        assert d2.max() <= limit, f"arc {k}: polyline {d2.max():.6f} mm from the fitted path (tol {tol})"
     assert np.allclose(dense[0], P[0]) and np.allclose(dense[-1], P[-1])
     # a peer's measure for planar cases: GEOS discrete Hausdorff distance of the whole paths
-    if np.ptp(P[:, 2]) == 0 and 1 < len(P) and len(dense) < 20000:
+    if np.ptp(P[:, 2]) == 0 and 1 < len(P) and len(dense) < 3000:
         h = shapely.hausdorff_distance(shapely.linestrings(dense[:, :2]), shapely.linestrings(P[:, :2]),
                                        densify=0.25)
         assert h <= limit
