@@ -54,6 +54,7 @@ export never leaves a partial file.
 """
 from __future__ import annotations
 
+import errno
 import math
 import os
 import tempfile
@@ -633,6 +634,15 @@ def program_text(toolpaths: Sequence[Toolpath], settings: JobSettings | None = N
     return build_program(toolpaths, settings)[0]
 
 
+def _os_error(e: OSError, target: str) -> OSError:
+    """The same kind of OSError, with a message naming the target."""
+    reason = e.strerror or str(e)
+    try:
+        return type(e)(e.errno, f"cannot write G-code to {target}: {reason}")
+    except TypeError:
+        return OSError(e.errno, f"cannot write G-code to {target}: {reason}")
+
+
 def write_program(path: str | os.PathLike, toolpaths: Sequence[Toolpath],
                   settings: JobSettings | None = None) -> ProgramInfo:
     """Write the program to `path` atomically; return its ProgramInfo.
@@ -644,9 +654,11 @@ def write_program(path: str | os.PathLike, toolpaths: Sequence[Toolpath],
     text, info = build_program(toolpaths, settings)
     folder = os.path.dirname(target)
     if os.path.isdir(target):
-        raise IsADirectoryError(21, f"cannot write G-code to {target}: it is a folder", target)
+        raise IsADirectoryError(errno.EISDIR, f"cannot write G-code to {target}: it is a folder")
+    if os.path.exists(folder) and not os.path.isdir(folder):
+        raise NotADirectoryError(errno.ENOTDIR, f"cannot write G-code to {target}: {folder} is a file, not a folder")
     if not os.path.isdir(folder):
-        raise FileNotFoundError(2, f"cannot write G-code to {target}: the folder {folder} does not exist", folder)
+        raise FileNotFoundError(errno.ENOENT, f"cannot write G-code to {target}: the folder {folder} does not exist")
     mode = 0o644
     try:
         mode = os.stat(target).st_mode & 0o777
@@ -655,7 +667,7 @@ def write_program(path: str | os.PathLike, toolpaths: Sequence[Toolpath],
     try:
         fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(target) + ".", suffix=".part", dir=folder)
     except OSError as e:
-        raise type(e)(e.errno, f"cannot write G-code to {target}: {e.strerror}", folder) from None
+        raise _os_error(e, target) from None
     try:
         with os.fdopen(fd, "w", encoding="ascii", newline="\n") as fh:
             fh.write(text)
@@ -668,7 +680,7 @@ def write_program(path: str | os.PathLike, toolpaths: Sequence[Toolpath],
             os.unlink(tmp)
         except OSError:
             pass
-        raise type(e)(e.errno, f"cannot write G-code to {target}: {e.strerror}", target) from None
+        raise _os_error(e, target) from None
     except BaseException:
         try:
             os.unlink(tmp)

@@ -315,7 +315,7 @@ def test_write_errors_leave_no_partial_file(tmp_path, monkeypatch):
         write_program(tmp_path, job)
     blocker = tmp_path / "afile"
     blocker.write_text("x")
-    with pytest.raises(OSError, match="cannot write G-code"):
+    with pytest.raises(NotADirectoryError, match="afile is a file, not a folder"):
         write_program(blocker / "job.ngc", job)
     # a bad job: nothing is written, the old file stays
     with pytest.raises(ValueError):
