@@ -32,7 +32,7 @@ Heights: clearance_z (job level) is used at the start, the end, tool changes
 and between toolpaths; each toolpath's own safe_z for the rapids between its
 passes. Both are in the same world frame as the toolpath points; every
 coordinate written is the world coordinate minus program_zero (x, y, z), and
-in inches (÷ 25.4, feeds in inch/min) when units="INCH".
+in inches (divided by 25.4, feeds in inch/min) when units="INCH".
 
 Numbers have at most 4 decimals in mm and 5 in inches (feeds 1 and 3), are
 never written in exponent form, and never as "-0".
