@@ -294,15 +294,33 @@ def test_random_polygon_offsets_match_shapely(loops, distance):
     mine = intaglio_native.offset(loops, distance, tol)
     ref = poly.buffer(-distance, quad_segs=256)
     got = even_odd(mine)
+    # our loops: every point at |distance| from the outline, on the right side
+    outline = poly.boundary
+    for L in mine:
+        for p in L[:: max(1, len(L) // 16)]:
+            assert abs(outline.distance(Point(p)) - abs(distance)) <= tol + 1e-9
+            assert poly.contains(Point(p)) == (distance > 0)
+    # shapely's rings: each one is ours (within tolerance), or GEOS kept a ring that should have
+    # collapsed (GEOS 3.14 does, e.g. a regular octagon of inradius 1.85 eroded by 2 keeps
+    # 0.077 mm^2): such a ring does not lie at |distance| from the outline
+    rings = [r for g in getattr(ref, "geoms", [ref]) if not g.is_empty for r in [g.exterior, *g.interiors]]
+    ours = got.boundary
+    kept = []
+    for r in rings:
+        if r.length < 4 * tol:
+            continue  # a ring within tol of a point: the offset distance is the inscribed radius
+        pts = np.asarray(r.coords)[:: max(1, len(r.coords) // 32)]
+        offset_ring = all(abs(outline.distance(Point(q)) - abs(distance)) <= 1e-3 for q in pts)
+        if not offset_ring:
+            assert max(outline.distance(Point(q)) for q in pts) < abs(distance) - tol
+            continue
+        kept.append(r)
+        assert ours.hausdorff_distance(r) <= tol + 2e-4 if len(mine) == 1 else \
+            max(ours.distance(Point(q)) for q in pts) <= tol + 2e-4
+    assert len(kept) == len([L for L in mine if Polygon(L).length >= 4 * tol])
     if not mine:
-        # GEOS 3.14's negative buffer is wrong here (a regular octagon of inradius 1.85 eroded by 2
-        # keeps 0.077 mm^2), so an empty offset is checked against the largest inscribed circle
         assert distance > 0
         assert shapely.maximum_inscribed_circle(poly, 1e-5).length <= distance + 1e-4
-        return
-    assert not ref.is_empty
-    assert got.boundary.hausdorff_distance(ref.boundary) <= tol + 2e-4
-    assert abs(got.area - ref.area) <= tol * ref.length
 
 
 def test_levels_are_the_same_at_any_thread_count(words):
