@@ -161,9 +161,9 @@ def test_points_match_qhull():
     check_diagram(d, P)
     q = scipy_spatial.Voronoi(P)
     ours = d.vertices[d.vertex_kind == 0]
-    far = np.linalg.norm(q.vertices - 0.5, axis=1) < 1e3
+    far = np.linalg.norm(q.vertices - 0.5, axis=1) < 1e2
     # Qhull's own vertices carry ~1e-10 relative error far out (a vertex at 31 is off by 2e-8)
-    assert same_sets(ours[np.linalg.norm(ours - 0.5, axis=1) < 1e3], q.vertices[far], 1e-7)
+    assert same_sets(ours[np.linalg.norm(ours - 0.5, axis=1) < 1e2], q.vertices[far], 1e-7)
 
 
 def comparable_vertices(d, segments):

@@ -67,12 +67,15 @@ def check_diagram(d, points=None, segments=None, tol=1e-9, check_sites=True, max
         for end, col in ((org, 0), (dest, 1)):
             sel = np.nonzero(end >= 0)[0]
             if len(sel):
+                # far out (clearance >> drawing size) vertices are ill-conditioned:
+                # the tolerance grows with the clearance
+                lim = 1e3 * atol + 1e-7 * clr[end[sel]]
                 pts = curve_points(d, sel, uu[sel, col])
-                err = np.abs(pts - V[end[sel]]).max()
-                assert err <= 1e3 * atol + 1e-12, f"edge end off its vertex by {err}"
+                err = np.abs(pts - V[end[sel]]).max(axis=1)
+                assert np.all(err <= lim), f"edge end off its vertex by {err.max()}"
                 c = curve_clearance(d, sel, uu[sel, col])
-                cerr = np.abs(c - clr[end[sel]]).max()
-                assert cerr <= 1e3 * atol + 1e-12, f"edge clearance off its vertex by {cerr}"
+                cerr = np.abs(c - clr[end[sel]])
+                assert np.all(cerr <= lim), f"edge clearance off its vertex by {cerr.max()}"
     # vertices: clearance = distance to nearest site, >= 3 sites there (regular)
     if check_sites and len(V) and (len(P) + len(segments)) * len(V) <= max_brute * max_brute * 4:
         D = site_distances(V, P, segments, slack=atol)

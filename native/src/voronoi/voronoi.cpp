@@ -1601,7 +1601,7 @@ Diagram build_voronoi(const double* pts, std::size_t np, const double* segs, std
     double mag = std::max({std::fabs(xmin), std::fabs(xmax), std::fabs(ymin), std::fabs(ymax)});
     if (ext < 1e-12 * mag) ext = std::max(mag, 1.0);
     B.scale = ext;
-    B.init(center, 1e5 * ext);
+    B.init(center, 1e4 * ext);
     std::vector<int> point_sites;
     std::vector<std::pair<Vec2, int>> lone;
     for (std::size_t i = 0; i < order.size(); ++i) {
