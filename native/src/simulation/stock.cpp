@@ -151,14 +151,19 @@ void Stock::note_air_2(Brick& br, int i0, int j0, int k0) const {
 }
 
 // dist(p, tau) is the move's signed distance at p, or any value >= tau when it is at least tau.
+// behind.on: the previous move ended at this one's start (chained) and this move
+// does not descend; then behind its start (s <= 0 along its direction) the
+// nearest cutter position is the start itself, which the previous move already
+// applied, so nothing there can change.
 template <class Dist>
 void Stock::update_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, int size, std::uint32_t mi,
-                         const Dist& dist) {
+                         const Dist& dist, const Behind& behind) {
     std::uint64_t bits = block_bits(i0, j0, k0, size);
     if ((br.air_mask & bits) == bits) return;  // all as far into the air as we keep
     const double half = 0.5 * (size - 1);
     Vec3 c = corner0 + Vec3{i0 + half, j0 + half, k0 + half} * h_;
     double hd = half * kSqrt3 * h_;
+    if (behind.on && (c.x - behind.a.x) * behind.hx + (c.y - behind.a.y) * behind.hy + hd <= 0) return;
     double d = dist(c, hd + band_);
     if (d >= hd + band_) return;  // no corner of the block comes within the band
     if (d <= -(hd + band_)) {     // the whole block is deep inside the sweep
@@ -170,7 +175,7 @@ void Stock::update_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0,
         for (int dz = 0; dz < 2; ++dz)
             for (int dy = 0; dy < 2; ++dy)
                 for (int dx = 0; dx < 2; ++dx)
-                    update_block(br, corner0, i0 + dx * s, j0 + dy * s, k0 + dz * s, s, mi, dist);
+                    update_block(br, corner0, i0 + dx * s, j0 + dy * s, k0 + dz * s, s, mi, dist, behind);
         return;
     }
     // The move can raise a corner's value to at most hd - d (Lipschitz).
@@ -184,6 +189,7 @@ void Stock::update_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0,
                 if (cur >= most || cur >= float(band_)) continue;
                 double tau = -double(cur);
                 Vec3 p = corner0 + Vec3{double(i), double(j), double(k)} * h_;
+                if (behind.on && (p.x - behind.a.x) * behind.hx + (p.y - behind.a.y) * behind.hy <= 0) continue;
                 double dv = dist(p, tau);
                 if (dv < tau) {
                     br.value[l] = float(std::min(-dv, band_));
@@ -288,7 +294,17 @@ void Stock::cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t cou
         // Going straight up after the previous move sweeps nothing new (the shaft is endless).
         if (chain && m.b.x == m.a.x && m.b.y == m.a.y && m.b.z >= m.a.z) continue;
         if (cutter.is_ball()) ball_block(*br, corner0, 0, 0, 0, kBrick, mi, ball, ball(c), chain);
-        else update_block(*br, corner0, 0, 0, 0, kBrick, mi, dist_general);
+        else {
+            Behind behind;
+            double len = std::hypot(m.b.x - m.a.x, m.b.y - m.a.y);
+            if (chain && m.b.z >= m.a.z && len > 1e-12) {
+                behind.on = true;
+                behind.a = m.a;
+                behind.hx = (m.b.x - m.a.x) / len;
+                behind.hy = (m.b.y - m.a.y) / len;
+            }
+            update_block(*br, corner0, 0, 0, 0, kBrick, mi, dist_general, behind);
+        }
     }
     collapse_if_uniform(b);
 }

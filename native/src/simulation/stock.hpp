@@ -107,9 +107,14 @@ private:
         std::uint32_t cutter;
     };
     void cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t count);
+    struct Behind {
+        bool on = false;
+        Vec3 a{};
+        double hx = 0, hy = 0;
+    };
     template <class Dist>
     void update_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, int size, std::uint32_t m,
-                      const Dist& dist);
+                      const Dist& dist, const Behind& behind);
     void ball_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, int size, std::uint32_t m,
                     const BallSweep& ball, double d_centre, bool chain);
     void fill_air(Brick& br, int i0, int j0, int k0, int size, std::uint32_t m) const;
