@@ -181,6 +181,7 @@ class ProgramInfo:
     input_points: int = 0
     ramp_fallbacks: int = 0
     feed_length: float = 0.0  # mm
+    feed_time: float = 0.0  # minutes at the programmed feeds (no acceleration, no rapids)
     rapid_length: float = 0.0  # mm (from the first known position on)
 
 
@@ -342,13 +343,16 @@ class _Writer:
         self.feed = f
         return f" F{f}"
 
-    def _track(self, target_world: np.ndarray, rapid: bool, length: float | None = None) -> None:
+    def _track(self, target_world: np.ndarray, rapid: bool, length: float | None = None,
+               feed_mm: float | None = None) -> None:
         if self.world is not None and None not in self.pos:
             d = float(np.linalg.norm(target_world - self.world)) if length is None else length
             if rapid:
                 self.info.rapid_length += d
             else:
                 self.info.feed_length += d
+                if feed_mm:
+                    self.info.feed_time += d / float(feed_mm)
         self.world = target_world
 
     def move(self, code: str, x=None, y=None, z=None, feed_mm=None) -> None:
@@ -365,7 +369,7 @@ class _Writer:
         if not words:
             return
         target = self._world_of(x, y, z)
-        self._track(target, rapid=(code == "G0"))
+        self._track(target, rapid=(code == "G0"), feed_mm=feed_mm)
         self.pos = new
         prefix = code if code != self.motion else ""
         self.motion = code
@@ -414,7 +418,7 @@ class _Writer:
         self.motion = code
         r = math.hypot(start[0] - center[0], start[1] - center[1])
         length = math.hypot(r * sweep, float(end[2] - start[2]))
-        self._track(np.asarray(end, dtype=np.float64).copy(), rapid=False, length=length)
+        self._track(np.asarray(end, dtype=np.float64).copy(), rapid=False, length=length, feed_mm=feed_mm)
         self.pos = [ox, oy, oz]
         line = prefix + ("" if not prefix else " ") + " ".join(words) + self._feed_word(feed_mm)
         self.out(line)

@@ -360,3 +360,17 @@ def test_arc_sliver_becomes_a_line():
 def test_tool_table():
     assert gcode.tool_table(small_job()).splitlines() == ["T1 P1 D6 Z0 ;flat 6", "T2 P2 D3 Z0 ;ball 3"]
     assert gcode.tool_table(small_job(), "INCH").splitlines()[1] == "T2 P2 D0.11811 Z0 ;ball 3"
+
+
+def test_lengths_and_time():
+    pts = np.array([[0.0, 0.0, -1.0], [30.0, 0.0, -1.0], [30.0, 40.0, -1.0]])
+    tp = Toolpath("l", T1, [Pass(pts)], safe_z=4.0)
+    info = build_program([tp], JobSettings(clearance_z=10.0))[1]
+    assert info.feed_length == pytest.approx(5.0 + 70.0)  # plunge from safe_z, then the cut
+    assert info.feed_time == pytest.approx(5.0 / 250.0 + 70.0 / 1000.0)
+    assert info.rapid_length == pytest.approx(6.0 + 11.0)  # down to safe_z, up to clearance (the first move is from nowhere)
+    # an arc's length is its own, not its chord's
+    a = np.linspace(0, math.pi, 200)
+    half = np.column_stack([5 * np.cos(a), 5 * np.sin(a), np.full_like(a, -1.0)])
+    info = build_program([Toolpath("a", T1, [Pass(half)], safe_z=4.0)])[1]
+    assert info.arc_moves >= 1 and info.feed_length == pytest.approx(5.0 + 5 * math.pi, rel=1e-4)
