@@ -132,8 +132,10 @@ def _or_opt(starts, ends, order, flipped, origin, max_passes):
                 # The tour without the run, then insert the run after position k of that tour
                 # (k = -1: at the front).
                 rest = [x for x in range(n) if x < i or x > j]
-                ra, rb = a[rest], b[rest]
                 m = len(rest)
+                if m == 0:  # the run is the whole tour: nowhere else to put it
+                    break
+                ra, rb = a[rest], b[rest]
                 ks = np.arange(-1, m)
                 # link into the run
                 if org is not None:

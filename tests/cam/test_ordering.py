@@ -93,3 +93,13 @@ def test_empty_and_mismatched():
     assert ordering.order_paths(np.zeros((0, 2)), np.zeros((0, 2))) == ([], [])
     with pytest.raises(ValueError, match="starts but"):
         ordering.order_paths(np.zeros((2, 2)), np.zeros((3, 2)))
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+@pytest.mark.parametrize("reversible", [False, True])
+def test_tiny_jobs_order_without_error(n, reversible):
+    # A run as long as the whole tour has nowhere to move (a single profile loop hit this).
+    rng = np.random.default_rng(n)
+    order, flipped = ordering.order_paths(rng.random((n, 2)), rng.random((n, 2)), reversible=reversible)
+    assert sorted(order) == list(range(n)) and len(flipped) == n
+    assert reversible or not any(flipped)
