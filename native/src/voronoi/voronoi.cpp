@@ -422,7 +422,8 @@ public:
             if (!(fm >= 0)) return false;
             if (fm == INF) return true;
             double cl = curve_clearance(c, u);
-            return fm > 1e-10 * cl * cl + 1e-24 * scale * scale;
+            // noise of d^2 - c^2: relative to c^2, and absolute from coordinates of size scale
+            return fm > 1e-10 * cl * cl + 1e-13 * cl * scale + 1e-24 * scale * scale;
         };
         if (roots_.empty()) {
             double m = 0.5 * (lo + hi);
