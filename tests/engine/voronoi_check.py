@@ -126,14 +126,19 @@ def curve_clearance(d, e, u):
 
 
 def tangent_out(d, e):
-    """Unit tangent of half-edge e leaving its origin (by a small step along u)."""
+    """Unit tangent of half-edge e leaving its origin (exact derivative of the curve)."""
     uu = d.edge_u[e]
     u0, u1 = uu[:, 0], uu[:, 1]
-    span = np.where(np.isfinite(u1), u1 - u0, np.sign(u1) * 1.0)
-    step = span * 1e-6
-    p0 = curve_points(d, e, u0.copy())
-    p1 = curve_points(d, e, u0 + step)
-    t = p1 - p0
+    prm = d.edge_params[e]
+    dd = prm[:, 2:4]
+    n = prm[:, 4:6]
+    a = prm[:, 6]
+    kind = d.edge_curve[e]
+    t = dd.copy()
+    par = kind == m.VORONOI_CURVE_PARABOLA
+    t[par] = dd[par] + (u0[par] / a[par])[:, None] * n[par]
+    sgn = np.where(u1 >= u0, 1.0, -1.0)
+    t = t * sgn[:, None]
     return t / np.maximum(np.linalg.norm(t, axis=1)[:, None], 1e-300)
 
 
