@@ -339,13 +339,6 @@ private:
         return mask;
     }
 
-    int corner_mask(int I, int J, int K) const {
-        int mask = 0;
-        for (int c = 0; c < 8; ++c)
-            if (s_.value(I + (c & 1), J + ((c >> 1) & 1), K + (c >> 2)) < 0) mask |= 1 << c;
-        return mask;
-    }
-
     bool in_grid_cell(int I, int J, int K) const {
         return I >= 0 && J >= 0 && K >= 0 && I + 1 < s_.corners(0) && J + 1 < s_.corners(1) && K + 1 < s_.corners(2);
     }
