@@ -381,6 +381,8 @@ def test_bad_input_names_the_problem():
         ig.Stock((0, 0, 5), (1, 1, 5), 0.1)
     with pytest.raises(ValueError, match="resolution"):
         ig.Stock((0, 0, 0), (1, 1, 1), 0.0)
+    with pytest.raises(ValueError, match="less than one cell"):
+        ig.Stock((0, 0, 0), (1, 0.05, 1), 0.1)
     with pytest.raises(ValueError, match="too many cells"):
         ig.Stock((0, 0, 0), (1000, 1000, 1000), 0.001)
     with pytest.raises(ValueError, match="min_corner"):

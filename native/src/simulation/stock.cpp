@@ -37,6 +37,10 @@ Stock::Stock(Vec3 lo, Vec3 hi, double resolution) : lo_(lo), hi_(hi), h_(resolut
     }
     if (!std::isfinite(resolution) || resolution <= 0)
         throw InputError("stock resolution must be a positive number of mm, got " + num(resolution));
+    for (int a = 0; a < 3; ++a)
+        if (comp(hi, a) - comp(lo, a) < resolution)
+            throw InputError(std::string("stock is only ") + num(comp(hi, a) - comp(lo, a)) + " mm in " + axis_name(a) +
+                             ", less than one cell of " + num(resolution) + " mm; use a finer resolution");
     band_ = 2.0 * h_;
     // Corners start 2.5 cells outside the stock (half a cell off so the stock faces
     // do not fall on grid planes) and end at least 2.5 cells beyond it.
