@@ -93,6 +93,12 @@ class IntaglioOperation(bpy.types.PropertyGroup):
     steep_angle: FloatProperty(name="Steep Angle", default=45.0, min=0.0, max=90.0,
                                description="Walls steeper than this get waterline passes (degrees)")
 
+    direction: EnumProperty(name="Direction", items=[
+        ("CLIMB", "Climb", "Climb milling (cutter turning clockwise, material on the right)"),
+        ("CONVENTIONAL", "Conventional", "Conventional milling")], default="CLIMB")
+    overlap: FloatProperty(name="Overlap", default=10.0, min=0.0, max=90.0,
+                           description="Angle band around the steep angle cut by both strategies (degrees)")
+
     # 2D operations.
     depth: _mm("Depth", 2.0, "Cut depth below the outline's plane", 0.0)
     profile_side: EnumProperty(name="Side", items=[("OUTSIDE", "Outside", ""), ("INSIDE", "Inside", ""),
@@ -100,12 +106,24 @@ class IntaglioOperation(bpy.types.PropertyGroup):
     offset_count: IntProperty(name="Offsets", default=-1, min=-1,
                               description="1: one offset; N: N offsets; -1: clear the whole pocket")
     max_depth: _mm("Max Depth", 5.0, "Deepest V-carve cut; deeper areas get a flat floor", 0.0)
+    stepdown_2d: _mm("Stepdown", 0.0, "Depth per pass of profiles and pockets (0: full depth at once)", 0.0)
+    tabs: IntProperty(name="Tabs", default=0, min=0, description="Holding tabs per profile loop")
+    tab_width: _mm("Tab Width", 3.0, "Length of each tab along the profile", 0.0)
+    tab_height: _mm("Tab Height", 1.0, "Height of the tabs above the profile's floor", 0.0)
+    floor_tool_name: StringProperty(name="Floor Tool",
+                                    description="Flat end mill that clears V-carve floors deeper than Max Depth "
+                                                "(empty: the V-bit's tip clears them)")
 
     def params(self) -> dict:
         """Parameter values for cam.operations.compute (plain Python, mm)."""
         keys = ("stepover", "sampling", "tolerance", "raster_angle", "pattern", "stock_to_leave", "limit_depth",
-                "min_z", "max_z", "stepdown", "steep_angle", "depth", "profile_side", "offset_count", "max_depth")
-        return {k: getattr(self, k) for k in keys}
+                "min_z", "max_z", "stepdown", "steep_angle", "overlap", "direction", "depth", "profile_side",
+                "offset_count", "max_depth", "tabs", "tab_width", "tab_height")
+        params = {k: getattr(self, k) for k in keys}
+        params["climb"] = self.direction == "CLIMB"
+        if self.kind in {"PROFILE", "POCKET"}:
+            params["stepdown"] = self.stepdown_2d
+        return params
 
 
 class IntaglioJob(bpy.types.PropertyGroup):

@@ -59,46 +59,44 @@ def build_scene(bpy):
     scene.unit_settings.length_unit = "MILLIMETERS"
     relief = mesh_object(bpy, "Relief", *relief_arrays())
     bpy.ops.object.text_add(location=(0.0, -30.0, 0.0))
-    text = bpy.context.active_object
-    text.name = "Lettering"
-    text.data.body = "Intaglio & 8"
-    text.data.size = 14.0
-    return relief, text
+    lettering = bpy.context.active_object
+    lettering.name = "Lettering"
+    lettering.data.body = "Intaglio"
+    lettering.data.size = 14.0
+    bpy.ops.object.text_add(location=(70.0, -32.0, 0.0))
+    plaque = bpy.context.active_object
+    plaque.name = "Plaque"
+    plaque.data.body = "O8"
+    plaque.data.size = 20.0
+    return relief, lettering, plaque
 
 
-def setup_job(bpy, relief, text):
-    from importlib import import_module
+# Per operation kind: (source, tool, parameters). Every kind the build offers is run.
+DEMO_OPERATIONS = {
+    "RASTER": ("relief", "Ball 3 mm", dict(stepover=0.6, sampling=0.3)),
+    "WATERLINE": ("relief", "Ball 3 mm", dict(stepdown=1.5, sampling=0.5)),
+    "STEEP_SHALLOW": ("relief", "Ball 3 mm", dict(stepover=0.8, stepdown=1.5, sampling=0.4, steep_angle=40.0)),
+    "POCKET": ("plaque", "Flat 1 mm", dict(stepover=0.4, depth=1.0)),
+    "PROFILE": ("plaque", "Flat 1 mm", dict(profile_side="OUTSIDE", depth=1.5, tabs=2, tab_width=2.0)),
+    "VCARVE": ("lettering", "V-bit 60", dict(max_depth=1.5, stepover=0.4, floor_tool_name="Flat 1 mm")),
+}
 
-    ops_mod = import_module("bl_ext.user_default.intaglio.cam.operations")
+
+def setup_job(bpy, relief, lettering, plaque):
+    from batch_job import add_operation, add_tool
+
     job = bpy.context.scene.intaglio
     job.stock_mode = "FROM_SOURCES"
     job.stock_margin = 3.0
-    bpy.ops.intaglio.tool_add(kind="BALL")
-    ball = job.tools[-1]
-    ball.name, ball.number, ball.diameter = "Ball 3 mm", 1, 3.0
-    bpy.ops.intaglio.tool_add(kind="V")
-    vbit = job.tools[-1]
-    vbit.name, vbit.number, vbit.diameter, vbit.angle = "V-bit 60", 2, 12.0, 60.0
-    bpy.ops.intaglio.tool_add(kind="FLAT")
-    flat = job.tools[-1]
-    flat.name, flat.number, flat.diameter = "Flat 3 mm", 3, 3.0
-
+    add_tool(bpy, "BALL", "Ball 3 mm", 1, 3.0)
+    add_tool(bpy, "V", "V-bit 60", 2, 12.0, angle=60.0)
+    add_tool(bpy, "FLAT", "Flat 1 mm", 3, 1.0, feed=600.0, plunge_feed=200.0)
+    sources = {"relief": relief, "lettering": lettering, "plaque": plaque}
     planned = []
-    for kind_id, kind in ops_mod.KINDS.items():
-        reason = ops_mod.unavailable_reason(kind_id)
-        if reason:
-            print(f"demo: skipping {kind.label}: {reason}")
-            continue
-        bpy.ops.object.select_all(action="DESELECT")
-        source = relief if kind.source == "MESH" else text
-        source.select_set(True)
-        bpy.context.view_layer.objects.active = source
-        bpy.ops.intaglio.operation_add(kind=kind_id)
-        op = job.operations[-1]
-        op.tool_name = {"MESH": "Ball 3 mm", "CURVE": "V-bit 60" if kind_id == "VCARVE" else "Flat 3 mm"}[kind.source]
-        op.stepover = 0.6
-        op.sampling = 0.3
-        planned.append(op.name)
+    for kind_id, (source, tool_name, params) in DEMO_OPERATIONS.items():
+        op = add_operation(bpy, kind_id, [sources[source]], tool_name, **params)
+        if op is not None:
+            planned.append(op.name)
     return planned
 
 
@@ -106,12 +104,15 @@ def render(bpy, out_png: Path):
     import numpy as np
 
     scene = bpy.context.scene
-    for obj in bpy.data.collections["Toolpaths"].objects if "Toolpaths" in bpy.data.collections else []:
-        obj.data.bevel_depth = 0.12  # give the curves thickness so the render shows them
-        obj.color = (0.9, 0.2, 0.1, 1.0)
-    for name in ("Relief", "Lettering"):
-        if name in bpy.data.objects:
-            bpy.data.objects[name].color = (0.75, 0.72, 0.65, 1.0)
+    palette = [(0.85, 0.2, 0.1, 1.0), (0.1, 0.45, 0.85, 1.0), (0.15, 0.65, 0.25, 1.0), (0.8, 0.55, 0.05, 1.0),
+               (0.6, 0.2, 0.7, 1.0), (0.05, 0.6, 0.6, 1.0), (0.3, 0.3, 0.3, 1.0)]
+    toolpaths = bpy.data.collections["Toolpaths"].objects if "Toolpaths" in bpy.data.collections else []
+    for i, obj in enumerate(toolpaths):
+        obj.data.bevel_depth = 0.06  # give the curves thickness so the render shows them
+        obj.color = palette[i % len(palette)]
+    bpy.data.objects["Relief"].color = (0.75, 0.72, 0.65, 1.0)
+    for name in ("Lettering", "Plaque"):  # the text's own toolpaths show its shapes; the solid letters would hide them
+        bpy.data.objects[name].hide_render = True
     pts = np.array([o.matrix_world @ __import__("mathutils").Vector(c) for o in scene.objects
                     if o.type in {"MESH", "FONT"} for c in o.bound_box])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
@@ -151,8 +152,8 @@ def main(argv=None):
         sys.exit(f"demo: the engine was loaded from {intaglio_native.__file__}, not from the zip's wheel")
     print(f"demo: engine {intaglio_native.__version__} from the bundled wheel ({intaglio_native.__file__})")
 
-    relief, text = build_scene(bpy)
-    planned = setup_job(bpy, relief, text)
+    relief, lettering, plaque = build_scene(bpy)
+    planned = setup_job(bpy, relief, lettering, plaque)
     if planned:
         result = bpy.ops.intaglio.compute_all()
         if result != {"FINISHED"}:
@@ -167,7 +168,9 @@ def main(argv=None):
         print("demo: no G-code written: " + ("no operation kind is available yet" if not planned
                                              else "the G-code export has not landed yet"))
     render(bpy, (args.out / "demo.png").resolve())
-    bpy.ops.wm.save_as_mainfile(filepath=str((args.out / "demo.blend").resolve()))
+    blend = (args.out / "demo.blend").resolve()
+    blend.unlink(missing_ok=True)  # no demo.blend1 backup of an earlier run
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
     print(f"demo: operations {planned}; wrote {', '.join(sorted(p.name for p in args.out.iterdir()))}")
 
 

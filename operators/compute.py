@@ -29,6 +29,13 @@ class _ComputeBase(BackgroundOperator):
                 self.report({"WARNING"}, f"operation '{prepared.name}' produced no toolpath")
             writers.write_toolpath(context.scene, prepared.name, [p.points for p in toolpath.passes],
                                    [p.linked for p in toolpath.passes])
+            floor = getattr(toolpath, "floor", None)  # V-carve: the floor for a second, flat tool
+            name = gather.floor_name(prepared.name)
+            if floor is not None and not floor.is_empty():
+                writers.write_toolpath(context.scene, name, [p.points for p in floor.passes],
+                                       [p.linked for p in floor.passes])
+            else:
+                writers.remove_toolpath(context.scene, name)
         total = sum(t.point_count for _, t in results)
         self.report({"INFO"}, f"computed {len(results)} operation(s), {total} points")
 

@@ -94,10 +94,29 @@ def prepare(context, op, stock: tuple[np.ndarray, np.ndarray]) -> PreparedOperat
         if op.boundary is not None:
             inputs.boundary = scene_outlines.outline_loops([op.boundary], depsgraph, context.scene,
                                                            tolerance=op.tolerance)
+        elif kind.source == "MESH":
+            # Without a boundary curve a 3D finish covers its own models' footprint (plus the
+            # margin) within the stock, not the whole job's stock: other operations' areas stay
+            # untouched.
+            lo = np.maximum(inputs.vertices[:, :2].min(axis=0) - job.stock_margin, stock[0][:2])
+            hi = np.minimum(inputs.vertices[:, :2].max(axis=0) + job.stock_margin, stock[1][:2])
+            if (hi > lo).all():
+                inputs.boundary = [np.array([[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]])]
     except ValueError as exc:
         raise ValueError(f"{label}: {exc}") from None
-    return PreparedOperation(name=op.name, kind=op.kind, inputs=inputs, tool=tool, params=op.params(),
+    params = op.params()
+    if op.kind == "VCARVE" and op.floor_tool_name:
+        floor_item = find_tool(job, op.floor_tool_name)
+        if floor_item is None:
+            raise ValueError(f"{label}: floor tool '{op.floor_tool_name}' is not in the tool library")
+        params["floor_tool"] = floor_item.to_tool()
+    return PreparedOperation(name=op.name, kind=op.kind, inputs=inputs, tool=tool, params=params,
                              safe_z=float(stock[1][2] + job.safe_z))
+
+
+def floor_name(operation_name: str) -> str:
+    """The toolpath object name of a V-carve's floor clearing."""
+    return f"{operation_name} (floor)"
 
 
 def scene_toolpaths(context, ops, require_feeds: bool = False) -> tuple[list[Toolpath], tuple]:
@@ -119,8 +138,20 @@ def scene_toolpaths(context, ops, require_feeds: bool = False) -> tuple[list[Too
         tool.validate()
         if require_feeds:
             tool.validate_feeds()
-        passes = [Pass(points, linked) for points, linked in writers.read_toolpath_passes(context.scene, obj)
-                  if len(points)]
-        toolpaths.append(Toolpath(name=op.name, tool=tool, passes=passes, safe_z=float(stock[1][2] + job.safe_z),
+        safe_z = float(stock[1][2] + job.safe_z)
+        floor_obj = writers.find_toolpath_object(context.scene, floor_name(op.name))
+        if floor_obj is not None:  # a V-carve's floor, cleared by its flat tool before the V-bit cuts the walls
+            floor_item = find_tool(job, op.floor_tool_name)
+            floor_tool = floor_item.to_tool() if floor_item is not None else tool
+            floor_tool.validate()
+            if require_feeds:
+                floor_tool.validate_feeds()
+            toolpaths.append(Toolpath(name=floor_name(op.name), tool=floor_tool, safe_z=safe_z, kind=op.kind,
+                                      passes=_scene_passes(context.scene, floor_obj)))
+        toolpaths.append(Toolpath(name=op.name, tool=tool, passes=_scene_passes(context.scene, obj), safe_z=safe_z,
                                   kind=op.kind))
     return toolpaths, stock
+
+
+def _scene_passes(scene, obj) -> list[Pass]:
+    return [Pass(points, linked) for points, linked in writers.read_toolpath_passes(scene, obj) if len(points)]

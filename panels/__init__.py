@@ -76,11 +76,13 @@ class INTAGLIO_PT_tools(_IntaglioPanel, bpy.types.Panel):
 
 PARAMS_BY_KIND = {
     "RASTER": ("stepover", "sampling", "tolerance", "raster_angle", "pattern", "stock_to_leave", "boundary"),
-    "WATERLINE": ("stepdown", "sampling", "tolerance", "stock_to_leave"),
-    "STEEP_SHALLOW": ("steep_angle", "stepover", "stepdown", "sampling", "tolerance", "stock_to_leave"),
-    "PROFILE": ("profile_side", "depth", "tolerance"),
-    "POCKET": ("stepover", "offset_count", "depth", "tolerance"),
-    "VCARVE": ("max_depth", "tolerance"),
+    "WATERLINE": ("stepdown", "sampling", "tolerance", "direction", "stock_to_leave", "boundary"),
+    "STEEP_SHALLOW": ("steep_angle", "overlap", "stepover", "stepdown", "raster_angle", "pattern", "sampling",
+                      "tolerance", "direction", "stock_to_leave", "boundary"),
+    "PROFILE": ("profile_side", "depth", "stepdown_2d", "direction", "tabs", "tab_width", "tab_height",
+                "stock_to_leave", "tolerance"),
+    "POCKET": ("stepover", "offset_count", "depth", "stepdown_2d", "direction", "stock_to_leave", "tolerance"),
+    "VCARVE": ("max_depth", "stepover", "tolerance"),
 }
 
 
@@ -117,6 +119,8 @@ class INTAGLIO_PT_operations(_IntaglioPanel, bpy.types.Panel):
         box.operator("intaglio.sources_from_selection", icon="RESTRICT_SELECT_OFF")
         for prop in PARAMS_BY_KIND.get(op.kind, ()):
             layout.prop(op, prop)
+        if op.kind == "VCARVE":
+            layout.prop_search(op, "floor_tool_name", job, "tools", text="Floor Tool")
         if op.kind in {"RASTER", "WATERLINE", "STEEP_SHALLOW"}:
             layout.prop(op, "limit_depth")
             if op.limit_depth:

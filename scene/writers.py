@@ -38,6 +38,12 @@ def _remove_tagged(coll, tag_value: str) -> None:
                     bpy.data.meshes.remove(data)
 
 
+def remove_toolpath(scene, operation_name: str) -> None:
+    coll = bpy.data.collections.get(TOOLPATH_COLLECTION)
+    if coll is not None:
+        _remove_tagged(coll, operation_name)
+
+
 def find_toolpath_object(scene, operation_name: str):
     coll = bpy.data.collections.get(TOOLPATH_COLLECTION)
     if coll is None:
