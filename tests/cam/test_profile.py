@@ -22,11 +22,7 @@ TOL = 0.005
 TOP = 2.0
 
 
-def even_odd(loops):
-    g = Polygon()
-    for L in loops:
-        g = g.symmetric_difference(Polygon(L))
-    return g
+even_odd = lettering.even_odd
 
 
 @pytest.fixture(scope="module")

@@ -24,11 +24,7 @@ TOL = 0.005
 TOP = 1.0
 
 
-def even_odd(loops):
-    g = Polygon()
-    for L in loops:
-        g = g.symmetric_difference(Polygon(L))
-    return g
+even_odd = lettering.even_odd
 
 
 @pytest.fixture(scope="module")

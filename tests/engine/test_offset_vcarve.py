@@ -23,11 +23,7 @@ import lettering  # noqa: E402
 TOL = 0.005
 
 
-def even_odd(loops):
-    g = Polygon()
-    for L in loops:
-        g = g.symmetric_difference(Polygon(L))
-    return g
+even_odd = lettering.even_odd
 
 
 @pytest.fixture(scope="module")
