@@ -7,6 +7,7 @@ from ..cam import operations
 from ..scene import writers
 from . import gather, runner
 from .background import BackgroundOperator
+from .lists import has_active, has_enabled_operations
 
 
 class _ComputeBase(BackgroundOperator):
@@ -49,8 +50,7 @@ class INTAGLIO_OT_compute(_ComputeBase, bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         job = context.scene.intaglio
-        if not (0 <= job.active_operation < len(job.operations)):
-            cls.poll_message_set("Add an operation first")
+        if not has_active(cls, job.operations, job.active_operation, "Add an operation first"):
             return False
         op = job.operations[job.active_operation]
         reason = operations.unavailable_reason(op.kind)
@@ -72,10 +72,7 @@ class INTAGLIO_OT_compute_all(_ComputeBase, bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        if not any(op.enabled for op in context.scene.intaglio.operations):
-            cls.poll_message_set("No enabled operations")
-            return False
-        return True
+        return has_enabled_operations(cls, context, "No enabled operations")
 
     def selected_operations(self, context):
         return [op for op in context.scene.intaglio.operations if op.enabled]

@@ -8,6 +8,7 @@ from bpy.props import StringProperty
 from bpy_extras.io_utils import ExportHelper
 
 from . import gather
+from .lists import has_enabled_operations
 
 
 def program_zero(job, stock) -> tuple[float, float, float]:
@@ -39,10 +40,7 @@ class INTAGLIO_OT_export_gcode(bpy.types.Operator, ExportHelper):
 
     @classmethod
     def poll(cls, context):
-        if not any(op.enabled for op in context.scene.intaglio.operations):
-            cls.poll_message_set("No enabled operations to export")
-            return False
-        return True
+        return has_enabled_operations(cls, context, "No enabled operations to export")
 
     def invoke(self, context, event):
         from ..cam import gcode

@@ -8,6 +8,22 @@ from ..cam import operations
 from ..properties import KIND_ITEMS
 
 
+def has_active(cls, items, index: int, message: str) -> bool:
+    """poll() helper: is `index` a valid item of `items`? Otherwise say why the action is greyed out."""
+    if 0 <= index < len(items):
+        return True
+    cls.poll_message_set(message)
+    return False
+
+
+def has_enabled_operations(cls, context, message: str) -> bool:
+    """poll() helper for job-wide actions."""
+    if any(op.enabled for op in context.scene.intaglio.operations):
+        return True
+    cls.poll_message_set(message)
+    return False
+
+
 def _unique_name(existing, base: str) -> str:
     names = {item.name for item in existing}
     if base not in names:
@@ -49,10 +65,7 @@ class INTAGLIO_OT_tool_remove(bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         job = context.scene.intaglio
-        if not (0 <= job.active_tool < len(job.tools)):
-            cls.poll_message_set("No tool selected")
-            return False
-        return True
+        return has_active(cls, job.tools, job.active_tool, "No tool selected")
 
     def execute(self, context):
         job = context.scene.intaglio
@@ -104,10 +117,7 @@ class INTAGLIO_OT_operation_remove(bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         job = context.scene.intaglio
-        if not (0 <= job.active_operation < len(job.operations)):
-            cls.poll_message_set("No operation selected")
-            return False
-        return True
+        return has_active(cls, job.operations, job.active_operation, "No operation selected")
 
     def execute(self, context):
         job = context.scene.intaglio
@@ -154,10 +164,7 @@ class INTAGLIO_OT_sources_from_selection(bpy.types.Operator):
     @classmethod
     def poll(cls, context):
         job = context.scene.intaglio
-        if not (0 <= job.active_operation < len(job.operations)):
-            cls.poll_message_set("No operation selected")
-            return False
-        return True
+        return has_active(cls, job.operations, job.active_operation, "No operation selected")
 
     def execute(self, context):
         job = context.scene.intaglio

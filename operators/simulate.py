@@ -8,6 +8,7 @@ import numpy as np
 from ..scene import mesh as scene_mesh
 from ..scene import writers
 from . import gather
+from .lists import has_enabled_operations
 from .background import BackgroundOperator
 
 STOCK_OBJECT = "Stock (simulated)"
@@ -35,10 +36,7 @@ class INTAGLIO_OT_simulate(BackgroundOperator, bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        if not any(op.enabled for op in context.scene.intaglio.operations):
-            cls.poll_message_set("No enabled operations to simulate")
-            return False
-        return True
+        return has_enabled_operations(cls, context, "No enabled operations to simulate")
 
     def prepare(self, context):
         job = context.scene.intaglio
