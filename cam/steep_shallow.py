@@ -48,7 +48,7 @@ from .cutters import offset_cutter
 from .toolpath import Pass, Toolpath
 from .tools import Tool
 from .waterline import (DIRECTIONS, StagedProgress, as_loops, as_surface, clip_polyline, depth_range, level_heights,
-                        link_is_clear, order_and_link, _number)
+                        level_loops, link_is_clear, order_and_link, _number)
 
 
 def slope_degrees(surface: ig.Surface, cutter: ig.Cutter, xy: np.ndarray, step: float,
@@ -151,17 +151,9 @@ def steep_shallow_finish(
     # waterline on the steep parts
     level_passes: list[list[tuple[np.ndarray, bool]]] = []
     for i, z in enumerate(zs):
-        loops = ig.waterline(surface, cutter, z - lift, sampling, tolerance, threads=threads,
-                             progress=staged.stage(i), cancel=cancel)
         passes: list[tuple[np.ndarray, bool]] = []
-        for loop in loops:
-            extent = loop[:, :2].max(axis=0) - loop[:, :2].min(axis=0)
-            if extent.max() < 2 * tolerance:
-                continue
-            pts = loop.copy()
-            pts[:, 2] = z
-            if direction == "CLIMB":
-                pts = pts[::-1].copy()
+        for pts in level_loops(surface, cutter, z, lift, sampling, tolerance, direction, threads,
+                               staged.stage(i), cancel):
             steep = slope_degrees(surface, cutter, pts[:, :2], step, threads) >= steep_from
             pieces: list[tuple[np.ndarray, bool]] = []
             for r in runs(steep, cyclic=True):

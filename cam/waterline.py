@@ -249,6 +249,24 @@ def order_and_link(surface: ig.Surface, cutter: ig.Cutter, lift: float, level_pa
     return out
 
 
+def level_loops(surface, cutter, z: float, lift: float, sampling: float, tolerance: float, direction: str,
+                threads: int, progress, cancel) -> list[np.ndarray]:
+    """The waterline loops of tip height z, oriented for `direction`, loops under 2 tolerances across dropped.
+
+    The engine is asked at z - lift (the grown cutter of stock to leave sits lift lower).
+    """
+    out = []
+    for loop in ig.waterline(surface, cutter, z - lift, sampling, tolerance, threads=threads, progress=progress,
+                             cancel=cancel):
+        extent = loop[:, :2].max(axis=0) - loop[:, :2].min(axis=0)
+        if extent.max() < 2 * tolerance:
+            continue
+        pts = loop.copy()
+        pts[:, 2] = z
+        out.append(pts[::-1].copy() if direction == "CLIMB" else pts)
+    return out
+
+
 def waterline_finish(
     surface: Any,
     tool: Tool,
@@ -301,17 +319,9 @@ def waterline_finish(
 
     level_passes: list[list[tuple[np.ndarray, bool]]] = []
     for i, z in enumerate(zs):
-        loops = ig.waterline(surface, cutter, z - lift, sampling, tolerance, threads=threads,
-                             progress=staged.stage(i), cancel=cancel)
         passes: list[tuple[np.ndarray, bool]] = []
-        for loop in loops:
-            extent = loop[:, :2].max(axis=0) - loop[:, :2].min(axis=0)
-            if extent.max() < 2 * tolerance:
-                continue
-            pts = loop.copy()
-            pts[:, 2] = z
-            if direction == "CLIMB":
-                pts = pts[::-1].copy()
+        for pts in level_loops(surface, cutter, z, lift, sampling, tolerance, direction, threads,
+                               staged.stage(i), cancel):
             if loops_boundary:
                 passes.extend((piece, False) for piece in clip_polyline(pts, loops_boundary, closed=True))
             else:
