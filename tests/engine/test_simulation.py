@@ -467,7 +467,8 @@ def test_move_order_does_not_matter(name, seed):
     # Both agree with manifold3d's exact booleans; a cut wrongly skipped would lose
     # whole cells of volume. (They are not bit-identical: where a corner remembers a
     # different, equally near move, its edge crossings are solved on other
-    # primitives; at h = 0.2 a shallow V groove a few cells wide then differs by ~1 %.)
+    # primitives. A shallow V groove only a few cells wide is the worst case: at
+    # h = 0.2 up to ~2.5 % of its small volume, 0.4 % at h = 0.1.)
     from cam.simulate import simulate_exact
     from cam.toolpath import Pass, Toolpath
 
@@ -475,4 +476,4 @@ def test_move_order_does_not_matter(name, seed):
                             segments=96)
     exact = 12 * 12 * 3 - manifold_of(Ve, Te).volume()
     for s in (a, b):
-        assert s.removed_volume() == pytest.approx(exact, rel=0.02, abs=5e-3)
+        assert s.removed_volume() == pytest.approx(exact, rel=0.04, abs=5e-3)

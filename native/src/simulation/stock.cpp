@@ -155,19 +155,22 @@ void Stock::note_air_2(Brick& br, int i0, int j0, int k0) const {
 }
 
 // dist(p, tau) is the move's signed distance at p, or any value >= tau when it is at least tau.
-// behind.on: the previous move ended at this one's start (chained) and this move
-// does not descend; then behind its start (s <= 0 along its direction) the
-// nearest cutter position is the start itself, which the previous move already
-// applied, so nothing there can change.
+// skip.pred: the previous move ended at this one's start (chained), has been
+// applied (or cannot reach this brick) and this move does not descend; then
+// behind its start (s <= 0 along its direction) the nearest cutter position
+// is the start itself, which the previous move already applied, so nothing
+// there can change. skip.succ: the same ahead of the end for a move that does
+// not climb, when the next move (starting at this end) has been applied.
 template <class Dist>
 void Stock::update_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, int size, std::uint32_t mi,
-                         const Dist& dist, const Behind& behind) {
+                         const Dist& dist, const Skip& skip) {
     std::uint64_t bits = block_bits(i0, j0, k0, size);
     if ((br.air_mask & bits) == bits) return;  // all as far into the air as we keep
     const double half = 0.5 * (size - 1);
     Vec3 c = corner0 + Vec3{i0 + half, j0 + half, k0 + half} * h_;
     double hd = half * kSqrt3 * h_;
-    if (behind.on && (c.x - behind.a.x) * behind.hx + (c.y - behind.a.y) * behind.hy + hd <= 0) return;
+    if (skip.pred && (c.x - skip.a.x) * skip.hx + (c.y - skip.a.y) * skip.hy + hd <= 0) return;
+    if (skip.succ && (c.x - skip.b.x) * skip.hx + (c.y - skip.b.y) * skip.hy - hd >= 0) return;
     double d = dist(c, hd + band_);
     if (d >= hd + band_) return;  // no corner of the block comes within the band
     if (d <= -(hd + band_)) {     // the whole block is deep inside the sweep
@@ -179,7 +182,7 @@ void Stock::update_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0,
         for (int dz = 0; dz < 2; ++dz)
             for (int dy = 0; dy < 2; ++dy)
                 for (int dx = 0; dx < 2; ++dx)
-                    update_block(br, corner0, i0 + dx * s, j0 + dy * s, k0 + dz * s, s, mi, dist, behind);
+                    update_block(br, corner0, i0 + dx * s, j0 + dy * s, k0 + dz * s, s, mi, dist, skip);
         return;
     }
     // The move can raise a corner's value to at most hd - d (Lipschitz).
@@ -193,7 +196,8 @@ void Stock::update_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0,
                 if (cur >= most || cur >= float(band_)) continue;
                 double tau = -double(cur);
                 Vec3 p = corner0 + Vec3{double(i), double(j), double(k)} * h_;
-                if (behind.on && (p.x - behind.a.x) * behind.hx + (p.y - behind.a.y) * behind.hy <= 0) continue;
+                if (skip.pred && (p.x - skip.a.x) * skip.hx + (p.y - skip.a.y) * skip.hy <= 0) continue;
+                if (skip.succ && (p.x - skip.b.x) * skip.hx + (p.y - skip.b.y) * skip.hy >= 0) continue;
                 double dv = dist(p, tau);
                 if (dv < tau) {
                     br.value[l] = float(std::min(-dv, band_));
@@ -214,14 +218,15 @@ void Stock::update_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0,
 // move), this move's distance is no smaller than the previous move's, so
 // the block cannot change and is skipped.
 void Stock::ball_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, int size, std::uint32_t mi,
-                       const BallSweep& ball, double d, bool chain) {
+                       const BallSweep& ball, double d, const Skip& skip) {
     const double half = 0.5 * (size - 1);
     const double hd = half * kSqrt3 * h_;
     if (d >= hd + band_) return;
-    if (chain && !ball.vertical) {
+    if ((skip.pred || skip.succ) && !ball.vertical) {
         Vec3 c = corner0 + Vec3{i0 + half, j0 + half, k0 + half} * h_ - ball.base;
         double sc = c.x * ball.hx + c.y * ball.hy;
-        if (sc + hd <= 0 && (ball.v.z >= 0 || c.z - hd >= 0)) return;
+        if (skip.pred && sc + hd <= 0 && (ball.v.z >= 0 || c.z - hd >= 0)) return;
+        if (skip.succ && sc - hd >= ball.L && (ball.v.z <= 0 || c.z - hd >= ball.v.z)) return;
     }
     if (d <= -(hd + band_)) {
         fill_air(br, i0, j0, k0, size, mi);
@@ -260,18 +265,37 @@ void Stock::ball_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, i
         int a = i0 + s * (c & 1), b = j0 + s * ((c >> 1) & 1), e = k0 + s * (c >> 2);
         std::uint64_t bits = block_bits(a, b, e, s);
         if ((br.air_mask & bits) == bits) continue;
-        ball_block(br, corner0, a, b, e, s, mi, ball, out[c], chain);
+        ball_block(br, corner0, a, b, e, s, mi, ball, out[c], skip);
     }
 }
 
-void Stock::cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t count) {
+void Stock::cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t count, std::size_t chunk_end) {
     int bi = int(b % std::size_t(nb_[0]));
     int bj = int((b / std::size_t(nb_[0])) % std::size_t(nb_[1]));
     int bk = int(b / (std::size_t(nb_[0]) * std::size_t(nb_[1])));
     const Vec3 corner0 = corner_position(bi * kBrick, bj * kBrick, bk * kBrick);
     const Vec3 c = corner0 + Vec3{3.5, 3.5, 3.5} * h_;
     const double hd = 3.5 * kSqrt3 * h_;
-    for (std::size_t q = 0; q < count; ++q) {
+    // Order: the moves as given, except that a run of chained descending moves is
+    // applied backwards, so each of them finds its successor already applied.
+    auto chained = [&](std::size_t k) {  // move k ends where move k + 1 starts
+        return k + 1 < moves_.size() && moves_[k].cutter == moves_[k + 1].cutter && moves_[k].b == moves_[k + 1].a;
+    };
+    auto descending = [&](std::size_t k) { return moves_[k].b.z < moves_[k].a.z; };
+    std::vector<std::uint32_t> order;  // list positions in processing order
+    std::vector<std::uint32_t> pos(count);
+    order.reserve(count);
+    for (std::size_t q = 0; q < count;) {
+        std::size_t r = q;
+        if (descending(moves[q]))
+            while (r + 1 < count && moves[r + 1] == moves[r] + 1 && chained(moves[r]) && descending(moves[r + 1])) ++r;
+        for (std::size_t k = r + 1; k-- > q;) {
+            pos[k] = std::uint32_t(order.size());
+            order.push_back(std::uint32_t(k));
+        }
+        q = r + 1;
+    }
+    for (std::uint32_t q : order) {
         std::uint32_t mi = moves[q];
         const Move& m = moves_[mi];
         const SweepCutter& cutter = cutters_[m.cutter];
@@ -294,20 +318,37 @@ void Stock::cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t cou
             br = bricks_[b].get();
         }
         if (br->air_mask == ~std::uint64_t(0)) break;  // all air: collapses below
-        const bool chain = mi > 0 && moves_[mi - 1].cutter == m.cutter && moves_[mi - 1].b == m.a;
-        // Going straight up after the previous move sweeps nothing new (the shaft is endless).
-        if (chain && m.b.x == m.a.x && m.b.y == m.a.y && m.b.z >= m.a.z) continue;
-        if (cutter.is_ball()) ball_block(*br, corner0, 0, 0, 0, kBrick, mi, ball, ball(c), chain);
-        else {
-            Behind behind;
+        // A neighbour in the chain counts as applied when it has been processed here, or
+        // when it is not in this brick's list at all (it cannot reach the brick) and
+        // belongs to this chunk or an earlier one.
+        Skip skip;
+        if (mi > 0 && chained(mi - 1)) {
+            bool listed = q > 0 && moves[q - 1] == mi - 1;
+            skip.pred = listed ? pos[q - 1] < pos[q] : true;
+        }
+        if (chained(mi)) {
+            bool listed = q + 1 < count && moves[q + 1] == mi + 1;
+            skip.succ = listed ? pos[q + 1] < pos[q] : std::size_t(mi) + 1 < chunk_end;
+        }
+        const bool vertical = m.b.x == m.a.x && m.b.y == m.a.y;
+        // Straight up after an applied move, or straight down before one, sweeps
+        // nothing that cutter position does not (the shaft is endless).
+        if (vertical && ((skip.pred && m.b.z >= m.a.z) || (skip.succ && m.b.z <= m.a.z))) continue;
+        skip.pred = skip.pred && (cutter.is_ball() || m.b.z >= m.a.z);
+        skip.succ = skip.succ && (cutter.is_ball() || m.b.z <= m.a.z);
+        if (cutter.is_ball()) {
+            ball_block(*br, corner0, 0, 0, 0, kBrick, mi, ball, ball(c), skip);
+        } else {
             double len = std::hypot(m.b.x - m.a.x, m.b.y - m.a.y);
-            if (chain && m.b.z >= m.a.z && len > 1e-12) {
-                behind.on = true;
-                behind.a = m.a;
-                behind.hx = (m.b.x - m.a.x) / len;
-                behind.hy = (m.b.y - m.a.y) / len;
+            if (len > 1e-12) {
+                skip.a = m.a;
+                skip.b = m.b;
+                skip.hx = (m.b.x - m.a.x) / len;
+                skip.hy = (m.b.y - m.a.y) / len;
+            } else {
+                skip.pred = skip.succ = false;
             }
-            update_block(*br, corner0, 0, 0, 0, kBrick, mi, dist_general, behind);
+            update_block(*br, corner0, 0, 0, 0, kBrick, mi, dist_general, skip);
         }
     }
     collapse_if_uniform(b);
@@ -415,7 +456,7 @@ void Stock::cut(const CutterShape& shape, const double* points, std::size_t n, i
             for (std::size_t t = begin; t < end; ++t) {
                 if (progress) progress->throw_if_cancelled();
                 std::size_t b = touched[t];
-                cut_brick(b, list.data() + start[b], start[b + 1] - start[b]);
+                cut_brick(b, list.data() + start[b], start[b + 1] - start[b], c1);
             }
         });
         if (progress) progress->advance(c1 - c0);

@@ -106,17 +106,17 @@ private:
         Vec3 a, b;
         std::uint32_t cutter;
     };
-    void cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t count);
-    struct Behind {
-        bool on = false;
-        Vec3 a{};
-        double hx = 0, hy = 0;
+    void cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t count, std::size_t chunk_end);
+    struct Skip {
+        bool pred = false, succ = false;  // the chained previous / next move is applied
+        Vec3 a{}, b{};
+        double hx = 0, hy = 0;  // the move's direction in xy (general cutters)
     };
     template <class Dist>
     void update_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, int size, std::uint32_t m,
-                      const Dist& dist, const Behind& behind);
+                      const Dist& dist, const Skip& skip);
     void ball_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, int size, std::uint32_t m,
-                    const BallSweep& ball, double d_centre, bool chain);
+                    const BallSweep& ball, double d_centre, const Skip& skip);
     void fill_air(Brick& br, int i0, int j0, int k0, int size, std::uint32_t m) const;
     void note_air_2(Brick& br, int i0, int j0, int k0) const;
     bool collapse_if_uniform(std::size_t b);
