@@ -64,7 +64,7 @@ def peak_mb() -> float:
 
 def part1() -> None:
     tool = Tool(name="ball 4", kind="BALL", diameter=4.0, flute_length=20.0)
-    job = raster_job(20, 101, 30.0, relief, tool, safe_z=12.0)  # 20 x 100 feed moves + links = 2,019 moves
+    job = raster_job(20, 101, 30.0, relief, tool, safe_z=12.0)  # 20 x 100 feed moves + 19 links
     moves = job.point_count - 1
     lo, hi = (0.0, 0.0, 0.0), (30.0, 30.0, 10.0)
     t0 = time.perf_counter()
@@ -74,7 +74,7 @@ def part1() -> None:
     Ve, Te = simulate_exact(lo, hi, [job], segments=48, batch=50)
     t_exact = time.perf_counter() - t0
     box = 30 * 30 * 10
-    print(f"1. finishing raster, {moves} moves (feed moves and the plunge/retract links), 30 x 30 x 10 mm, 4 mm ball")
+    print(f"1. finishing raster, {moves} feed moves (2,000 along the rows, 19 linking them), 30 x 30 x 10 mm, 4 mm ball")
     print(f"   manifold3d booleans (48 segments, 50 sweeps a step): {t_exact:8.2f} s, "
           f"removed {box - volume(Ve, Te):9.3f} mm^3, {len(Te)} triangles")
     print(f"   intaglio_native.Stock (0.1 mm, cut + mesh):          {t_fast:8.2f} s, "
