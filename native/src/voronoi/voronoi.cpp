@@ -92,6 +92,18 @@ int g_stats_site = -1;
 }
 
 Vec2 perp(Vec2 v) { return {-v.y, v.x}; }
+
+// Turn of a -> b around p, with directions closer than 1e-12 rad to opposite
+// (or equal) counted as collinear: the conflict tests cannot resolve finer
+// angles, so the decisions at shared end points must not either. Used the same
+// way at every insertion, so the structure at an end point stays consistent.
+int orient_tol(Vec2 p, Vec2 a, Vec2 b) {
+    Vec2 u = a - p, v = b - p;
+    double cr = u.x * v.y - u.y * v.x;
+    double lim = 1e-12 * std::sqrt((u.x * u.x + u.y * u.y) * (v.x * v.x + v.y * v.y));
+    if (std::fabs(cr) <= lim && u.x * v.x + u.y * v.y < 0) return 0;
+    return orient2d(p, a, b);
+}
 inline double len2(Vec2 v) { return std::sqrt(v.x * v.x + v.y * v.y); }
 
 class Builder {
@@ -235,7 +247,7 @@ public:
             Vec2 p = S[shared].a;
             Vec2 ot = t.pa == shared ? t.b : t.a;
             Vec2 os = s.pa == shared ? s.b : s.a;
-            if (orient2d(p, ot, os) == 0) {
+            if (orient_tol(p, ot, os) == 0) {
                 // collinear through the shared end point: the common perpendicular
                 c.o = p;
                 c.d = m1;
@@ -1159,7 +1171,7 @@ public:
                 h = ccw_out(h);
             } while (h != h0);
             if (ha < 0) internal("segment face missing at an end point");
-            bool le180 = si_ != sj && orient2d(p, ei, ej) >= 0;
+            bool le180 = si_ != sj && orient_tol(p, ei, ej) >= 0;
             std::vector<int> ic;
             if (le180) {
                 if (E[ha].face != fj) internal("end point bisector mismatch");
@@ -1167,8 +1179,8 @@ public:
             } else {
                 int hb = ccw_out(ha);
                 if (E[hb].face != fj) internal("end point separator mismatch");
-                if (orient2d(p, ei, endS) >= 0) ic.push_back(ha);
-                if (orient2d(p, endS, ej) >= 0) ic.push_back(hb);
+                if (orient_tol(p, ei, endS) >= 0) ic.push_back(ha);
+                if (orient_tol(p, endS, ej) >= 0) ic.push_back(hb);
                 if (ic.empty()) internal("no end point edge in conflict");
             }
             if (g_stats && g_stats_site == si) {
@@ -1544,27 +1556,6 @@ Diagram build_voronoi(const double* pts, std::size_t np, const double* segs, std
     for (std::size_t i = 0; i < ns; ++i)
         for (int k = 0; k < 4; ++k)
             if (!std::isfinite(segs[4 * i + k])) throw InputError("segment " + std::to_string(i) + " is not finite");
-    // Coordinates are rounded to a grid of 2^-40 of the drawing's extent (about
-    // 1e-12 of it): sites closer than that merge, and no computation has to
-    // resolve differences below what double precision can carry.
-    std::vector<double> pcopy(pts, pts + 2 * np), scopy(segs, segs + 4 * ns);
-    {
-        double lo[2] = {INF, INF}, hi[2] = {-INF, -INF};
-        for (std::size_t i = 0; i < 2 * np; ++i) lo[i & 1] = std::min(lo[i & 1], pcopy[i]), hi[i & 1] = std::max(hi[i & 1], pcopy[i]);
-        for (std::size_t i = 0; i < 4 * ns; ++i) lo[i & 1] = std::min(lo[i & 1], scopy[i]), hi[i & 1] = std::max(hi[i & 1], scopy[i]);
-        double e = std::max(hi[0] - lo[0], hi[1] - lo[1]);
-        if (e > 0 && std::isfinite(e)) {
-            double q = std::ldexp(1.0, std::ilogb(e) - 40);
-            auto snap = [q](double& x) {
-                double t = x / q;
-                if (std::fabs(t) < 4.5e15) x = std::nearbyint(t) * q;
-            };
-            for (double& x : pcopy) snap(x);
-            for (double& x : scopy) snap(x);
-        }
-    }
-    pts = pcopy.data();
-    segs = scopy.data();
     for (std::size_t i = 0; i < ns; ++i)
         if (segs[4 * i] == segs[4 * i + 2] && segs[4 * i + 1] == segs[4 * i + 3])
             throw InputError("segment " + std::to_string(i) + " has zero length");
@@ -1605,10 +1596,21 @@ Diagram build_voronoi(const double* pts, std::size_t np, const double* segs, std
     B.init(center, 1e4 * ext);
     std::vector<int> point_sites;
     std::vector<std::pair<Vec2, int>> lone;
+    // points closer than 1e-12 of the extent to an earlier one merge into it
+    const double merge_tol = 1e-12 * ext;
+    std::vector<std::pair<Vec2, int>> recent;  // distinct points with x within merge_tol
     for (std::size_t i = 0; i < order.size(); ++i) {
         const PRec& r = all[order[i]];
         if (i > 0 && all[order[i - 1]].p == r.p) {
             site_of[order[i]] = site_of[order[i - 1]];
+            continue;
+        }
+        while (!recent.empty() && recent.front().first.x < r.p.x - merge_tol) recent.erase(recent.begin());
+        int near = -1;
+        for (auto& [q, id] : recent)
+            if (std::fabs(q.y - r.p.y) <= merge_tol && std::fabs(q.x - r.p.x) <= merge_tol) near = id;
+        if (near >= 0) {
+            site_of[order[i]] = near;
             continue;
         }
         Site s;
@@ -1627,6 +1629,8 @@ Diagram build_voronoi(const double* pts, std::size_t np, const double* segs, std
         int id = int(B.S.size()) - 1;
         site_of[order[i]] = id;
         point_sites.push_back(id);
+        recent.push_back({r.p, id});
+        if (recent.size() > 64) recent.erase(recent.begin());
         if (r.src >= 0) lone.push_back({r.p, int(r.src)});
     }
     // segments: validity
@@ -1682,8 +1686,12 @@ Diagram build_voronoi(const double* pts, std::size_t np, const double* segs, std
     for (std::size_t i = 0; i < ns; ++i) {
         Site s;
         s.kind = SK_SEG;
-        s.a = Vec2(segs[4 * i], segs[4 * i + 1]);
-        s.b = Vec2(segs[4 * i + 2], segs[4 * i + 3]);
+        s.pa = site_of[np + 2 * i];
+        s.pb = site_of[np + 2 * i + 1];
+        if (s.pa == s.pb)
+            throw InputError("segment " + std::to_string(i) + " has zero length (its ends are closer than 1e-12 of the extent)");
+        s.a = B.S[s.pa].a;
+        s.b = B.S[s.pb].a;
         Vec2 ab = s.b - s.a;
         s.len = norm(ab);
         s.d = ab / s.len;
