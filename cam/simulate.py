@@ -59,17 +59,11 @@ def toolpath_motion(toolpath: Toolpath) -> np.ndarray:
 
 
 def native_cutter(tool: Tool):
-    """The engine cutter for a Tool."""
-    import intaglio_native as native
+    """The engine cutter for a Tool (cam.cutters.engine_cutter; imported late so the
+    exact simulator works without the engine)."""
+    from .cutters import engine_cutter
 
-    tool.validate()
-    if tool.kind == "FLAT":
-        return native.FlatCutter(tool.diameter, tool.flute_length)
-    if tool.kind == "BALL":
-        return native.BallCutter(tool.diameter, tool.flute_length)
-    if tool.kind == "BULL":
-        return native.BullCutter(tool.diameter, tool.corner_radius, tool.flute_length)
-    return native.VCutter(tool.diameter, tool.angle, tool.flute_length)
+    return engine_cutter(tool)
 
 
 def cutter_points(tool: Tool, height: float, segments: int = 64) -> np.ndarray:
