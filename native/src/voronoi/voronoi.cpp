@@ -217,6 +217,18 @@ public:
             const Site& p = S[pi];
             const Site& g = t.kind != SK_SEG ? s : t;
             double delta = dot(p.a - g.a, g.n);
+            if (!is_endpoint_of(pi, g) && std::fabs(delta) <= 1e-14 * scale) {
+                // a point on the segment's line beyond it: next to the segment's
+                // slab the segment is as far as its nearer end point
+                Vec2 e = norm2(p.a - g.a) < norm2(p.a - g.b) ? g.a : g.b;
+                Vec2 ab = e - p.a;
+                double l = norm(ab);
+                c.kind = CURVE_LINE;
+                c.o = (p.a + e) * 0.5;
+                c.d = perp(ab) / l;
+                c.a = 0.5 * l;
+                return c;
+            }
             if (is_endpoint_of(pi, g) || delta == 0) {
                 c.kind = CURVE_LINEAR;
                 c.o = p.a;
@@ -410,6 +422,7 @@ public:
         const Curve& c = C[h >> 1];
         double lo = std::min(E[h].u, E[h ^ 1].u), hi = std::max(E[h].u, E[h ^ 1].u);
         if (!std::isfinite(lo) || !std::isfinite(hi)) return NAN;
+        if (hi - lo <= 1e-12 * scale) return NAN;  // a (nearly) zero-length edge
         roots_.clear();
         double al = dot(c.o - s.a, s.n), be = dot(c.d, s.n);
         double t0 = dot(c.o - s.a, s.d), t1 = dot(c.d, s.d);
