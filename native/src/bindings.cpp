@@ -408,7 +408,7 @@ PYBIND11_MODULE(intaglio_native, m) {
                               "VoronoiDiagram(points=(P,2), segments=(S,2,2)). Segments may share end points\n"
                               "but must not cross, overlap or touch another segment's interior (ValueError\n"
                               "'segment i crosses segment j'); zero-length segments, NaN/inf and points on a\n"
-                              "segment's interior are errors; exact duplicate points are merged.\n\n"
+                              "segment's interior are errors; points closer than 1e-12 of the extent are merged.\n\n"
                               "Vertices: .vertices (V,2), .clearance (V,), .vertex_kind (V,) (VORONOI_VERTEX_*).\n"
                               "Half-edges in twin pairs (twin = e ^ 1): .edge_origin (-1: from infinity),\n"
                               ".edge_twin, .edge_next, .edge_prev (counter-clockwise around .edge_face, the face\n"

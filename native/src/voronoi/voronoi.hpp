@@ -2,12 +2,15 @@
 //
 // Algorithm: incremental, topology-oriented construction in the spirit of
 // Sugihara-Iri and Held's VRONI (also what OpenVoronoi does). All points
-// (isolated points and segment end points, exact duplicates merged) are
-// inserted first, in Hilbert-like order, then the segments in input order.
+// (isolated points and segment end points, duplicates merged) are inserted
+// first, in Hilbert order, then the segments in a fixed pseudo-random order
+// (rounds of doubling size, each in Hilbert order of the midpoints), which keeps
+// the expected work of a randomized incremental construction.
 // Each insertion marks the old vertices in conflict with the new site ("IN")
 // by growing a tree from a seed; a vertex is only marked when the marked set
-// stays a tree and every face keeps one contiguous conflict run, so the
-// graph stays a valid planar map whatever the rounding does. New vertices are
+// stays a tree (for points also: every face keeps one contiguous conflict run;
+// for segments an edge whose middle is not in conflict gets a temporary split
+// vertex), so the graph stays a valid planar map whatever the rounding does. New vertices are
 // placed by a bracketed one-dimensional solve on the old edge they split,
 // so they always lie on that edge. Combinatorial decisions at segment end
 // points (which edges of a shared end point a new segment removes) use exact
@@ -34,6 +37,18 @@
 //  * faces: the site (kind POINT = an input point index, SEGMENT = the open
 //    segment with that index, ENDPOINT = a segment end point that is not an input
 //    point: segment index + end 0/1), and one half-edge of its boundary.
+//
+// Numerics and limits (be aware when building on this):
+//  * Input points closer than 1e-12 of the drawing extent to another one merge
+//    (exact duplicates always do); a segment whose ends merge is an error.
+//  * Infinity is emulated by three far sites at 1e4 drawing extents: a true
+//    vertex farther out than about that (circumcentre of nearly collinear hull
+//    points) is reported as the edge going to infinity instead.
+//  * Vertices are placed to about 1e-15 of the drawing size when well
+//    conditioned; near-degenerate ones (near-cocircular sites, tangencies) to
+//    about 1e-9 of it. The topology is always a valid planar map.
+//  * Directions at a shared segment end point closer than 1e-12 rad to
+//    collinear are treated as collinear.
 //
 // Curves, parameter u along a unit direction d from a base point o:
 //   CURVE_LINE     (point-point bisector)   x(u) = o + u d,  clearance sqrt(a^2+u^2)
@@ -99,7 +114,8 @@ struct Diagram {
 // points: np x 2, segments: ns x 2 x 2 (row-major doubles). Throws InputError on
 // NaN/inf, zero-length segments, segments that cross, overlap or touch another
 // segment's interior, and points on a segment's interior (naming the elements).
-// Exact duplicate points are merged (the face names the first input point).
+// Duplicate points are merged (the face names the first input point, input points
+// before segment end points).
 Diagram build_voronoi(const double* points, std::size_t np, const double* segments, std::size_t ns,
                       Progress* progress = nullptr);
 
