@@ -144,6 +144,14 @@ class IntaglioJob(bpy.types.PropertyGroup):
     post: EnumProperty(name="Post", description="G-code dialect of the machine's controller",
                        items=[(key, post.label, post.description) for key, post in POSTS.items()])
     gcode_units: EnumProperty(name="Units", items=[("MM", "Millimetres", "G21"), ("INCH", "Inches", "G20")])
+    entry: EnumProperty(name="Entry", items=[
+        ("PLUNGE", "Plunge", "Plunge straight down at the plunge feed"),
+        ("RAMP", "Ramp", "Ramp down along the start of each pass")], default="PLUNGE")
+    ramp_angle: FloatProperty(name="Ramp Angle", default=3.0, min=0.1, max=45.0,
+                              description="Ramp slope from horizontal (degrees)")
+    use_arcs: BoolProperty(name="Fit Arcs", default=True,
+                           description="Write G2/G3 arcs where the toolpath follows a circle within the tolerance")
+    arc_tolerance: _mm("Arc Tolerance", 0.005, "Largest distance of the written path from the toolpath", 1e-5)
     output_path: StringProperty(name="Output", default="//intaglio.ngc", subtype="FILE_PATH")
 
     sim_method: EnumProperty(name="Method", items=[

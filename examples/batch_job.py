@@ -23,7 +23,14 @@ import sys
 import tempfile
 from pathlib import Path
 
-ADDON = "bl_ext.user_default.intaglio"
+def addon_module() -> str:
+    """The enabled Intaglio add-on's module name (bl_ext.<repository>.intaglio)."""
+    import bpy
+
+    for name in bpy.context.preferences.addons.keys():
+        if name.startswith("bl_ext.") and name.endswith(".intaglio"):
+            return name
+    sys.exit("the Intaglio extension is not enabled")
 
 
 def install_extension(zip_path: Path):
@@ -57,7 +64,7 @@ def add_operation(bpy, kind: str, sources, tool_name: str, **params):
     """An operation of `kind` on `sources` (objects) with the named tool; returns it, or None if unavailable."""
     from importlib import import_module
 
-    operations = import_module(f"{ADDON}.cam.operations")
+    operations = import_module(f"{addon_module()}.cam.operations")
     reason = operations.unavailable_reason(kind)
     if reason:
         print(f"skipping {operations.KINDS[kind].label}: {reason}")

@@ -158,6 +158,13 @@ def main(argv=None):
         result = bpy.ops.intaglio.compute_all()
         if result != {"FINISHED"}:
             sys.exit(f"demo: Compute All failed ({result})")
+    if planned:  # the stock as the toolpaths leave it, coloured by deviation from the relief
+        job = bpy.context.scene.intaglio
+        job.sim_method, job.sim_resolution, job.sim_simplify = "FAST", 0.25, 1e-3
+        result = bpy.ops.intaglio.simulate()
+        if result != {"FINISHED"}:
+            sys.exit(f"demo: Simulate failed ({result})")
+        bpy.data.objects["Stock (simulated)"].hide_render = True  # the render shows the toolpaths
     ngc = args.out / "demo.ngc"
     if hasattr(bpy.ops.intaglio, "export_gcode") and planned:
         bpy.context.scene.intaglio.post = "linuxcnc"

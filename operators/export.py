@@ -24,8 +24,9 @@ def job_settings(job, stock):
     from ..cam import gcode
 
     return gcode.JobSettings(post=job.post, units=job.gcode_units, clearance_z=float(stock[1][2] + job.clearance_z),
-                             program_zero=program_zero(job, stock), program_name=bpy.path.display_name(
-                                 bpy.data.filepath) or "Intaglio job")
+                             program_zero=program_zero(job, stock), entry=job.entry, ramp_angle=job.ramp_angle,
+                             use_arcs=job.use_arcs, arc_tolerance=job.arc_tolerance,
+                             program_name=bpy.path.display_name(bpy.data.filepath) or "Intaglio job")
 
 
 class INTAGLIO_OT_export_gcode(bpy.types.Operator, ExportHelper):

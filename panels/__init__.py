@@ -45,6 +45,12 @@ class INTAGLIO_PT_job(_IntaglioPanel, bpy.types.Panel):
         layout.prop(job, "clearance_z")
         layout.prop(job, "post")
         layout.prop(job, "gcode_units")
+        layout.prop(job, "entry")
+        if job.entry == "RAMP":
+            layout.prop(job, "ramp_angle")
+        layout.prop(job, "use_arcs")
+        if job.use_arcs:
+            layout.prop(job, "arc_tolerance")
         layout.prop(job, "output_path")
         layout.operator("intaglio.export_gcode", icon="EXPORT")
 
