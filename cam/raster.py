@@ -58,6 +58,7 @@ import numpy as np
 import intaglio_native as ig
 
 from .cutters import offset_cutter
+from .params import number
 from .toolpath import Pass, Toolpath
 from .tools import Tool
 
@@ -69,15 +70,7 @@ _EDGE_NUDGE = 1e-7
 
 
 def _finite(name: str, value: float, positive: bool = False) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"raster: {name} must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"raster: {name} must be finite, got {v}")
-    if positive and v <= 0:
-        raise ValueError(f"raster: {name} must be positive, got {v:g} mm")
-    return v
+    return number("raster", name, value, positive)
 
 
 def _as_loops(boundary: Sequence[np.ndarray] | None) -> list[np.ndarray]:

@@ -44,6 +44,7 @@ import numpy as np
 import intaglio_native as ig
 
 from .cutters import offset_cutter
+from .params import number as _number
 from .toolpath import Pass, Toolpath
 from .tools import Tool
 
@@ -51,18 +52,6 @@ DIRECTIONS = ("CLIMB", "CONVENTIONAL")
 # The lowest level sits this far above the bottom: a face exactly at a level
 # is touched, not cut, so without it a flat underside would get no loop.
 _BOTTOM_LIFT = 1e-6
-
-
-def _number(where: str, name: str, value: Any, positive: bool = False) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{where}: {name} must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{where}: {name} must be finite, got {v}")
-    if positive and v <= 0:
-        raise ValueError(f"{where}: {name} must be positive, got {v:g} mm")
-    return v
 
 
 def as_surface(surface: Any, where: str) -> ig.Surface:
