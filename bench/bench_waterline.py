@@ -13,11 +13,16 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
 import intaglio_native as ig
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "fixtures"))
+from meshes import torus_mesh  # noqa: E402
 
 
 def suzanne(subdiv: int):
@@ -38,19 +43,8 @@ def suzanne(subdiv: int):
     return V, T
 
 
-def torus(nu=400, nv=200, major=15.0, minor=5.0, tilt=0.5):
-    u = np.linspace(0, 2 * np.pi, nu, endpoint=False)
-    v = np.linspace(0, 2 * np.pi, nv, endpoint=False)
-    U, W = np.meshgrid(u, v, indexing="ij")
-    P = np.c_[((major + minor * np.cos(W)) * np.cos(U)).ravel(), ((major + minor * np.cos(W)) * np.sin(U)).ravel(),
-              (minor * np.sin(W)).ravel()]
-    c, s = math.cos(tilt), math.sin(tilt)
-    P = P @ np.array([[1, 0, 0], [0, c, -s], [0, s, c]]).T
-    i, j = np.arange(nu)[:, None], np.arange(nv)[None, :]
-    a, b = i * nv + j, ((i + 1) % nu) * nv + j
-    cc, d = ((i + 1) % nu) * nv + (j + 1) % nv, i * nv + (j + 1) % nv
-    T = np.concatenate([np.stack([a, b, cc], -1).reshape(-1, 3), np.stack([a, cc, d], -1).reshape(-1, 3)])
-    return P, T.astype(np.int64)
+def torus():
+    return torus_mesh(nu=400, nv=200, tilt=0.5)
 
 
 def main() -> None:

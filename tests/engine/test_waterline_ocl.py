@@ -29,6 +29,8 @@ Where ocl is wrong (or answers another question) the test says so:
 from __future__ import annotations
 
 import math
+from pathlib import Path
+import sys
 
 import numpy as np
 import pytest
@@ -42,6 +44,10 @@ from shapely.geometry import LinearRing, MultiLineString, Polygon  # noqa: E402
 SAMPLING = 0.5
 
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fixtures"))
+from meshes import torus_mesh  # noqa: E402
+
+
 def suzanne_mesh(scale: float = 20.0):
     bpy = pytest.importorskip("bpy")
     bpy.ops.wm.read_factory_settings(use_empty=True)
@@ -51,24 +57,6 @@ def suzanne_mesh(scale: float = 20.0):
     V = np.array([v.co[:] for v in mesh.vertices], float) * scale
     T = np.array([t.vertices[:] for t in mesh.loop_triangles], np.int64)
     return V, T
-
-
-def torus_mesh(major=15.0, minor=5.0, nu=96, nv=48, tilt=0.0):
-    u = np.linspace(0, 2 * np.pi, nu, endpoint=False)
-    v = np.linspace(0, 2 * np.pi, nv, endpoint=False)
-    U, W = np.meshgrid(u, v, indexing="ij")
-    P = np.c_[((major + minor * np.cos(W)) * np.cos(U)).ravel(), ((major + minor * np.cos(W)) * np.sin(U)).ravel(),
-              (minor * np.sin(W)).ravel()]
-    c, s = math.cos(tilt), math.sin(tilt)
-    P = P @ np.array([[1, 0, 0], [0, c, -s], [0, s, c]]).T
-    i = np.arange(nu)[:, None]
-    j = np.arange(nv)[None, :]
-    a = i * nv + j
-    b = ((i + 1) % nu) * nv + j
-    cc = ((i + 1) % nu) * nv + (j + 1) % nv
-    d = i * nv + (j + 1) % nv
-    T = np.concatenate([np.stack([a, b, cc], -1).reshape(-1, 3), np.stack([a, cc, d], -1).reshape(-1, 3)])
-    return P, T.astype(np.int64)
 
 
 @pytest.fixture(scope="module")
