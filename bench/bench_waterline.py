@@ -12,7 +12,6 @@ the Hausdorff distance between the two results as a sanity check.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 from pathlib import Path
