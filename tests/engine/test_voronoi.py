@@ -167,15 +167,28 @@ def test_points_match_qhull():
 
 
 def comparable_vertices(d, segments):
-    """Our regular vertices and the end points shared by two or more segments
-    (Boost.Polygon has no vertex at the free end of a segment)."""
+    """Our regular vertices and the end points shared by two or more segments.
+    Boost.Polygon has no vertex at the free end of a segment, nor where exactly
+    two collinear segments continue each other (its bisector passes straight
+    through the end point)."""
     V = d.vertices
     k = d.vertex_kind
     keep = k == m.VORONOI_VERTEX_REGULAR
     if len(segments):
-        ends, counts = np.unique(np.asarray(segments, float).reshape(-1, 2), axis=0, return_counts=True)
-        shared = {tuple(p) for p, c in zip(ends, counts) if c >= 2}
-        keep |= np.array([kk == m.VORONOI_VERTEX_ENDPOINT and tuple(v) in shared for v, kk in zip(V, k)], bool)
+        away = {}
+        for a, b in np.asarray(segments, float):
+            away.setdefault(tuple(a), []).append(b - a)
+            away.setdefault(tuple(b), []).append(a - b)
+
+        def boost_has(p):
+            dirs = away.get(p, [])
+            if len(dirs) == 2:
+                u, w = dirs
+                cross = u[0] * w[1] - u[1] * w[0]
+                return abs(cross) > 1e-12 * np.hypot(*u) * np.hypot(*w) or u @ w > 0
+            return len(dirs) >= 2
+
+        keep |= np.array([kk == m.VORONOI_VERTEX_ENDPOINT and boost_has(tuple(v)) for v, kk in zip(V, k)], bool)
     return V[keep]
 
 
@@ -273,10 +286,10 @@ def delaunay_segments(P, keep):
     return np.array([[P[a], P[b]] for a, b in chosen], float).reshape(-1, 2, 2)
 
 
-# Known gap (see the engine report): on some heavily degenerate integer inputs
-# (many cocircular/collinear sites) our vertex set still differs from Boost's or
-# construction raises an internal topology error. Not strict, no shrinking (slow).
-@pytest.mark.xfail(reason="degenerate integer inputs: known disagreements with Boost", strict=False)
+# Heavily degenerate inputs: subsets of the Delaunay edges of integer grid points
+# (many collinear continuations, cocircular sites, vertices exactly on a slab
+# boundary). No shrinking: each example is slow to shrink and the seeded families
+# below pin the cases once found.
 @settings(max_examples=40, deadline=None,
           phases=[hyp.Phase.explicit, hyp.Phase.reuse, hyp.Phase.generate])
 @given(st.lists(st.tuples(st.integers(0, 60), st.integers(0, 60)), min_size=4, max_size=40, unique=True),
@@ -296,6 +309,106 @@ def test_hypothesis_delaunay_edge_subsets(coords, keep):
         ours = comparable_vertices(d, S)
         near = lambda V: V[np.linalg.norm(V - 30, axis=1) < 500]  # noqa: E731
         assert same_sets(near(ours), near(B), 1e-6)
+
+
+def grid_case(seed, grid, most):
+    """Random points on the integer grid 0..grid, a random subset of their Delaunay
+    edges as segments, the points no segment uses as point sites."""
+    rng = np.random.default_rng(seed)
+    P = np.unique(rng.integers(0, grid + 1, (int(rng.integers(4, most + 1)), 2)).astype(float), axis=0)
+    if len(P) < 3 or np.linalg.matrix_rank(P - P[0]) < 2:
+        return None
+    S = delaunay_segments(P, list(rng.random(50) < rng.uniform(0.3, 1)))
+    used = set(map(tuple, S.reshape(-1, 2)))
+    lone = np.array([p for p in P if tuple(p) not in used]).reshape(-1, 2)
+    return lone, S, rng
+
+
+# (grid size, most points, transform): the same integer drawing scaled by 1/20
+# (coordinates no longer exact in binary), far from the origin, or rotated;
+# Boost sees the integer drawing and our vertices are mapped back to compare.
+GRID_FAMILIES = {
+    "grid60": (60, 40, None),
+    "grid20_dense": (20, 120, None),
+    "grid8_dense": (8, 60, None),
+    "grid20_scaled": (20, 120, "scale"),
+    "grid60_far": (60, 60, "far"),
+    "grid20_rotated": (20, 120, "rotate"),
+}
+
+
+@pytest.mark.parametrize("family", sorted(GRID_FAMILIES))
+def test_degenerate_grid_families_match_boost(family):
+    pytest.importorskip("scipy.spatial")
+    grid, most, how = GRID_FAMILIES[family]
+    checked = 0
+    for seed in range(60):
+        case = grid_case(1000 * len(family) + seed, grid, most)
+        if case is None:
+            continue
+        lone, S, rng = case
+        R, k, t = np.eye(2), 1.0, np.zeros(2)
+        if how == "scale":
+            k = 0.05
+        elif how == "far":
+            t = np.array([1e6, -3e6])
+        elif how == "rotate":
+            a = rng.uniform(0, 2 * np.pi)
+            R = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+
+        def place(X):
+            return (X @ R.T) * k + t
+
+        try:
+            d = m.VoronoiDiagram(points=place(lone), segments=place(S))
+        except ValueError as e:
+            # rounding the scaled/rotated copy can leave an end point within 1e-12 of
+            # another segment: refused, naming both; never for the exact drawings
+            assert how in ("scale", "rotate") and "on segment" in str(e), str(e)
+            continue
+        check_diagram(d, place(lone), place(S))
+        ours = ((comparable_vertices(d, place(S)) - t) / k) @ R
+        B = boost_vertices(lone, S)
+        near = lambda V: V[np.linalg.norm(V - grid / 2, axis=1) < 500]  # noqa: E731
+        assert same_sets(near(ours), near(B), 1e-6), f"seed {seed}"
+        checked += 1
+    assert checked >= 40
+
+
+REGRESSIONS = np.load(os.path.join(os.path.dirname(__file__), "..", "fixtures", "voronoi_regressions.npz"))
+
+
+@pytest.mark.parametrize("name", ["collinear_continuation_hang", "first_exit_on_edge",
+                                  "collinear_continuation_far_vertex", "stale_end_point_edge", "far_from_origin"])
+def test_found_degenerate_cases(name):
+    """Inputs that hung or broke the diagram (each fixed by one change): a segment
+    continuing another collinearly, whose end point face must vanish whole; a cut
+    edge where the conflict ends twice (the first exit is the vertex); the same
+    far out near the emulated infinity; an end point left without an edge; a
+    drawing a million units from the origin."""
+    P, S = REGRESSIONS[name + "_points"], REGRESSIONS[name + "_segments"]
+    d = m.VoronoiDiagram(points=P if len(P) else None, segments=S)
+    check_diagram(d, P, S)
+    if np.all(S == np.round(S)) and np.all(P == np.round(P)):
+        near = lambda V: V[np.linalg.norm(V - S.reshape(-1, 2).mean(0), axis=1) < 500]  # noqa: E731
+        assert same_sets(near(comparable_vertices(d, S)), near(boost_vertices(P, S)), 1e-6)
+
+
+def test_near_touch_is_refused():
+    with pytest.raises(ValueError, match="segment 1 has an end point on segment 0"):
+        m.VoronoiDiagram(segments=[[[0, 0], [2, 0]], [[1, 1e-14], [1, 1]]])
+    with pytest.raises(ValueError, match="point 0 lies on segment 0"):
+        m.VoronoiDiagram(points=[[1, -1e-14]], segments=[[[0, 0], [2, 0]]])
+    # 1e-10 of the extent apart is a (thin) valid input
+    S = np.array([[[0, 0], [2, 0]], [[1, 2e-10], [1, 1]]])
+    check_diagram(m.VoronoiDiagram(segments=S), None, S)
+
+
+def test_far_from_origin_is_the_translated_diagram():
+    lone, S, _ = grid_case(11, 30, 60)
+    t = np.array([3.0e7, 1.0e7])
+    base = vertex_set(lone, S)
+    assert same_sets(vertex_set(lone + t, S + t) - t, base, 1e-7)
 
 
 @settings(max_examples=30, deadline=None)

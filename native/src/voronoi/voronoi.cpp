@@ -415,7 +415,39 @@ public:
         if (r1 > lo && r1 < hi) out.push_back(r1);
         if (r2 > lo && r2 < hi) out.push_back(r2);
     }
-    std::vector<double> roots_;
+    std::vector<double> roots_, brk_;
+    // Parameters in (lo, hi) where the conflict with site s can change along
+    // curve c: the roots of (distance to s)^2 = clearance^2 (quadratic in u for
+    // every curve kind) and, for a segment, the crossings of its slab boundaries.
+    static void conflict_breaks(const Curve& c, const Site& s, double lo, double hi, std::vector<double>& out) {
+        const double A = c.a;
+        if (s.kind != SK_SEG) {
+            Vec2 w = c.o - s.a;
+            double wd = dot(w, c.d), ww = dot(w, w);
+            if (c.kind == CURVE_LINE) {
+                quad_roots(0, 2 * wd, ww - A * A, lo, hi, out);
+            } else if (c.kind == CURVE_PARABOLA) {
+                double wn = dot(w, c.n);
+                quad_roots(1 + wn / A, 2 * wd, ww + A * wn, lo, hi, out);
+            } else {
+                quad_roots(1 - c.c1 * c.c1, 2 * (wd - c.c0 * c.c1), ww - c.c0 * c.c0, lo, hi, out);
+            }
+            return;
+        }
+        double al = dot(c.o - s.a, s.n), be = dot(c.d, s.n);
+        double t0 = dot(c.o - s.a, s.d), t1 = dot(c.d, s.d);
+        if (c.kind == CURVE_LINE) {
+            quad_roots(be * be - 1, 2 * al * be, al * al - A * A, lo, hi, out);
+            for (double T : {0.0, s.len}) quad_roots(0, t1, t0 - T, lo, hi, out);
+        } else if (c.kind == CURVE_PARABOLA) {
+            double ga = dot(c.n, s.n), t2 = dot(c.n, s.d);
+            for (double sg : {-1.0, 1.0}) quad_roots(ga + sg, 2 * A * be, 2 * A * al + (ga + sg) * A * A, lo, hi, out);
+            for (double T : {0.0, s.len}) quad_roots(t2, 2 * A * t1, 2 * A * (t0 - T) + t2 * A * A, lo, hi, out);
+        } else {
+            for (double sg : {-1.0, 1.0}) quad_roots(0, be - sg * c.c1, al - sg * c.c0, lo, hi, out);
+            for (double T : {0.0, s.len}) quad_roots(0, t1, t0 - T, lo, hi, out);
+        }
+    }
     // Is the open edge between its vertices entirely in conflict with segment s?
     // If not, returns a parameter in a part that is not (else NaN).
     double edge_gap(int h, const Site& s) {
@@ -424,20 +456,7 @@ public:
         if (!std::isfinite(lo) || !std::isfinite(hi)) return NAN;
         if (hi - lo <= 1e-12 * scale) return NAN;  // a (nearly) zero-length edge
         roots_.clear();
-        double al = dot(c.o - s.a, s.n), be = dot(c.d, s.n);
-        double t0 = dot(c.o - s.a, s.d), t1 = dot(c.d, s.d);
-        double A = c.a;
-        if (c.kind == CURVE_LINE) {
-            quad_roots(be * be - 1, 2 * al * be, al * al - A * A, lo, hi, roots_);
-            for (double T : {0.0, s.len}) quad_roots(0, t1, t0 - T, lo, hi, roots_);
-        } else if (c.kind == CURVE_PARABOLA) {
-            double ga = dot(c.n, s.n), t2 = dot(c.n, s.d);
-            for (double sg : {-1.0, 1.0}) quad_roots(ga + sg, 2 * A * be, 2 * A * al + (ga + sg) * A * A, lo, hi, roots_);
-            for (double T : {0.0, s.len}) quad_roots(t2, 2 * A * t1, 2 * A * (t0 - T) + t2 * A * A, lo, hi, roots_);
-        } else {
-            for (double sg : {-1.0, 1.0}) quad_roots(0, be - sg * c.c1, al - sg * c.c0, lo, hi, roots_);
-            for (double T : {0.0, s.len}) quad_roots(0, t1, t0 - T, lo, hi, roots_);
-        }
+        conflict_breaks(c, s, lo, hi, roots_);
         // roots at the ends and rounding-level excesses are not a gap
         double margin = 1e-9 * (hi - lo);
         roots_.erase(std::remove_if(roots_.begin(), roots_.end(),
@@ -525,6 +544,10 @@ public:
         } while (h != h0);
         return true;
     }
+    // faces that vanish whole with the segment being inserted (the end point face
+    // at a collinear continuation): a gap found on their edges is rounding
+    int vanish_face[2] = {-1, -1};
+    bool vanishing(int f) const { return f >= 0 && (f == vanish_face[0] || f == vanish_face[1]); }
     bool try_add_seg(int v) {
         const Site& s = S[cur_site];
         if (g_stats_site == cur_site)
@@ -533,7 +556,7 @@ public:
         int h0 = V[v].edge, h = h0, guard = 0;
         do {
             int u = dest(h);
-            if (is_in(u)) {
+            if (is_in(u) && !vanishing(E[h].face) && !vanishing(E[h ^ 1].face)) {
                 double us = edge_gap(h, s);
                 if (!std::isnan(us)) {
                     if (g_stats_site == cur_site) fprintf(stderr, "    split edge %d to %d at u %g\n", h, u, us);
@@ -840,6 +863,32 @@ public:
             double u = (c.a * c.a - dot(w, w)) / den;
             if (std::isfinite(u) && u >= std::min(lo, hi) && u <= std::max(lo, hi)) return u;
         }
+        // The conflict part of the edge starts at its origin; the new vertex is
+        // where it first ends. f can change sign several times on one edge (a
+        // parabola leaving and re-entering the segment's slab, a vertex that is
+        // exactly undecided at the far end), so bracket the first change between
+        // the breakpoints before refining: a plain bracketed solve may converge
+        // to a later one, which puts the new vertex on the wrong side.
+        {
+            brk_.clear();
+            const double a = lo, b = hi;
+            conflict_breaks(c, s, std::min(a, b), std::max(a, b), brk_);
+            std::sort(brk_.begin(), brk_.end());
+            if (b < a) std::reverse(brk_.begin(), brk_.end());
+            brk_.push_back(b);
+            double prev = a, prev_mid = a;
+            for (double r : brk_) {
+                double m = 0.5 * (prev + r);
+                if (m != prev && m != r && !(f(m) < 0)) {
+                    lo = prev_mid;
+                    hi = m;
+                    break;
+                }
+                prev_mid = m;
+                prev = r;
+            }
+            if (prev == b) lo = prev_mid;  // in conflict all along: the far end
+        }
         // Illinois regula falsi on the smooth part, bisection when it stalls or
         // meets the jump at a segment's slab boundary
         const double tol = 1e-18 * scale;
@@ -1066,6 +1115,21 @@ public:
             if (pins[k].active && !pins[k].fresh) V[pins[k].vtx].edge = v_tmp[pins[k].vtx];
         for (auto& g : gaps)
             if (g.via >= 0) V[g.via].edge = E[g.ex].next ^ 1;  // p -> A in the new face
+        // a pinned end point must still have a live edge out of it (the new face's
+        // boundary passes through it); when no gap ended there, take it from the face
+        for (int k = 0; k < 2; ++k) {
+            if (!pins[k].active || pins[k].fresh) continue;
+            int p = pins[k].vtx, he = V[p].edge;
+            if (he >= 0 && E[he].origin == p && e_rm[he >> 1] != epoch && E[he].face >= 0) continue;
+            int found = -1;
+            for (int t : fnew) {
+                if (E[t].origin == p) found = t;
+                else if (E[t ^ 1].origin == p) found = t ^ 1;
+                if (found >= 0) break;
+            }
+            if (found < 0) internal("end point of segment " + std::to_string(si) + " lost its edges");
+            V[p].edge = found;
+        }
         // faces left without a boundary vanish
         for (int h : removed) {
             for (int hh : {h, h ^ 1}) {
@@ -1150,6 +1214,7 @@ public:
         pin_conn[0] = pin_conn[1] = false;
         Site& s = S[si];
         seeds.clear();
+        vanish_face[0] = vanish_face[1] = -1;
         int pos_at[2] = {0, 0};
         for (int k = 0; k < 2; ++k) {
             int e = k == 0 ? s.pa : s.pb;
@@ -1220,10 +1285,44 @@ public:
                 }
                 seeds.push_back({hw, w});
             }
+            // A collinear continuation of a segment already at p: p's own face lies
+            // wholly in the closed slab of s (beyond the old segment's end), so it
+            // vanishes. Its vertices on the perpendicular through p are exactly
+            // undecided (rounding puts them on either side): decide them in.
+            bool continues = false;
+            for (int g : inc)
+                if (orient_tol(p, other_end(g, e), endS) == 0) continues = true;
+            int pf = S[e].face;
+            if (continues && pf >= 0) {
+                vanish_face[k] = pf;
+                int g0 = F[pf].edge, g = g0;
+                do {
+                    int w = E[g].origin;
+                    if (V[w].kind == VK_REG && H(w, s) >= 0) {
+                        v_h[w] = -1e-300;
+                        seeds.push_back({-1e-300, w});
+                    }
+                    g = E[g].next;
+                } while (g != g0);
+            }
         }
         auto tg0 = std::chrono::steady_clock::now();
         grow(si);
         auto tg1 = std::chrono::steady_clock::now();
+        if (g_stats && g_stats_site == si)
+            for (int k = 0; k < 2; ++k) {
+                int f = S[pins[k].site].face;
+                fprintf(stderr, "pin %d site %d vtx %d face %d\n", k, pins[k].site, pins[k].vtx, f);
+                if (f >= 0) {
+                    int h0 = F[f].edge, h = h0;
+                    do {
+                        int v = E[h].origin;
+                        fprintf(stderr, "   fv %d kind %d in %d H %g at %.17g %.17g other %d\n", v, V[v].kind, is_in(v),
+                                V[v].kind == VK_REG ? H(v, s) : 0.0, V[v].p.x, V[v].p.y, F[E[h ^ 1].face].site);
+                        h = E[h].next;
+                    } while (h != h0);
+                }
+            }
         t_grow += std::chrono::duration<double>(tg1 - tg0).count();
         t_pre += std::chrono::duration<double>(tg0 - tseg0).count();
         if (g_stats)
@@ -1302,6 +1401,13 @@ public:
         return len2(x - (s.a + s.d * t));
     }
     void validate(const char* when, int si) {
+        for (std::size_t v = 0; v < V.size(); ++v) {
+            if (V[v].kind == VK_DEAD || V[v].kind == VK_INF) continue;
+            int h0 = V[v].edge;
+            if (h0 < 0 || E[h0].origin != int(v) || E[h0].face < 0)
+                internal(std::string("validate after ") + when + " " + std::to_string(si) + ": vertex " +
+                         std::to_string(v) + " (kind " + std::to_string(V[v].kind) + ") has a stale edge");
+        }
         for (std::size_t h = 0; h < E.size(); ++h) {
             if (E[h].face < 0) continue;
             auto bad = [&](const std::string& w) {
@@ -1319,6 +1425,22 @@ public:
                 if (std::fabs(dd - V[v].clr) > 1e-6 * scale)
                     bad("vertex " + std::to_string(v) + " clearance " + std::to_string(V[v].clr) + " but site " +
                         std::to_string(F[E[h].face].site) + " at " + std::to_string(dd));
+            }
+            // sidedness: just left of the edge's middle, the left face's site is
+            // not farther than the right face's (open distances)
+            double u0 = E[h].u, u1 = E[h ^ 1].u;
+            if (std::isfinite(u0) && std::isfinite(u1) && std::fabs(u1 - u0) > 1e-7 * scale &&
+                S[F[E[h].face].site].kind != SK_FAR && S[F[E[h ^ 1].face].site].kind != SK_FAR) {
+                const Curve& c = C[h >> 1];
+                double um = 0.5 * (u0 + u1), du = 1e-3 * (u1 - u0);
+                Vec2 x = curve_point(c, um), tg = curve_point(c, um + du) - curve_point(c, um - du);
+                double off = 1e-4 * std::min(std::fabs(u1 - u0), curve_clearance(c, um));
+                Vec2 probe = x + perp(tg) * (off / norm(tg));
+                if (curve_clearance(c, um) > 10 * scale) continue;  // near the emulated infinity
+                double dl = sdist(S[F[E[h].face].site], probe), dr = sdist(S[F[E[h ^ 1].face].site], probe);
+                if (dl > dr + 1e-9 * scale)
+                    bad("wrong side: left site " + std::to_string(F[E[h].face].site) + " at " + std::to_string(dl) +
+                        ", right site " + std::to_string(F[E[h ^ 1].face].site) + " at " + std::to_string(dr));
             }
         }
     }
@@ -1461,9 +1583,21 @@ bool bad_pair(const SegRec& a, const SegRec& b) {
     return false;
 }
 
+// Is p within tol of the interior of s, farther than tol from both its ends?
+// (Closer to an end it merges with that end instead.)
+bool near_interior(Vec2 p, const SegRec& s, double tol) {
+    Vec2 ab = s.r - s.l;
+    double len = norm(ab);
+    double t = dot(p - s.l, ab) / len;
+    if (!(t > tol && t < len - tol)) return false;
+    return std::fabs(cross(ab, p - s.l)) / len <= tol;
+}
+
 // Shamos-Hoey sweep: throws on the first pair of segments found that meet other
-// than at a shared end point, or on an isolated point inside a segment.
-void check_segments(const std::vector<SegRec>& segs, const std::vector<std::pair<Vec2, int>>& lone) {
+// than at a shared end point, or on an isolated point inside a segment. An end
+// point or isolated point closer than tol to a segment's interior counts as on it:
+// the diagram there would be finer than the precision points merge at.
+void check_segments(const std::vector<SegRec>& segs, const std::vector<std::pair<Vec2, int>>& lone, double tol) {
     struct Ev {
         Vec2 p;
         int type;  // 0 remove, 1 point, 2 insert
@@ -1501,7 +1635,16 @@ void check_segments(const std::vector<SegRec>& segs, const std::vector<std::pair
     std::vector<std::set<int, decltype(below)>::iterator> where(segs.size(), status.end());
     auto test = [&](int a, int b) {
         if (a == b) return;
-        if (bad_pair(segs[a], segs[b])) crossing(segs[a].id, segs[b].id);
+        const SegRec& sa = segs[a];
+        const SegRec& sb = segs[b];
+        if (bad_pair(sa, sb)) crossing(sa.id, sb.id);
+        for (int k = 0; k < 2; ++k) {
+            const SegRec& x = k ? sa : sb;
+            const SegRec& y = k ? sb : sa;
+            if (near_interior(x.l, y, tol) || near_interior(x.r, y, tol))
+                throw InputError("segment " + std::to_string(x.id) + " has an end point on segment " +
+                                 std::to_string(y.id) + " (closer than 1e-12 of the extent to its interior)");
+        }
     };
     for (const Ev& e : ev) {
         if (e.type == 2) {
@@ -1524,10 +1667,11 @@ void check_segments(const std::vector<SegRec>& segs, const std::vector<std::pair
             auto it = std::partition_point(status.begin(), status.end(), [&](int ia) {
                 return orient2d(segs[ia].l, segs[ia].r, p) > 0;  // p above a
             });
-            for (int k = 0; k < 2; ++k) {
+            if (it != status.begin()) --it;  // the segment just below, then the ones at and above
+            for (int k = 0; k < 3; ++k) {
                 if (it == status.end()) break;
                 const SegRec& a = segs[*it];
-                if (orient2d(a.l, a.r, p) == 0 && lex_less(a.l, p) && lex_less(p, a.r))
+                if ((orient2d(a.l, a.r, p) == 0 && lex_less(a.l, p) && lex_less(p, a.r)) || near_interior(p, a, tol))
                     throw InputError("point " + std::to_string(e.id) + " lies on segment " + std::to_string(a.id));
                 ++it;
             }
@@ -1551,9 +1695,7 @@ std::uint64_t hilbert(std::uint32_t x, std::uint32_t y, int order) {
     return d;
 }
 
-}  // namespace
-
-Diagram build_voronoi(const double* pts, std::size_t np, const double* segs, std::size_t ns, Progress* progress) {
+Diagram build_local(const double* pts, std::size_t np, const double* segs, std::size_t ns, Progress* progress) {
     g_stats = std::getenv("INTAGLIO_VOR_STATS") != nullptr;
     g_validate = std::getenv("INTAGLIO_VOR_VALIDATE") != nullptr;
     g_stats_site = g_stats ? std::atoi(std::getenv("INTAGLIO_VOR_STATS")) : -1;
@@ -1665,7 +1807,7 @@ Diagram build_voronoi(const double* pts, std::size_t np, const double* segs, std
         lone.swap(keep);
     }
     lap("prep");
-    if (ns > 0) check_segments(recs, lone);
+    if (ns > 0) check_segments(recs, lone, merge_tol);
     std::size_t total = point_sites.size() + ns;
     if (progress) progress->set_total(total);
     // point insertion in Hilbert order
@@ -1769,6 +1911,50 @@ Diagram build_voronoi(const double* pts, std::size_t np, const double* segs, std
     Diagram out = B.output();
     lap("output");
     return out;
+}
+
+}  // namespace
+
+// Builds in coordinates relative to a shift c near the drawing's centre, on a
+// power-of-two grid as coarse as the drawing's extent: every difference x - c is
+// then exact (so the exact predicates see the same geometry), and a drawing far
+// from the origin keeps the conditioning of one at the origin.
+Diagram build_voronoi(const double* pts, std::size_t np, const double* segs, std::size_t ns, Progress* progress) {
+    double lo[2] = {INF, INF}, hi[2] = {-INF, -INF};
+    bool finite = true;
+    auto take = [&](const double* xy) {
+        for (int k = 0; k < 2; ++k) {
+            if (!std::isfinite(xy[k])) finite = false;
+            lo[k] = std::min(lo[k], xy[k]);
+            hi[k] = std::max(hi[k], xy[k]);
+        }
+    };
+    for (std::size_t i = 0; i < np; ++i) take(pts + 2 * i);
+    for (std::size_t i = 0; i < 2 * ns; ++i) take(segs + 2 * i);
+    if (!finite || np + ns == 0) return build_local(pts, np, segs, ns, progress);  // names the bad element
+    double ext = std::max(hi[0] - lo[0], hi[1] - lo[1]);
+    double shift[2] = {0, 0};
+    if (ext > 0) {
+        double cell = std::ldexp(1.0, std::ilogb(ext));
+        for (int k = 0; k < 2; ++k) shift[k] = std::round(0.5 * (lo[k] + hi[k]) / cell) * cell;
+    }
+    if (shift[0] == 0 && shift[1] == 0) return build_local(pts, np, segs, ns, progress);
+    std::vector<double> P(2 * np), Sg(4 * ns);
+    bool exact = true;
+    auto sub = [&](double x, double c) {
+        double r, e;
+        detail::two_sum(x, -c, r, e);
+        if (e != 0) exact = false;
+        return r;
+    };
+    for (std::size_t i = 0; i < 2 * np; ++i) P[i] = sub(pts[i], shift[i & 1]);
+    for (std::size_t i = 0; i < 4 * ns; ++i) Sg[i] = sub(segs[i], shift[i & 1]);
+    // (coordinates far finer than the drawing's precision: keep them as given)
+    if (!exact) return build_local(pts, np, segs, ns, progress);
+    Diagram d = build_local(P.data(), np, Sg.data(), ns, progress);
+    for (std::size_t i = 0; i < d.vxy.size(); ++i) d.vxy[i] += shift[i & 1];
+    for (Curve& c : d.e_curve) c.o = c.o + Vec2(shift[0], shift[1]);
+    return d;
 }
 
 }  // namespace intaglio::voronoi
