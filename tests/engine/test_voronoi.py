@@ -185,7 +185,7 @@ def comparable_vertices(d, segments):
             if len(dirs) == 2:
                 u, w = dirs
                 cross = u[0] * w[1] - u[1] * w[0]
-                return abs(cross) > 1e-12 * np.hypot(*u) * np.hypot(*w) or u @ w > 0
+                return abs(cross) > 1e-7 * np.hypot(*u) * np.hypot(*w) or u @ w > 0
             return len(dirs) >= 2
 
         keep |= np.array([kk == m.VORONOI_VERTEX_ENDPOINT and boost_has(tuple(v)) for v, kk in zip(V, k)], bool)
@@ -373,6 +373,29 @@ def test_degenerate_grid_families_match_boost(family):
         assert same_sets(near(ours), near(B), 1e-6), f"seed {seed}"
         checked += 1
     assert checked >= 40
+
+
+@pytest.mark.parametrize("amplitude", [1e-14, 1e-12, 1e-10, 1e-8, 1e-6])
+def test_perturbed_degenerate_grids(amplitude):
+    """The degenerate grid drawings with every point moved at random by up to
+    amplitude x the extent: near-collinear continuations, near-cocircular
+    clusters and near-parallel pairs at every scale from rounding noise to
+    clearly resolved."""
+    pytest.importorskip("scipy.spatial")
+    checked = 0
+    for seed in range(60):
+        case = grid_case(seed, 20, 120)
+        if case is None:
+            continue
+        lone, S, rng = case
+        moved = {tuple(p): p + rng.uniform(-amplitude, amplitude, 2) * 20
+                 for p in np.concatenate([lone, S.reshape(-1, 2)])}
+        P = np.array([moved[tuple(p)] for p in lone]).reshape(-1, 2)
+        Sm = np.array([[moved[tuple(a)], moved[tuple(b)]] for a, b in S]).reshape(-1, 2, 2)
+        d = m.VoronoiDiagram(points=P if len(P) else None, segments=Sm)
+        check_diagram(d, P, Sm)
+        checked += 1
+    assert checked >= 50
 
 
 REGRESSIONS = np.load(os.path.join(os.path.dirname(__file__), "..", "fixtures", "voronoi_regressions.npz"))

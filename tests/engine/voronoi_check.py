@@ -66,6 +66,10 @@ def check_diagram(d, points=None, segments=None, tol=1e-9, check_sites=True, max
         uu = d.edge_u
         for end, col in ((org, 0), (dest, 1)):
             sel = np.nonzero(end >= 0)[0]
+            # vertices more than 1e3 drawing sizes out sit near the emulated infinity
+            # (1e4 sizes): two nearly parallel bisectors meet there, and a steep
+            # parabola (focus nearly on the segment's line) maps their error up
+            sel = sel[clr[end[sel]] <= 1e3 * scale]
             if len(sel):
                 # far out (clearance >> drawing size) vertices are ill-conditioned:
                 # the tolerance grows with the clearance
@@ -175,5 +179,8 @@ def check_ccw(d):
             continue
         ang = np.arctan2(tang[good, 1], tang[good, 0])
         turn = np.mod(np.diff(np.concatenate([ang, ang[:1]])), 2 * np.pi)
+        # two edges leaving within 1e-6 rad of each other (one of them a tiny
+        # edge of a near-degenerate cluster) have no resolvable order
+        turn[turn > 2 * np.pi - 1e-6] -= 2 * np.pi
         total = turn.sum()
         assert abs(total - 2 * np.pi) < 1e-3, f"edges around vertex {org[e0]} not counter-clockwise (turn {total})"

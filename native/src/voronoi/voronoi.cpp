@@ -93,14 +93,22 @@ int g_stats_site = -1;
 
 Vec2 perp(Vec2 v) { return {-v.y, v.x}; }
 
-// Turn of a -> b around p, with directions closer than 1e-12 rad to opposite
-// (or equal) counted as collinear: the conflict tests cannot resolve finer
-// angles, so the decisions at shared end points must not either. Used the same
-// way at every insertion, so the structure at an end point stays consistent.
+// Turn of a -> b around p, with directions closer than kCollinearRad to opposite
+// counted as collinear: the end point's face between two such segments is a
+// sliver the conflict tests (tolerances near 1e-9) cannot resolve, so the
+// decisions at shared end points treat it as the exact continuation (the face
+// vanishes; the bisector is the perpendicular through p, off by at most half the
+// angle). Used the same way at every insertion, so the structure at an end point
+// stays consistent. t_coord_eps is the input's own position uncertainty (a few
+// ulps of its largest coordinate, before the build's shift): a cross product
+// within what moving the ends by that much can change is collinear too.
+thread_local double t_coord_eps = 0;
+constexpr double kCollinearRad = 1e-7;
 int orient_tol(Vec2 p, Vec2 a, Vec2 b) {
     Vec2 u = a - p, v = b - p;
     double cr = u.x * v.y - u.y * v.x;
-    double lim = 1e-12 * std::sqrt((u.x * u.x + u.y * u.y) * (v.x * v.x + v.y * v.y));
+    double lu = std::sqrt(u.x * u.x + u.y * u.y), lv = std::sqrt(v.x * v.x + v.y * v.y);
+    double lim = kCollinearRad * lu * lv + t_coord_eps * (lu + lv);
     if (std::fabs(cr) <= lim && u.x * v.x + u.y * v.y < 0) return 0;
     return orient2d(p, a, b);
 }
@@ -195,6 +203,16 @@ public:
     }
 
     static double param_of(const Curve& c, Vec2 x) { return dot(x - c.o, c.d); }
+    // H with a segment's slab widened by tol: a vertex just outside it by rounding
+    // (its position is only as good as the near-degenerate solve that placed it)
+    // is undecided, not out of conflict
+    double H_relaxed(int v, const Site& s, double tol) {
+        if (s.kind != SK_SEG) return H(v, s);
+        Vec2 w = V[v].p - s.a;
+        double t = dot(w, s.d);
+        if (!(t > -tol && t < s.len + tol)) return INF;
+        return std::fabs(dot(w, s.n)) - V[v].clr;
+    }
 
     bool is_endpoint_of(int pt, const Site& seg) const { return seg.pa == pt || seg.pb == pt; }
 
@@ -270,6 +288,22 @@ public:
         }
         Vec2 nu = m1 - m2;
         double ln = norm(nu);
+        // The bisector's direction is perpendicular to m1 - m2, i.e. along m1 + m2
+        // (unit vectors): take whichever of the two is larger, so that two nearly
+        // collinear segments (m1 ~ m2) still get an accurate direction.
+        Vec2 sum = m1 + m2;
+        double ls = norm(sum);
+        if (shared >= 0 && ls > 1e-300) {
+            // through the shared end point, exactly
+            Vec2 p = S[shared].a;
+            Vec2 dir = ls >= ln ? sum / ls : perp(nu) / ln;
+            if (dot(hint - p, dir) < 0) dir = -dir;
+            c.o = p;
+            c.d = dir;
+            c.c0 = 0;
+            c.c1 = dot(dir, m1);
+            return c;
+        }
         if (ln < 1e-300) {
             c.o = hint;
             c.d = t.d;
@@ -374,7 +408,7 @@ public:
         return n;
     }
     // sign of (distance to site s)^2 - clearance^2 at parameter u of curve c
-    static double conflict_sign(const Curve& c, const Site& s, double u) {
+    static double conflict_sign(const Curve& c, const Site& s, double u, double slab_tol = 0) {
         Vec2 x = curve_point(c, u);
         double d2;
         if (s.kind != SK_SEG) {
@@ -382,7 +416,7 @@ public:
         } else {
             Vec2 w = x - s.a;
             double t = dot(w, s.d);
-            if (!(t > 0 && t < s.len)) return INF;
+            if (!(t > -slab_tol && t < s.len + slab_tol)) return INF;
             double dn = dot(w, s.n);
             d2 = dn * dn;
         }
@@ -467,18 +501,18 @@ public:
             if (fm == INF) return true;
             double cl = curve_clearance(c, u);
             // noise of d^2 - c^2: relative to c^2, and absolute from coordinates of size scale
-            return fm > 1e-10 * cl * cl + 1e-13 * cl * scale + 1e-24 * scale * scale;
+            return fm > 1e-10 * cl * cl + 1e-13 * cl * scale + 1e-24 * scale * scale + 2 * relax_now * cl * (cl + scale);
         };
         if (roots_.empty()) {
             double m = 0.5 * (lo + hi);
-            return significant(m, conflict_sign(c, s, m)) ? m : NAN;
+            return significant(m, conflict_sign(c, s, m, relax_now * scale)) ? m : NAN;
         }
         std::sort(roots_.begin(), roots_.end());
         double prev = lo, best = NAN, bestf = -INF;
         roots_.push_back(hi);
         for (double r : roots_) {
             double m = 0.5 * (prev + r);
-            double fm = conflict_sign(c, s, m);
+            double fm = conflict_sign(c, s, m, relax_now * scale);
             if (significant(m, fm) && fm > bestf) {
                 bestf = fm;
                 best = m;
@@ -597,7 +631,22 @@ public:
                 h = ccw_out(h);
             } while (h != h0);
             if (!ok) {
-                if (dbg || g_stats_site == cur_site) fprintf(stderr, "   reject %d: cycle ct %d cp %d %d\n", v, ct, cp[0], cp[1]);
+                if (dbg || g_stats_site == cur_site) {
+                    fprintf(stderr, "   reject %d: cycle ct %d cp %d %d\n", v, ct, cp[0], cp[1]);
+                    int hh = h0;
+                    do {
+                        int f = E[hh].face;
+                        fprintf(stderr, "     face %d site %d kind %d at %.17g %.17g:", f, F[f].site, S[F[f].site].kind, S[F[f].site].a.x, S[F[f].site].a.y);
+                        int g0 = F[f].edge, g = g0, n = 0;
+                        do {
+                            int w = E[g].origin;
+                            fprintf(stderr, " %d%s", w, is_in(w) ? "*" : (pin_index(w) >= 0 ? "p" : ""));
+                            g = E[g].next;
+                        } while (g != g0 && ++n < 40);
+                        fprintf(stderr, "\n");
+                        hh = ccw_out(hh);
+                    } while (hh != h0);
+                }
                 return false;
             }
         }
@@ -760,8 +809,11 @@ public:
     }
     // grows from inlist[idx..]; relax > 0 also takes vertices whose conflict is
     // within relax * (clearance + scale) of undecided
+    // > 0 while growing with relaxed conflict tests (see grow_from)
+    double relax_now = 0;
     void grow_from(std::size_t idx, double relax = 0) {
         const Site& s = S[cur_site];
+        relax_now = relax;
         using QE = std::pair<double, int>;
         std::priority_queue<QE, std::vector<QE>, std::greater<QE>> pq;
         auto push_nb = [&](int v) {
@@ -769,8 +821,9 @@ public:
             do {
                 int u = dest(h);
                 if (!is_in(u) && V[u].kind == VK_REG) {
-                    double hu = H(u, s);
-                    if (hu < relax * (V[u].clr + scale)) pq.push({hu, u});
+                    double tol = relax * (V[u].clr + scale);
+                    double hu = relax > 0 ? H_relaxed(u, s, tol) : H(u, s);
+                    if (hu < tol) pq.push({hu, u});
                 }
                 h = ccw_out(h);
             } while (h != h0);
@@ -778,6 +831,7 @@ public:
         std::size_t n = inlist.size();
         for (std::size_t i = idx; i < n; ++i) push_nb(inlist[i]);
         drain(pq, push_nb, cur_site);
+        relax_now = 0;
     }
     template <class PQ, class PN>
     void drain(PQ& pq, PN& push_nb, int si) {
@@ -1352,7 +1406,7 @@ public:
         for (int k = 0; k < 2; ++k) {
             if (pins[k].fresh || pin_conn[k]) continue;
             // undecided (near-degenerate) vertices may be what links the pin to the tree
-            for (double relax : {1e-12, 1e-9}) {
+            for (double relax : {1e-12, 1e-9, 1e-7}) {
                 if (pin_conn[k]) break;
                 grow_from(0, relax);
             }
@@ -1401,6 +1455,23 @@ public:
         return len2(x - (s.a + s.d * t));
     }
     void validate(const char* when, int si) {
+        {
+            // every face is one boundary cycle holding all of its half-edges
+            std::vector<int> cnt(F.size(), 0);
+            for (std::size_t h = 0; h < E.size(); ++h)
+                if (E[h].face >= 0) ++cnt[E[h].face];
+            for (std::size_t f = 0; f < F.size(); ++f) {
+                if (F[f].edge < 0) continue;
+                int g0 = F[f].edge, g = g0, n = 0;
+                do {
+                    ++n;
+                    g = E[g].next;
+                } while (g != g0 && n <= cnt[f]);
+                if (n != cnt[f])
+                    internal(std::string("validate after ") + when + " " + std::to_string(si) + ": face " +
+                             std::to_string(f) + " (site " + std::to_string(F[f].site) + ") is in pieces");
+            }
+        }
         for (std::size_t v = 0; v < V.size(); ++v) {
             if (V[v].kind == VK_DEAD || V[v].kind == VK_INF) continue;
             int h0 = V[v].edge;
@@ -1933,6 +2004,8 @@ Diagram build_voronoi(const double* pts, std::size_t np, const double* segs, std
     for (std::size_t i = 0; i < 2 * ns; ++i) take(segs + 2 * i);
     if (!finite || np + ns == 0) return build_local(pts, np, segs, ns, progress);  // names the bad element
     double ext = std::max(hi[0] - lo[0], hi[1] - lo[1]);
+    double mag = std::max({std::fabs(lo[0]), std::fabs(lo[1]), std::fabs(hi[0]), std::fabs(hi[1])});
+    t_coord_eps = 16 * std::numeric_limits<double>::epsilon() * mag;
     double shift[2] = {0, 0};
     if (ext > 0) {
         double cell = std::ldexp(1.0, std::ilogb(ext));

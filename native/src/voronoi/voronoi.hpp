@@ -47,8 +47,14 @@
 //  * Vertices are placed to about 1e-15 of the drawing size when well
 //    conditioned; near-degenerate ones (near-cocircular sites, tangencies) to
 //    about 1e-9 of it. The topology is always a valid planar map.
-//  * Directions at a shared segment end point closer than 1e-12 rad to
-//    collinear are treated as collinear.
+//  * Directions at a shared segment end point closer than 1e-7 rad to
+//    collinear are treated as collinear (the end point's sliver face is dropped
+//    and the bisector is the perpendicular through the end point).
+//  * An end point or isolated point closer than 1e-12 of the extent to another
+//    segment's interior is an error (like the merge tolerance for points).
+//  * The build runs relative to a power-of-two shift near the drawing's centre
+//    (differences exact), so a drawing far from the origin is as well
+//    conditioned as one at it.
 //
 // Curves, parameter u along a unit direction d from a base point o:
 //   CURVE_LINE     (point-point bisector)   x(u) = o + u d,  clearance sqrt(a^2+u^2)
