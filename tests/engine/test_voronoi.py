@@ -398,6 +398,27 @@ def test_perturbed_degenerate_grids(amplitude):
     assert checked >= 50
 
 
+def test_degenerate_grids_metamorphic():
+    """On the degenerate drawings the insertion order decides how each cluster of
+    coincident vertices is split; the vertex positions must not depend on it."""
+    pytest.importorskip("scipy.spatial")
+    checked = 0
+    for seed in range(40):
+        case = grid_case(500 + seed, 20, 120)
+        if case is None:
+            continue
+        lone, S, rng = case
+        base = vertex_set(lone, S)
+        S2 = S[rng.permutation(len(S))]
+        flip = rng.random(len(S2)) < 0.5
+        S2[flip] = S2[flip][:, ::-1]
+        assert same_sets(vertex_set(lone[::-1], S2), base, 1e-9), f"seed {seed}"
+        t = np.array([64.0, -32.0])  # exact
+        assert same_sets(vertex_set(lone + t, S2 + t) - t, base, 1e-9), f"seed {seed}"
+        checked += 1
+    assert checked >= 30
+
+
 REGRESSIONS = np.load(os.path.join(os.path.dirname(__file__), "..", "fixtures", "voronoi_regressions.npz"))
 
 

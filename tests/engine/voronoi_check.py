@@ -100,7 +100,7 @@ def check_diagram(d, points=None, segments=None, tol=1e-9, check_sites=True, max
         assert nv - ne + nf == 2, f"Euler: V={nv} E={ne} F={nf}"
     # counter-clockwise order around each finite vertex
     if E:
-        check_ccw(d)
+        check_ccw(d, scale)
     return True
 
 
@@ -146,7 +146,7 @@ def tangent_out(d, e):
     return t / np.maximum(np.linalg.norm(t, axis=1)[:, None], 1e-300)
 
 
-def check_ccw(d):
+def check_ccw(d, scale=1.0):
     """Around each vertex, the outgoing half-edges visited by twin(prev(e)) go
     counter-clockwise and turn once around."""
     org = d.edge_origin
@@ -156,9 +156,12 @@ def check_ccw(d):
     if not len(fin):
         return
     tang = np.zeros((E, 2))
-    # skip degenerate (zero-length) edges
+    # skip degenerate (zero-length) edges, and edges shorter than 1e-9 of the
+    # drawing: inside a near-degenerate vertex cluster the construction places
+    # vertices to about that (voronoi.hpp), so their order there is not resolved
     uu = d.edge_u
-    length_ok = np.abs(uu[:, 1] - uu[:, 0]) > 1e-9 * np.maximum(1, np.abs(uu).max(axis=1, initial=0, where=np.isfinite(uu)))
+    big = np.maximum(1, np.abs(uu).max(axis=1, initial=0, where=np.isfinite(uu)))
+    length_ok = np.abs(uu[:, 1] - uu[:, 0]) > 1e-9 * np.maximum(big, scale)
     tang[fin] = tangent_out(d, fin)
     seen = np.zeros(E, bool)
     for e0 in fin:
