@@ -807,10 +807,11 @@ public:
         push_nb(inlist[0]);
         drain(pq, push_nb, si);
     }
-    // grows from inlist[idx..]; relax > 0 also takes vertices whose conflict is
-    // within relax * (clearance + scale) of undecided
     // > 0 while growing with relaxed conflict tests (see grow_from)
     double relax_now = 0;
+    // grows from inlist[idx..]; relax > 0 also takes vertices whose conflict is
+    // within relax * (clearance + scale) of undecided, with the segment's slab
+    // widened by as much (and edge gaps that small ignored)
     void grow_from(std::size_t idx, double relax = 0) {
         const Site& s = S[cur_site];
         relax_now = relax;
