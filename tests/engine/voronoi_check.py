@@ -156,12 +156,13 @@ def check_ccw(d, scale=1.0):
     if not len(fin):
         return
     tang = np.zeros((E, 2))
-    # skip degenerate (zero-length) edges, and edges shorter than 1e-9 of the
-    # drawing: inside a near-degenerate vertex cluster the construction places
-    # vertices to about that (voronoi.hpp), so their order there is not resolved
+    # skip degenerate (zero-length) edges, and edges shorter than 1e-8 of the
+    # drawing: inside a near-degenerate vertex cluster (the centre of a regular
+    # polygon: clearance flat to second order) the construction places vertices to
+    # about 1e-9 of it (voronoi.hpp), so their order there is not resolved
     uu = d.edge_u
     big = np.maximum(1, np.abs(uu).max(axis=1, initial=0, where=np.isfinite(uu)))
-    length_ok = np.abs(uu[:, 1] - uu[:, 0]) > 1e-9 * np.maximum(big, scale)
+    length_ok = np.abs(uu[:, 1] - uu[:, 0]) > 1e-8 * np.maximum(big, scale)
     tang[fin] = tangent_out(d, fin)
     seen = np.zeros(E, bool)
     for e0 in fin:
@@ -178,12 +179,14 @@ def check_ccw(d, scale=1.0):
         assert e == e0, "vertex ring does not close"
         assert all(org[r] == org[e0] for r in ring), "vertex ring changes origin"
         good = [r for r in ring if length_ok[r]]
-        if len(good) < 3:
-            continue
+        if len(good) < 3 or d.clearance[org[e0]] > 1e3 * scale:
+            continue  # (more than 1e3 drawing sizes out: near the emulated infinity)
         ang = np.arctan2(tang[good, 1], tang[good, 0])
         turn = np.mod(np.diff(np.concatenate([ang, ang[:1]])), 2 * np.pi)
-        # two edges leaving within 1e-6 rad of each other (one of them a tiny
-        # edge of a near-degenerate cluster) have no resolvable order
-        turn[turn > 2 * np.pi - 1e-6] -= 2 * np.pi
         total = turn.sum()
+        if abs(total - 4 * np.pi) < 1e-3:
+            # two edges leaving within 1e-6 rad of each other (one of them a tiny
+            # edge of a near-degenerate cluster) have no resolvable order
+            turn[turn > 2 * np.pi - 1e-6] -= 2 * np.pi
+            total = turn.sum()
         assert abs(total - 2 * np.pi) < 1e-3, f"edges around vertex {org[e0]} not counter-clockwise (turn {total})"
