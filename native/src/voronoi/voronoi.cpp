@@ -937,6 +937,16 @@ public:
                 if (m != prev && m != r && !(f(m) < 0)) {
                     lo = prev_mid;
                     hi = m;
+                    // the breakpoint prev is the crossing to within its rounding:
+                    // refine from a tight bracket around it when that holds
+                    if (prev != a) {
+                        double dl = 1e-9 * (std::fabs(prev) + scale) * (r > prev ? 1.0 : -1.0);
+                        double l2 = prev - dl, h2 = prev + dl;
+                        if ((l2 - lo) * (h2 - l2) > 0 && (hi - h2) * (h2 - l2) > 0 && f(l2) < 0 && !(f(h2) < 0)) {
+                            lo = l2;
+                            hi = h2;
+                        }
+                    }
                     break;
                 }
                 prev_mid = m;
