@@ -18,6 +18,7 @@ from shapely.geometry import Point, Polygon  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fixtures"))
 import lettering  # noqa: E402
+from shapes import star_loop  # noqa: E402
 
 from hypothesis import given, settings, strategies as st  # noqa: E402
 
@@ -265,15 +266,12 @@ def test_levels_nest_inside_their_parents(words):
 @st.composite
 def star_polygons(draw):
     """A polygon star-shaped about the origin (angles jittered around the full turn), maybe with a hole."""
-    n = draw(st.integers(8, 40))
-    jitter = np.array(draw(st.lists(st.floats(0.0, 0.8), min_size=n, max_size=n)))
-    angles = (np.arange(n) + jitter) * 2 * math.pi / n
-    radii = np.array(draw(st.lists(st.floats(2.0, 10.0), min_size=n, max_size=n)))
-    outer = np.stack([radii * np.cos(angles), radii * np.sin(angles)], axis=1)
+    outer = draw(star_loop(8, 40))
+    n = len(outer)
     loops = [outer]
     if draw(st.booleans()):
         # the widest gap between angles is 1.8 turns/n <= 0.45 turns... keep the hole well inside
-        r = 0.5 * float(radii.min()) * math.cos(math.pi * 1.8 / n)
+        r = 0.5 * float(np.linalg.norm(outer, axis=1).min()) * math.cos(math.pi * 1.8 / n)
         k = draw(st.integers(3, 12))
         t = np.linspace(0, 2 * math.pi, k, endpoint=False) + draw(st.floats(0, 1))
         loops.append(np.stack([r * np.cos(t), r * np.sin(t)], axis=1))

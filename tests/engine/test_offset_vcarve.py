@@ -19,6 +19,7 @@ from hypothesis import given, settings, strategies as st  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fixtures"))
 import lettering  # noqa: E402
+from shapes import star_loop  # noqa: E402
 
 TOL = 0.005
 
@@ -191,13 +192,8 @@ def test_vcarve_cancel_and_progress():
     assert seen and seen[-1] == 1.0
 
 
-@st.composite
-def star_polygons(draw):
-    n = draw(st.integers(6, 30))
-    jitter = np.array(draw(st.lists(st.floats(0.0, 0.8), min_size=n, max_size=n)))
-    angles = (np.arange(n) + jitter) * 2 * math.pi / n
-    radii = np.array(draw(st.lists(st.floats(2.0, 10.0), min_size=n, max_size=n)))
-    return [np.stack([radii * np.cos(angles), radii * np.sin(angles)], axis=1)]
+def star_polygons():
+    return star_loop(6, 30).map(lambda outer: [outer])
 
 
 @settings(max_examples=25, deadline=None)

@@ -13,7 +13,7 @@ import intaglio_native as m
 sys.path.insert(0, os.path.dirname(__file__))
 from voronoi_check import check_diagram, distinct_points, site_distances  # noqa: E402
 
-hyp = pytest.importorskip("hypothesis")
+import hypothesis as hyp  # noqa: E402
 from hypothesis import given, settings, strategies as st  # noqa: E402
 
 
@@ -154,7 +154,7 @@ def test_star_100k():
 
 # ---------------------------------------------------------------- peers
 def test_points_match_qhull():
-    scipy_spatial = pytest.importorskip("scipy.spatial")
+    import scipy.spatial as scipy_spatial
     rng = np.random.default_rng(3)
     P = rng.random((3000, 2))
     d = m.VoronoiDiagram(points=P)
@@ -193,7 +193,7 @@ def comparable_vertices(d, segments):
 
 
 def boost_vertices(points, segments):
-    pyvoronoi = pytest.importorskip("pyvoronoi")
+    import pyvoronoi
     pv = pyvoronoi.Pyvoronoi(1)
     for p in points:
         pv.AddPoint([int(p[0]), int(p[1])])
@@ -295,7 +295,6 @@ def delaunay_segments(P, keep):
 @given(st.lists(st.tuples(st.integers(0, 60), st.integers(0, 60)), min_size=4, max_size=40, unique=True),
        st.lists(st.booleans(), min_size=1, max_size=50))
 def test_hypothesis_delaunay_edge_subsets(coords, keep):
-    pytest.importorskip("scipy.spatial")
     P = np.array(coords, float)
     if np.linalg.matrix_rank(P - P[0]) < 2:
         return
@@ -339,7 +338,6 @@ GRID_FAMILIES = {
 
 @pytest.mark.parametrize("family", sorted(GRID_FAMILIES))
 def test_degenerate_grid_families_match_boost(family):
-    pytest.importorskip("scipy.spatial")
     grid, most, how = GRID_FAMILIES[family]
     checked = 0
     for seed in range(60):
@@ -381,7 +379,6 @@ def test_perturbed_degenerate_grids(amplitude):
     amplitude x the extent: near-collinear continuations, near-cocircular
     clusters and near-parallel pairs at every scale from rounding noise to
     clearly resolved."""
-    pytest.importorskip("scipy.spatial")
     checked = 0
     for seed in range(60):
         case = grid_case(seed, 20, 120)
@@ -401,7 +398,6 @@ def test_perturbed_degenerate_grids(amplitude):
 def test_degenerate_grids_metamorphic():
     """On the degenerate drawings the insertion order decides how each cluster of
     coincident vertices is split; the vertex positions must not depend on it."""
-    pytest.importorskip("scipy.spatial")
     checked = 0
     for seed in range(40):
         case = grid_case(500 + seed, 20, 120)
