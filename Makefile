@@ -2,7 +2,8 @@
 # has Python 3.11 (and 3.13 for the second engine wheel).
 #   make demo   build the extension, install it into a temporary Blender user
 #               folder, run every available operation, write out/demo.{blend,ngc,png}
-#   make test   the test suite (engine, cam, add-on), as CI runs it
+#   make test   the test suite (engine, cam, add-on), as CI runs it (derandomized)
+#   make explore  the same with fresh random hypothesis examples
 #   make dist   dist/intaglio-<version>.zip with cp311 and cp313 engine wheels
 
 SHELL := /bin/bash
@@ -23,7 +24,7 @@ WHEEL313 := wheels/intaglio_native-$(VERSION)-cp313-cp313-linux_x86_64.whl
 ZIP := dist/intaglio-$(VERSION).zip
 BLENDER_EXT = $(PY) $(shell ls -d $(VENV)/lib/python3.11/site-packages/bpy/*/scripts/addons_core/bl_pkg/cli/blender_ext.py 2>/dev/null | head -1)
 
-.PHONY: demo test dist venv engine debian-packages bench clean
+.PHONY: demo test explore dist venv engine debian-packages bench clean
 
 venv: $(VENV)/.stamp
 $(VENV)/.stamp: requirements-dev.txt
@@ -59,6 +60,11 @@ $(WHEEL313): $(ENGINE_SOURCES)
 
 test: venv engine dist debian-packages
 	$(PY) -m pytest $(PYTEST_ARGS)
+
+# Property tests with fresh random examples (the suite itself is derandomized):
+# for development; keep what it finds as @example or fixture regressions.
+explore: venv engine dist debian-packages
+	INTAGLIO_HYPOTHESIS=explore $(PY) -m pytest $(PYTEST_ARGS)
 
 dist: $(ZIP)
 $(ZIP): $(WHEEL311) $(WHEEL313) blender_manifest.toml $(shell git ls-files '*.py' 2>/dev/null)

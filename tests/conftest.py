@@ -5,6 +5,10 @@
 - The engine comes from build/pyengine (where `make test` installs the wheel)
   unless an intaglio_native is importable already (e.g. a developer's
   PYTHONPATH pointing at a CMake build tree).
+- Hypothesis runs derandomized (the "ci" profile): every run of the suite,
+  on every clone, draws the same examples, so `make test` is not a lottery.
+  `make explore` (INTAGLIO_HYPOTHESIS=explore) draws new random examples for
+  development; a failure it finds becomes an explicit `@example` or fixture.
 """
 from __future__ import annotations
 
@@ -12,6 +16,12 @@ import importlib.util
 import os
 import sys
 from pathlib import Path
+
+from hypothesis import settings
+
+settings.register_profile("ci", derandomize=True, database=None, print_blob=True)
+settings.register_profile("explore", derandomize=False, print_blob=True)
+settings.load_profile(os.environ.get("INTAGLIO_HYPOTHESIS", "ci"))
 
 ROOT = Path(__file__).resolve().parents[1]
 BUILD = ROOT / "build"
