@@ -153,6 +153,8 @@ class IntaglioJob(bpy.types.PropertyGroup):
                            description="Write G2/G3 arcs where the toolpath follows a circle within the tolerance")
     arc_tolerance: _mm("Arc Tolerance", 0.005, "Largest distance of the written path from the toolpath", 1e-5)
     output_path: StringProperty(name="Output", default="//intaglio.ngc", subtype="FILE_PATH")
+    rapid_rate: FloatProperty(name="Rapid Rate", default=5000.0, min=1.0,
+                              description="The machine's rapid traverse rate, for the machining time estimate (mm/min)")
 
     sim_method: EnumProperty(name="Method", items=[
         ("FAST", "Fast", "The engine's distance-field simulator, surfaced by dual contouring"),

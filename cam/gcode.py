@@ -81,6 +81,7 @@ __all__ = [
     "program_text",
     "write_program",
     "format_number",
+    "format_minutes",
     "tool_table",
 ]
 
@@ -110,6 +111,7 @@ class JobSettings:
     spindle_dwell: float = 0.0  # seconds of G4 after spindle start
     end_position: tuple[float, float] | None = None  # world XY to rapid to at the end (at clearance_z)
     program_name: str = "Intaglio job"
+    rapid_rate: float = 5000.0  # mm/min the machine rapids at, for the time estimate only (no G-code word)
 
     def validate(self) -> Post:
         """Check every field; return the post. ValueError names the field."""
@@ -149,6 +151,8 @@ class JobSettings:
             raise ValueError(f"job setting ramp_height must be positive (or None), got {self.ramp_height:g} mm")
         if self.blend_tolerance is not None and finite("blend_tolerance", self.blend_tolerance) <= 0:
             raise ValueError(f"job setting blend_tolerance must be positive (or None), got {self.blend_tolerance:g} mm")
+        if finite("rapid_rate", self.rapid_rate) <= 0:
+            raise ValueError(f"job setting rapid_rate must be positive, got {self.rapid_rate:g} mm/min")
         if finite("spindle_dwell", self.spindle_dwell) < 0:
             raise ValueError(f"job setting spindle_dwell must not be negative, got {self.spindle_dwell:g} s")
         if self.end_position is not None:
@@ -183,6 +187,29 @@ class ProgramInfo:
     feed_length: float = 0.0  # mm
     feed_time: float = 0.0  # minutes at the programmed feeds (no acceleration, no rapids)
     rapid_length: float = 0.0  # mm (from the first known position on)
+    rapid_rate: float = 5000.0  # mm/min assumed for rapids (JobSettings.rapid_rate)
+
+    @property
+    def rapid_time(self) -> float:
+        """Minutes of rapid travel at rapid_rate (straight moves, no acceleration)."""
+        return self.rapid_length / self.rapid_rate
+
+    @property
+    def machining_time(self) -> float:
+        """Estimated minutes for the whole program: feed moves at their feeds plus rapids at
+        rapid_rate. Acceleration, tool changes and dwells are not counted, so a real machine
+        takes longer, most on short zig-zag moves."""
+        return self.feed_time + self.rapid_time
+
+
+def format_minutes(minutes: float) -> str:
+    """A machining time for people: "42 s", "7 min 05 s", "2 h 03 min"."""
+    seconds = int(round(minutes * 60.0))
+    if seconds < 60:
+        return f"{seconds} s"
+    if seconds < 3600:
+        return f"{seconds // 60} min {seconds % 60:02d} s"
+    return f"{seconds // 3600} h {seconds % 3600 // 60:02d} min"
 
 
 def format_number(value: float, decimals: int) -> str:
@@ -312,7 +339,7 @@ class _Writer:
         self.world: np.ndarray | None = None  # last position in world mm (for lengths)
         self.motion: str | None = None
         self.feed: str | None = None
-        self.info = ProgramInfo(post=post.name, units=self.units)
+        self.info = ProgramInfo(post=post.name, units=self.units, rapid_rate=float(settings.rapid_rate))
         self.fit_tol = float(settings.arc_tolerance) - 2.0 * _quantum_mm(self.units)
         self.limit = post.max_line_length
 

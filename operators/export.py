@@ -25,7 +25,7 @@ def job_settings(job, stock):
 
     return gcode.JobSettings(post=job.post, units=job.gcode_units, clearance_z=float(stock[1][2] + job.clearance_z),
                              program_zero=program_zero(job, stock), entry=job.entry, ramp_angle=job.ramp_angle,
-                             use_arcs=job.use_arcs, arc_tolerance=job.arc_tolerance,
+                             use_arcs=job.use_arcs, arc_tolerance=job.arc_tolerance, rapid_rate=job.rapid_rate,
                              program_name=bpy.path.display_name(bpy.data.filepath) or "Intaglio job")
 
 
@@ -75,7 +75,8 @@ class INTAGLIO_OT_export_gcode(bpy.types.Operator, ExportHelper):
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
         self.report({"INFO"}, f"wrote {os.path.basename(path)}: {info.line_count} lines, "
-                              f"{info.toolpath_count} toolpath(s), {info.tool_changes} tool change(s)")
+                              f"{info.toolpath_count} toolpath(s), {info.tool_changes} tool change(s), "
+                              f"about {gcode.format_minutes(info.machining_time)} of machining")
         return {"FINISHED"}
 
 

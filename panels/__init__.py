@@ -51,6 +51,7 @@ class INTAGLIO_PT_job(_IntaglioPanel, bpy.types.Panel):
         layout.prop(job, "use_arcs")
         if job.use_arcs:
             layout.prop(job, "arc_tolerance")
+        layout.prop(job, "rapid_rate")
         layout.prop(job, "output_path")
         layout.operator("intaglio.export_gcode", icon="EXPORT")
 

@@ -369,8 +369,19 @@ def test_lengths_and_time():
     assert info.feed_length == pytest.approx(5.0 + 70.0)  # plunge from safe_z, then the cut
     assert info.feed_time == pytest.approx(5.0 / 250.0 + 70.0 / 1000.0)
     assert info.rapid_length == pytest.approx(6.0 + 11.0)  # down to safe_z, up to clearance (the first move is from nowhere)
+    assert info.machining_time == pytest.approx(info.feed_time + 17.0 / 5000.0)  # rapids at the default rate
+    slow = build_program([tp], JobSettings(clearance_z=10.0, rapid_rate=1700.0))[1]
+    assert slow.rapid_time == pytest.approx(0.01) and slow.feed_time == info.feed_time
+    with pytest.raises(ValueError, match="rapid_rate must be positive"):
+        build_program([tp], JobSettings(rapid_rate=0.0))
     # an arc's length is its own, not its chord's
     a = np.linspace(0, math.pi, 200)
     half = np.column_stack([5 * np.cos(a), 5 * np.sin(a), np.full_like(a, -1.0)])
     info = build_program([Toolpath("a", T1, [Pass(half)], safe_z=4.0)])[1]
     assert info.arc_moves >= 1 and info.feed_length == pytest.approx(5.0 + 5 * math.pi, rel=1e-4)
+
+
+def test_format_minutes():
+    assert gcode.format_minutes(0.7) == "42 s"
+    assert gcode.format_minutes(7 + 5 / 60) == "7 min 05 s"
+    assert gcode.format_minutes(123.2) == "2 h 03 min"
