@@ -109,6 +109,7 @@ struct FlatCutterPy : CutterShape {};
 struct BallCutterPy : CutterShape {};
 struct BullCutterPy : CutterShape {};
 struct VCutterPy : CutterShape {};
+struct TaperedBallCutterPy : CutterShape {};
 
 }  // namespace
 
@@ -197,14 +198,25 @@ PYBIND11_MODULE(intaglio_native, m) {
                 case CutterKind::Ball: return "BALL";
                 case CutterKind::Bull: return "BULL";
                 case CutterKind::V: return "V";
+                case CutterKind::TaperedBall: return "TAPERED";
             }
             return "?";
         })
         .def_property_readonly("diameter", [](const CutterShape& c) { return 2 * c.radius; })
         .def_property_readonly("radius", [](const CutterShape& c) { return c.radius; })
-        .def_property_readonly("corner_radius", [](const CutterShape& c) { return c.corner_radius; })
+        .def_property_readonly("corner_radius", [](const CutterShape& c) { return c.corner_radius; },
+                               "Corner radius (BALL: the radius; TAPERED: the tip radius).")
         .def_property_readonly("angle", [](const CutterShape& c) { return c.half_angle * 360.0 / 3.14159265358979323846; },
-                               "Included angle in degrees (V cutters; 0 otherwise).")
+                               "Included angle in degrees (V; TAPERED: twice the taper per side; 0 otherwise).")
+        .def_property_readonly("tip_radius",
+                               [](const CutterShape& c) { return c.kind == CutterKind::TaperedBall ? c.corner_radius : 0.0; },
+                               "TAPERED: radius of the tip ball (0 otherwise).")
+        .def_property_readonly("taper_angle",
+                               [](const CutterShape& c) {
+                                   return c.kind == CutterKind::TaperedBall ? c.half_angle * 180.0 / 3.14159265358979323846
+                                                                            : 0.0;
+                               },
+                               "TAPERED: taper per side in degrees, flank to tool axis (0 otherwise).")
         .def_property_readonly("length", [](const CutterShape& c) { return c.length; })
         .def("profile_height", &CutterShape::profile_height, py::arg("distance"),
              "Height above the tip of the cutter surface at a distance from the axis.")
@@ -227,6 +239,15 @@ PYBIND11_MODULE(intaglio_native, m) {
                  return VCutterPy{make_v_cutter(diameter, angle, length)};
              }),
              py::arg("diameter"), py::arg("angle"), py::arg("length"));
+    py::class_<TaperedBallCutterPy, CutterShape>(
+        m, "TaperedBallCutter",
+        "Tapered ball nose: a tip ball of tip_radius and a tangent cone whose flank leans taper_angle\n"
+        "degrees (per side, from the tool axis) outwards up to diameter, the largest cutting diameter\n"
+        "where the cone meets the shank (> 2 tip_radius).")
+        .def(py::init([](double diameter, double tip_radius, double taper_angle, double length) {
+                 return TaperedBallCutterPy{make_tapered_ball_cutter(diameter, tip_radius, taper_angle, length)};
+             }),
+             py::arg("diameter"), py::arg("tip_radius"), py::arg("taper_angle"), py::arg("length"));
 
     // ==== dropcutter ====
     {

@@ -5,6 +5,8 @@
 - tight: the reported contact is a point of the mesh that the cutter touches
   (so the tip could not be any lower), and no sample supports a higher tip;
 - the offset-ellipse torus edge test agrees with a plain 1-D maximisation;
+- the tapered ball nose agrees to 1e-6 mm with an independent maximisation
+  over each triangle (dropcutter_reference.exact_drop_height);
 - the same bits at any thread count; floor, bad input, progress and cancel.
 The comparisons with opencamlib are in test_dropcutter_ocl.py.
 """
@@ -43,6 +45,7 @@ CUTTERS = {
     "bull": ig.BullCutter(6.0, 1.0, 20.0),
     "v90": ig.VCutter(6.0, 90.0, 20.0),
     "v30": ig.VCutter(4.0, 30.0, 20.0),
+    "taper5": ig.TaperedBallCutter(6.0, 0.5, 5.0, 20.0),
 }
 
 coord = st.floats(-5.0, 5.0, allow_nan=False, allow_infinity=False)
@@ -71,7 +74,15 @@ def _cutter_strategy():
         st.floats(0.5, 12.0).flatmap(
             lambda d: st.builds(ig.BullCutter, st.just(d), st.floats(0.05, d / 2), st.just(20.0))),
         st.builds(ig.VCutter, st.floats(0.5, 12.0), st.floats(20.0, 160.0), st.just(20.0)),
+        _tapered_strategy(),
     )
+
+
+def _tapered_strategy():
+    """Tapered ball noses from relief bits (tip 0.1 mm, 1 degree) to stubby ones (60 degrees)."""
+    return st.floats(0.5, 12.0).flatmap(
+        lambda d: st.builds(ig.TaperedBallCutter, st.just(d), st.floats(0.02, 0.49 * d), st.floats(1.0, 60.0),
+                            st.just(20.0)))
 
 
 def _check(V, T, cutter, xy, spacing=0.02, floor=-1e3):
@@ -290,7 +301,7 @@ def test_suzanne_no_gouge_and_tight():
         V, T = data["vertices"], data["triangles"]
     rng = np.random.default_rng(11)
     xy = rng.uniform([-30, -22], [30, 22], (120, 2))
-    for name in ("ball", "bull", "v30", "flat"):
+    for name in ("ball", "bull", "v30", "flat", "taper5"):
         _check(V, T, CUTTERS[name], xy, spacing=0.1)
 
 
@@ -303,3 +314,105 @@ def test_translation_far_from_the_origin():
         z0 = ig.drop_cutter(ig.Surface(V, T), cutter, xy, floor=-50.0)
         z1 = ig.drop_cutter(ig.Surface(V + off, T), cutter, xy + off[:2], floor=50.0)
         np.testing.assert_allclose(z1 - 100.0, z0, rtol=0, atol=1e-9)
+
+
+# ---- the tapered ball nose against an independent maximisation ----
+
+def _check_exact(V, T, cutter, xy, floor=-1e3):
+    """The drop height agrees to 1e-6 mm with the brute-force concave maximisation."""
+    z = ig.drop_cutter(ig.Surface(V, T), cutter, xy, floor=floor)
+    expect = ref.exact_drop_height(cutter, V, T, xy, floor=floor)
+    diff = z - expect
+    worst = int(np.argmax(np.abs(diff)))
+    assert np.abs(diff).max() <= 1e-6, f"{cutter}: off by {diff[worst]:.3g} mm at {xy[worst]}"
+    return z
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(tris=st.lists(triangles(), min_size=12, max_size=12), cutter=_tapered_strategy(),
+       seed=st.integers(0, 2**31))
+def test_tapered_random_triangles_match_exact_maximum(tris, cutter, seed):
+    """Each example: 12 random triangles, 100 mm apart so that each location
+    sees one of them, checked in one batch (the reference is vectorised)."""
+    rng = np.random.default_rng(seed)
+    V, xy = [], []
+    for k, tri in enumerate(tris):
+        shift = np.array([100.0 * k, 0.0, 0.0])
+        V.append(tri + shift)
+        pts = np.concatenate([rng.uniform(-5 - cutter.radius, 5 + cutter.radius, (12, 2)), tri[:, :2] + 1e-3])
+        xy.append(pts + shift[:2])
+    V = np.concatenate(V)
+    T = np.arange(len(V)).reshape(-1, 3)
+    keep = np.array([ig.Surface(V[t], np.array([[0, 1, 2]])).triangle_count == 1 for t in T])
+    assume(keep.any())
+    _check_exact(V, T[keep], cutter, np.concatenate(xy))
+
+
+@pytest.mark.parametrize("tip, taper", [(0.25, 3.0), (0.5, 10.0), (1.0, 30.0)])
+def test_tapered_relief_matches_exact_maximum(tip, taper):
+    V, T = ref.relief(41, size=40.0, amplitude=1.5)
+    xy = np.random.default_rng(17).uniform(-2.0, 42.0, (40, 2))
+    cutter = ig.TaperedBallCutter(6.35, tip, taper, 30.0)  # a 1/4" shank relief bit
+    _check_exact(V, T, cutter, xy)
+    _check(V, T, cutter, xy, spacing=0.1)
+
+
+def test_tapered_suzanne_matches_exact_maximum():
+    with np.load(FIXTURES / "suzanne.npz") as data:
+        V, T = data["vertices"], data["triangles"]
+    xy = np.random.default_rng(19).uniform([-30, -22], [30, 22], (40, 2))
+    _check_exact(V, T, ig.TaperedBallCutter(4.0, 0.4, 8.0, 20.0), xy, floor=-30.0)
+
+
+def test_tapered_contacts_by_hand():
+    """Ball, flank and rim contacts where the height is known in closed form."""
+    r, taper, R = 0.5, math.radians(10.0), 3.0
+    cutter = ig.TaperedBallCutter(2 * R, r, 10.0, 20.0)
+    apex = r - r / math.sin(taper)  # the flank's line meets the axis here
+    # a 20-degree slope: gentler than the 80-degree flank, so the tip ball touches it
+    # where its normal is the facet's: the tip sits r (1 / cos(slope) - 1) above the plane
+    slope = math.radians(20.0)
+    plane = np.array([[-20, -20, -20 * math.tan(slope)], [20, -20, 20 * math.tan(slope)],
+                      [20, 20, 20 * math.tan(slope)], [-20, 20, -20 * math.tan(slope)]])
+    quad = np.array([[0, 1, 2], [0, 2, 3]])
+    z, cc, kind = ig.drop_cutter_contacts(ig.Surface(plane, quad), cutter, [[1.0, 2.0]])
+    assert kind[0] == ig.CONTACT_FACET
+    assert z[0] == pytest.approx(math.tan(slope) + r * (1 / math.cos(slope) - 1), abs=1e-12)
+    assert cc[0, 0] == pytest.approx(1.0 + r * math.sin(slope), abs=1e-12)
+    # an 85-degree slope: steeper than the flank, so the rim at R touches it uphill
+    steep = math.radians(85.0)
+    plane[:, 2] = plane[:, 0] * math.tan(steep)
+    z, cc, kind = ig.drop_cutter_contacts(ig.Surface(plane, quad), cutter, [[1.0, 2.0]])
+    assert kind[0] == ig.CONTACT_SHAFT
+    top = float(ref.profile_height("TAPERED", R, r, taper, np.array(R)))
+    assert z[0] == pytest.approx((1.0 + R) * math.tan(steep) - top, rel=1e-12)
+    # a knife-edge ridge (walls far steeper than the flank) 2 mm beside the axis:
+    # the flank touches its level top edge at rho = 2
+    ridge = np.array([[-10, 1.99, -10], [10, 1.99, -10], [10, 2, 1], [-10, 2, 1.0], [-10, 2.01, -10], [10, 2.01, -10]])
+    ridge_t = np.array([[0, 1, 2], [0, 2, 3], [3, 2, 5], [3, 5, 4]])
+    z, cc, kind = ig.drop_cutter_contacts(ig.Surface(ridge, ridge_t), cutter, [[0.0, 0.0]])
+    assert kind[0] == ig.CONTACT_EDGE
+    assert z[0] == pytest.approx(1.0 - (apex + 2.0 / math.tan(taper)), abs=1e-12)
+    # the same edge 0.2 mm beside the axis: the tip ball touches it
+    z, cc, kind = ig.drop_cutter_contacts(ig.Surface(ridge, ridge_t), cutter, [[0.0, 1.8]])
+    assert kind[0] == ig.CONTACT_EDGE
+    assert z[0] == pytest.approx(1.0 - (r - math.sqrt(r * r - 0.04)), abs=1e-12)
+
+
+def test_tapered_cutter_parameters_are_checked():
+    c = ig.TaperedBallCutter(6.35, 0.25, 5.0, 30.0)
+    assert (c.kind, c.diameter, c.tip_radius, c.corner_radius, c.taper_angle, c.angle, c.length) == \
+        ("TAPERED", 6.35, 0.25, 0.25, pytest.approx(5.0), pytest.approx(10.0), 30.0)
+    assert c.profile_height(0.0) == 0.0
+    assert c.profile_height(3.175) == pytest.approx(
+        float(ref.profile_height("TAPERED", 3.175, 0.25, math.radians(5.0), np.array(3.175))), abs=1e-12)
+    for args, message in [((6.0, 0.0, 5.0, 20.0), "tip radius must be a positive number"),
+                          ((6.0, -1.0, 5.0, 20.0), "tip radius must be a positive number"),
+                          ((0.5, 0.25, 5.0, 20.0), r"diameter 0.5 mm .* larger than the tip diameter 0.5 mm"),
+                          ((6.0, 0.25, 0.0, 20.0), "taper angle per side must be between 0 and 90"),
+                          ((6.0, 0.25, 90.0, 20.0), "taper angle per side must be between 0 and 90"),
+                          ((6.0, 0.25, math.nan, 20.0), "taper angle per side"),
+                          ((math.inf, 0.25, 5.0, 20.0), "diameter must be a positive number"),
+                          ((6.0, 0.25, 5.0, 0.0), "cutting length must be a positive number")]:
+        with pytest.raises(ValueError, match="TaperedBallCutter: " + message):
+            ig.TaperedBallCutter(*args)

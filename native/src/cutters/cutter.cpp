@@ -50,4 +50,18 @@ CutterShape make_v_cutter(double diameter, double angle_degrees, double length) 
     return {CutterKind::V, diameter / 2, 0.0, angle_degrees * std::numbers::pi / 360.0, length};
 }
 
+CutterShape make_tapered_ball_cutter(double diameter, double tip_radius, double taper_degrees, double length) {
+    check_common("TaperedBallCutter", diameter, length);
+    if (!std::isfinite(tip_radius) || tip_radius <= 0)
+        throw InputError("TaperedBallCutter: tip radius must be a positive number of mm, got " + num(tip_radius));
+    if (!(2 * tip_radius < diameter))
+        throw InputError("TaperedBallCutter: diameter " + num(diameter) +
+                         " mm (where the taper meets the shank) must be larger than the tip diameter " +
+                         num(2 * tip_radius) + " mm");
+    if (!std::isfinite(taper_degrees) || taper_degrees <= 0 || taper_degrees >= 90)
+        throw InputError("TaperedBallCutter: taper angle per side must be between 0 and 90 degrees, got " +
+                         num(taper_degrees));
+    return {CutterKind::TaperedBall, diameter / 2, tip_radius, taper_degrees * std::numbers::pi / 180.0, length};
+}
+
 }  // namespace intaglio

@@ -87,6 +87,9 @@ void drop_cutter(const Surface& surface, const CutterShape& cutter, const double
         case CutterKind::Ball: run<CutterKind::Ball>(surface, P, xy, n, floor, threads, progress, out); break;
         case CutterKind::Bull: run<CutterKind::Bull>(surface, P, xy, n, floor, threads, progress, out); break;
         case CutterKind::V: run<CutterKind::V>(surface, P, xy, n, floor, threads, progress, out); break;
+        case CutterKind::TaperedBall:
+            run<CutterKind::TaperedBall>(surface, P, xy, n, floor, threads, progress, out);
+            break;
     }
 }
 

@@ -1,5 +1,5 @@
 // Drop-cutter against one triangle: the vertex, facet and edge tests of each
-// cutter shape.
+// cutter shape (flat, ball, bull, V, tapered ball).
 //
 // The cutter is a solid of revolution about a vertical axis: for 0 <= rho <= R
 // its lowest surface point at distance rho from the axis is profile height
@@ -18,6 +18,14 @@
 // a real point of the triangle within the footprint: every candidate is a
 // height the cutter cannot go below, so rounding can only make a result
 // (negligibly) low, never gouge.
+//
+// The tapered ball's profile is the tip ball (radius r) up to rho_t = r cos(a)
+// and the tangent cone (slope 1/tan(a)) beyond, so h is C1 and convex: on a
+// facet the contact is the ball point whose normal is the facet's when the
+// facet is no steeper than the flank, else the rim (kShaft); on an edge line
+// it is the ball's (sphere against a line), the cone's (the V's hyperbola
+// slope match, with the apex below the tip) or the rim, whichever lies in its
+// own band: f is concave, so the one stationary point in its band is the top.
 #pragma once
 #include <algorithm>
 #include <cmath>
@@ -36,7 +44,8 @@ enum ContactKind : std::int8_t {
     kFacet = 2,      // the inside of a triangle
     kEdge = 3,       // the inside of a triangle edge
     kShaft = 4,      // the rim where the cutting profile meets the cylindrical
-                     // body (V cutters on facets/edges steeper than the cone)
+                     // body (V and tapered ball cutters on facets/edges steeper
+                     // than the cone)
 };
 
 struct Contact {
@@ -52,13 +61,22 @@ struct Profile {
     double R;      // radius
     double r;      // corner radius (Ball: R; Flat, V: 0)
     double a;      // R - r: flat-bottom / ring radius
-    double k;      // V: rise per mm of radius, 1 / tan(half angle)
+    double k;      // V, tapered ball: the cone's rise per mm of radius, 1 / tan(half angle)
     double top;    // h(R)
+    double rt = 0, ht = 0;  // tapered ball: where the cone meets the tip ball (radius, height)
+    double ct = 0;          // tapered ball: cos(taper), |n_xy| of the flank's normal
     explicit Profile(const CutterShape& c)
         : kind(c.kind), R(c.radius), r(c.corner_radius), a(c.radius - c.corner_radius),
-          k(c.kind == CutterKind::V ? 1.0 / std::tan(c.half_angle) : 0.0), top(c.profile_top()) {
+          k(c.kind == CutterKind::V || c.kind == CutterKind::TaperedBall ? 1.0 / std::tan(c.half_angle) : 0.0),
+          top(c.profile_top()) {
         if (kind == CutterKind::Flat || kind == CutterKind::V) { r = 0; a = R; }
         if (kind == CutterKind::Ball) { r = R; a = 0; }
+        if (kind == CutterKind::TaperedBall) {
+            a = 0;
+            rt = c.taper_start_radius();
+            ht = c.taper_start_height();
+            ct = std::cos(c.half_angle);
+        }
     }
 };
 
@@ -74,6 +92,10 @@ inline double profile_h(const Profile& P, double rho) {
         return 0.0;
     } else if constexpr (K == CutterKind::V) {
         return P.k * rho;
+    } else if constexpr (K == CutterKind::TaperedBall) {
+        if (rho > P.rt) return P.ht + P.k * (rho - P.rt);
+        double q = P.r * P.r - rho * rho;
+        return P.r - std::sqrt(q > 0 ? q : 0.0);
     } else {
         double u = rho - P.a;
         if (u <= 0) return 0.0;
@@ -194,6 +216,16 @@ struct DropQuery {
             // gentler than the cone: the tip; steeper: the rim
             facet_point(t, c.x, c.y, kFacet, tri);
             if (nxy > 0) facet_point(t, c.x + P.R * gx, c.y + P.R * gy, kShaft, tri);
+        } else if constexpr (K == CutterKind::TaperedBall) {
+            // no steeper than the flank: the ball point with the facet's normal
+            // (rho = r sin(slope)); steeper: the rim. At equal slopes the whole
+            // flank line touches and both give the same height.
+            if (nxy <= P.ct) {
+                double t_rho = P.r * nxy;
+                facet_point(t, c.x + t_rho * gx, c.y + t_rho * gy, kFacet, tri);
+            } else {
+                facet_point(t, c.x + P.R * gx, c.y + P.R * gy, kShaft, tri);
+            }
         } else {
             // the torus / sphere normal matches the facet normal at
             // rho = a + r sin(theta), sin(theta) = |n_xy|
@@ -243,6 +275,8 @@ struct DropQuery {
                 x = m > 0 ? xu : -xu;
                 kind = kShaft;
             }
+        } else if constexpr (K == CutterKind::TaperedBall) {
+            x = tapered_edge_x(d, m, xu, kind);
         } else {  // Bull
             // Cheap exact filter before the root find: f is concave along the
             // line, so from its values and slopes at the ends of the part over
@@ -284,6 +318,27 @@ struct DropQuery {
         offer(q.z - h(rho), q, kind, tri);
     }
 
+    // Tapered ball against the line y = d, z = m x (canonical frame, m != 0):
+    // the x of the top of f(x) = m x - h(sqrt(x^2 + d^2)) on [-xu, xu].
+    // The ball part's stationary point is the sphere's (tip ball against the
+    // line); the cone part's is the V's (its apex lies below the tip, which
+    // shifts h but not h'); f is concave, so the first that lies in its own
+    // band is the top, else the rim (the flank is gentler than the line).
+    double tapered_edge_x(double d, double m, double xu, std::int8_t& kind) const {
+        const double sgn = m > 0 ? 1.0 : -1.0;
+        if (d < P.r) {
+            const double xb = m * std::sqrt(P.r * P.r - d * d) / std::sqrt(1 + m * m);
+            if (xb * xb + d * d <= P.rt * P.rt) return xb;
+        }
+        const double am = std::fabs(m);
+        if (am < P.k) {
+            const double xs = am * d / std::sqrt(P.k * P.k - m * m);
+            if (xs < xu) return sgn * xs;
+        }
+        kind = kShaft;
+        return sgn * xu;
+    }
+
     // The cheap tests (corners, facet) and the edges, which may need a root find.
     void corners_and_facet(const Triangle& t, std::int32_t tri) {
         vertex_test(t.p[0], tri);
@@ -310,6 +365,9 @@ struct DropQuery {
         } else if constexpr (K == CutterKind::V) {
             (void)rho;
             return P.k;
+        } else if constexpr (K == CutterKind::TaperedBall) {
+            if (rho >= P.rt) return P.k;
+            return rho / std::sqrt(P.r * P.r - rho * rho);
         } else {
             return bull_slope(rho);
         }

@@ -18,14 +18,68 @@ SweepCutter::SweepCutter(const CutterShape& shape) : shape_(shape) {
             cos_a_ = std::cos(shape.half_angle);
             hc_ = R_ * cos_a_ / sin_a_;
             break;
+        case CutterKind::TaperedBall:
+            tapered_ = true;
+            r_ = 0;
+            tip_ = shape.corner_radius;
+            sin_a_ = std::sin(shape.half_angle);
+            cos_a_ = std::cos(shape.half_angle);
+            top_ = shape.profile_top();
+            break;
     }
-    if (!v_) {
+    if (!v_ && !tapered_) {
         rho0_ = std::max(0.0, R_ - r_);
         if (rho0_ == 0.0) ball_ = true;  // a bull with r = R is a ball
     }
 }
 
+// Region = A n {rho <= R}, A = the cone K (apex at the ball centre (0, tip),
+// half angle a) grown by the tip radius, whose distance is K's less the tip.
+// Inside both it is the larger of the two distances (exact for convex sets);
+// outside, the nearest point is A's (when it lies within rho <= R) or on the
+// shank's line above the flank's top, the nearer of the two.
+double SweepCutter::tapered_profile(double rho, double z, double& g_rho, double& g_z) const {
+    const double w = z - tip_;                       // height above the apex
+    const double along = rho * sin_a_ + w * cos_a_;  // along the flank from the apex
+    double dk, kr, kz;                               // distance to K, its gradient
+    if (along > 0) {
+        dk = rho * cos_a_ - w * sin_a_;
+        kr = cos_a_;
+        kz = -sin_a_;
+    } else {
+        dk = root(rho * rho + w * w);
+        kr = dk > 0 ? rho / dk : 0.0;
+        kz = dk > 0 ? w / dk : -1.0;
+    }
+    const double da = dk - tip_, ds = rho - R_;
+    if (da <= 0 && ds <= 0) {
+        if (da > ds) {
+            g_rho = kr; g_z = kz;
+            return da;
+        }
+        g_rho = 1; g_z = 0;
+        return ds;
+    }
+    // the shank's line from the flank's top upwards
+    const double sz = std::max(z, top_);
+    double d = root(ds * ds + (z - sz) * (z - sz));
+    double cr = R_, cz = sz;
+    if (da > 0 && rho - da * kr <= R_ && da < d) {  // A's nearest point, within the shank radius
+        d = da;
+        cr = rho - da * kr;
+        cz = z - da * kz;
+    }
+    if (d > 0) {
+        g_rho = (rho - cr) / d;
+        g_z = (z - cz) / d;
+    } else {
+        g_rho = 1; g_z = 0;
+    }
+    return d;
+}
+
 double SweepCutter::profile(double rho, double z, double& g_rho, double& g_z) const {
+    if (tapered_) return tapered_profile(rho, z, g_rho, g_z);
     if (!v_) {
         double a = rho - rho0_, b = r_ - z;
         if (a <= 0 && b <= 0) {

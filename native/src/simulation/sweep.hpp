@@ -7,7 +7,12 @@
 // tip) every cutter is a convex region Q, optionally grown by a ball:
 //   Flat, Ball, Bull: Q = {rho <= R - r, z >= r} grown by the corner radius r
 //                     (Flat r = 0, Ball r = R);
-//   V:                Q = {rho cos(a) <= z sin(a), rho <= R}, not grown.
+//   V:                Q = {rho cos(a) <= z sin(a), rho <= R}, not grown;
+//   TaperedBall:      Q = (the sharp cone of the taper, apex at the tip
+//                     ball's centre, grown by the tip radius r) intersected
+//                     with {rho <= R}, not grown (the intersection keeps the
+//                     sharp edge where the flank meets the shank, which
+//                     growing a capped cone would round).
 // The 3D solid is convex, so along a move tip(t) = A + t (B - A) the cutter's
 // signed distance F(t) = sdf(p - tip(t)) is convex in t and the distance to
 // the swept solid is min over t in [0, 1] of F(t). That minimum is found in
@@ -75,9 +80,13 @@ private:
     double ball_sweep(Vec3 a, Vec3 v, Vec3 p, Vec3* grad) const;
 
     CutterShape shape_{};
-    bool v_ = false, ball_ = false;
+    // The tapered ball's meridian region: exact distance (see profile()).
+    double tapered_profile(double rho, double z, double& g_rho, double& g_z) const;
+
+    bool v_ = false, ball_ = false, tapered_ = false;
     double R_ = 0, r_ = 0, rho0_ = 0;  // flat/ball/bull: core radius rho0 = R - r, grown by r
-    double sin_a_ = 0, cos_a_ = 1, hc_ = 0;  // V: half angle, height of the cone
+    double sin_a_ = 0, cos_a_ = 1, hc_ = 0;  // V, tapered: half angle; V: height of the cone
+    double tip_ = 0, top_ = 0;                // tapered: tip radius, height of the flank's top
 };
 
 // One move of a ball cutter (or a bull with r = R) set up for repeated

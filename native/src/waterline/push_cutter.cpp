@@ -35,12 +35,23 @@ struct Edge {
     Vec3 at(double t) const { return a + d * t; }
 };
 
+// The sphere band's radius (Ball: R; tapered ball: its tip ball) and the
+// height of the cone band's apex above the tip (V: 0; tapered ball: below the
+// tip, where the flank's line meets the axis).
+double sphere_radius(const CutterShape& c) {
+    return c.kind == CutterKind::TaperedBall ? c.corner_radius : c.radius;
+}
+double cone_apex(const CutterShape& c) {
+    if (c.kind != CutterKind::TaperedBall) return 0.0;
+    return c.taper_start_height() - c.taper_start_radius() / std::tan(c.half_angle);
+}
+
 // Radius of the band's section at height dz (dz inside the band).
 double band_radius(const CutterShape& c, Band band, double dz) {
     switch (band) {
         case Band::Cylinder: return c.radius;
-        case Band::Sphere: return std::sqrt(std::fmax(0.0, dz * (2 * c.radius - dz)));
-        case Band::Cone: return std::fmax(0.0, dz) * std::tan(c.half_angle);
+        case Band::Sphere: return std::sqrt(std::fmax(0.0, dz * (2 * sphere_radius(c) - dz)));
+        case Band::Cone: return std::fmax(0.0, dz - cone_apex(c)) * std::tan(c.half_angle);
         case Band::Torus:
             return (c.radius - c.corner_radius) +
                    std::sqrt(std::fmax(0.0, dz * (2 * c.corner_radius - dz)));
@@ -187,14 +198,15 @@ void push_edge_band(const CutterShape& c, const Edge& e, Band band, double dz_lo
         h1 = -2 * e0 * d.y;
         h0 = R * R - e0 * e0;
     } else if (band == Band::Cone) {
-        const double k = std::tan(c.half_angle);
-        clip_linear(k * d0 - e0, k * d.z - d.y, ta, tb);
-        clip_linear(k * d0 + e0, k * d.z + d.y, ta, tb);
+        // heights from the cone's apex
+        const double k = std::tan(c.half_angle), a0 = d0 - cone_apex(c);
+        clip_linear(k * a0 - e0, k * d.z - d.y, ta, tb);
+        clip_linear(k * a0 + e0, k * d.z + d.y, ta, tb);
         h2 = k * k * d.z * d.z - d.y * d.y;
-        h1 = 2 * k * k * d0 * d.z - 2 * e0 * d.y;
-        h0 = k * k * d0 * d0 - e0 * e0;
+        h1 = 2 * k * k * a0 * d.z - 2 * e0 * d.y;
+        h0 = k * k * a0 * a0 - e0 * e0;
     } else {  // Sphere
-        const double R = c.radius;
+        const double R = sphere_radius(c);
         h2 = -(d.z * d.z + d.y * d.y);
         h1 = 2 * R * d.z - 2 * d0 * d.z - 2 * e0 * d.y;
         h0 = 2 * R * d0 - d0 * d0 - e0 * e0;
@@ -246,6 +258,13 @@ void push_edge(const CutterShape& c, const Edge& e, Reach& r) {
             push_edge_band(c, e, Band::Cylinder, top, kInf, r);
             break;
         }
+        case CutterKind::TaperedBall: {
+            double ht = c.taper_start_height(), top = c.profile_top();
+            push_edge_band(c, e, Band::Sphere, 0.0, ht, r);
+            push_edge_band(c, e, Band::Cone, ht, top, r);
+            push_edge_band(c, e, Band::Cylinder, top, kInf, r);
+            break;
+        }
     }
 }
 
@@ -260,6 +279,11 @@ Vec3 support_point(const CutterShape& c, Vec3 m) {
         case CutterKind::Bull: return Vec3{0, 0, c.corner_radius} + u * (c.radius - c.corner_radius) + m * c.corner_radius;
         case CutterKind::V:
             if (m.z < -std::sin(c.half_angle)) return Vec3{0, 0, 0};
+            return u * c.radius + Vec3{0, 0, c.profile_top()};
+        case CutterKind::TaperedBall:
+            // the tip ball while m is within the ball's band, else the flank's
+            // top (the flank is straight, so its support is an end)
+            if (m.z <= -std::sin(c.half_angle)) return Vec3{0, 0, c.corner_radius} + m * c.corner_radius;
             return u * c.radius + Vec3{0, 0, c.profile_top()};
     }
     return {};
@@ -290,6 +314,9 @@ double section_radius(const CutterShape& c, double dz) {
         case CutterKind::Ball: return dz >= c.radius ? c.radius : band_radius(c, Band::Sphere, dz);
         case CutterKind::Bull: return dz >= c.corner_radius ? c.radius : band_radius(c, Band::Torus, dz);
         case CutterKind::V: return dz >= c.profile_top() ? c.radius : band_radius(c, Band::Cone, dz);
+        case CutterKind::TaperedBall:
+            if (dz >= c.profile_top()) return c.radius;
+            return dz <= c.taper_start_height() ? band_radius(c, Band::Sphere, dz) : band_radius(c, Band::Cone, dz);
     }
     return c.radius;
 }

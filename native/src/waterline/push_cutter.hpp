@@ -15,10 +15,11 @@
 // some point of the triangle (so it lies in the closed interval), and the set
 // of candidates contains both ends, so the interval is [min, max] of the
 // candidates. Edges are handled per band of the profile (the curved or conical
-// cutting part, then the cylinder): within a band the reach of the cutter is a
+// cutting part, then the cylinder; the tapered ball has three: tip sphere,
+// cone, cylinder): within a band the reach of the cutter is a
 // smooth concave function along the edge, whose extremes are at band or reach
-// limits or at stationary points. For the flat, ball and V cutters and the
-// cylinder those come from quadratics; for the torus of a bull cutter they are
+// limits or at stationary points. For the flat, ball, V and tapered ball
+// cutters and the cylinder those come from quadratics; for the torus of a bull cutter they are
 // found by a bracketed search on the concave functions.
 #pragma once
 #include <vector>
