@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import intaglio_native as ig
@@ -36,6 +36,10 @@ CUTTERS = {
     "ball": lambda: ig.BallCutter(6.0, 20.0),
     "bull": lambda: ig.BullCutter(6.0, 1.0, 20.0),
     "v": lambda: ig.VCutter(6.0, 90.0, 20.0),
+    # a relief bit (its flank reaches above every level here) and a stubby one
+    # whose flank ends at 4.2 mm, so the shank's band is pushed too
+    "tapered": lambda: ig.TaperedBallCutter(6.0, 0.5, 10.0, 20.0),
+    "tapered30": lambda: ig.TaperedBallCutter(6.0, 1.0, 30.0, 20.0),
 }
 
 
@@ -240,6 +244,10 @@ def test_loops_on_heightfield(kind, z):
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 2**32 - 1), kind=st.sampled_from(list(CUTTERS)), z=st.floats(0.2, 3.8),
        sampling=st.floats(0.25, 1.0), spacing=st.floats(0.7, 2.0))
+# the tapered cutters every run, whatever the draw picks
+@example(seed=11, kind="tapered", z=1.3, sampling=0.5, spacing=1.0)
+@example(seed=12, kind="tapered", z=3.1, sampling=0.3, spacing=0.8)
+@example(seed=13, kind="tapered30", z=2.2, sampling=0.7, spacing=1.6)
 def test_loops_on_random_rough_terrain(seed, kind, z, sampling, spacing):
     """Random heights on a grid (sharp creases and peaks everywhere): loops closed, simple and
     disjoint, on the contour, and enclosing the gouge region. Features narrower than the finest

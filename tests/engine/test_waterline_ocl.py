@@ -25,6 +25,9 @@ Where ocl is wrong (or answers another question) the test says so:
   describes in Heeks/heekscnc-old issue 14); ours never does.
 - ocl misses loops smaller than its fiber spacing (tiny holes of a few
   hundredths of a mm our refinement finds); those are left out of the count.
+- ocl's BallConeCutter (the tapered ball nose) waterline puts loop points
+  where nothing is under the cutter or where the model is far inside it, so
+  the tapered cutter on Suzanne is judged by drop-cutter alone.
 """
 from __future__ import annotations
 
@@ -46,6 +49,7 @@ SAMPLING = 0.5
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fixtures"))
 from meshes import torus_mesh  # noqa: E402
+from dropcutter_reference import on_mesh  # noqa: E402
 
 
 def suzanne_mesh(scale: float = 20.0):
@@ -85,6 +89,8 @@ def pair(kind: str, ocl_length: float = 500.0):
         return ig.BallCutter(4.0, 20.0), ocl.BallCutter(4.0, ocl_length)
     if kind == "bull":
         return ig.BullCutter(4.0, 1.0, 20.0), ocl.BullCutter(4.0, 1.0, ocl_length)
+    if kind == "tapered":  # ocl's BallConeCutter has a shaft of its own length (20 mm above the flank)
+        return ig.TaperedBallCutter(4.0, 0.5, 15.0, 20.0), ocl.BallConeCutter(1.0, 4.0, math.radians(15.0))
     return ig.VCutter(4.0, 90.0, 20.0), ocl.ConeCutter(4.0, math.radians(45.0), ocl_length)
 
 
@@ -167,6 +173,38 @@ def test_suzanne_against_drop_cutter_and_ocl(suzanne, kind):
         assert len(big(loops)) == len(big(theirs))
         h_ours, h_theirs = hausdorff(loops, theirs)
         assert h_ours < 0.75 * SAMPLING and h_theirs < 0.75 * SAMPLING, (z, h_ours, h_theirs)
+
+
+def test_suzanne_tapered_judged_by_drop_cutter(suzanne):
+    """The tapered ball nose on Suzanne, judged by drop-cutter alone: ocl's BallConeCutter
+    waterline is not a peer (see the next test)."""
+    V, T, surface, stl = suzanne
+    cutter, _ = pair("tapered")
+    lo, hi = V.min(axis=0), V.max(axis=0)
+    for z in np.linspace(lo[2] + 0.5, hi[2] - 0.5, 4):
+        loops = ig.waterline(surface, cutter, float(z), SAMPLING, 0.01, threads=2)
+        assert loops
+        check_simple(loops)
+        check_touching(surface, cutter, loops, z)
+        judge_region(surface, cutter, loops, z, lo[:2] - 3, hi[:2] + 3)
+
+
+def test_ocl_ball_cone_waterline_is_off_the_contour(suzanne):
+    """ocl's Waterline with a BallConeCutter puts loop points where the cutter does not touch
+    the model at the level: our drop-cutter (exact, test_dropcutter*.py) finds nothing at all
+    under some of them, and at others a point of the mesh more than 1 mm above the cutter
+    (a gouge: the contact point is on the mesh, test_dropcutter.py checks that)."""
+    V, T, surface, stl = suzanne
+    ours, theirs = pair("tapered")
+    z = float(V[:, 2].min() + 0.5 + (V[:, 2].max() - V[:, 2].min() - 1.0) / 3)
+    P = np.concatenate(ocl_waterline(stl, theirs, z, SAMPLING))[:, :2]
+    h, cc, kind = ig.drop_cutter_contacts(surface, ours, P)
+    assert np.any(kind == 0)  # nothing under the cutter there
+    inside = h > z + 1.0
+    assert np.any(inside)
+    assert np.all(on_mesh(V, T, cc[inside], tol=1e-7))
+    # our own loops at that level do touch (the judge above)
+    check_touching(surface, ours, ig.waterline(surface, ours, z, SAMPLING, 0.01, threads=2), z)
 
 
 @pytest.mark.parametrize("kind", ["flat", "ball", "bull", "v"])
