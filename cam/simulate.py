@@ -83,6 +83,17 @@ def cutter_points(tool: Tool, height: float, segments: int = 64) -> np.ndarray:
         for k in range(arc_steps + 1):
             phi = 0.5 * math.pi * k / arc_steps
             rings.append((flat + r * math.sin(phi), r - r * math.cos(phi)))
+    elif tool.kind == "TAPERED":
+        # the tip ball up to where the flank touches it, then the flank
+        r, taper = tool.tip_radius, math.radians(tool.taper_angle)
+        for k in range(arc_steps + 1):
+            phi = (0.5 * math.pi - taper) * k / arc_steps
+            rings.append((r * math.sin(phi), r - r * math.cos(phi)))
+        flank_top = rings[-1][1] + (R - rings[-1][0]) / math.tan(taper)
+        if flank_top < height:
+            rings.append((R, flank_top))
+        elif height > rings[-1][1]:
+            rings.append((rings[-1][0] + (height - rings[-1][1]) * math.tan(taper), height))
     else:  # V
         half = math.radians(tool.angle) / 2
         cone_top = R / math.tan(half)
@@ -92,7 +103,8 @@ def cutter_points(tool: Tool, height: float, segments: int = 64) -> np.ndarray:
         else:
             rings.append((height * math.tan(half), height))
     top = max(height, rings[-1][1])
-    rings.append((rings[-1][0] if tool.kind == "V" and rings[-1][1] >= height else R, top))
+    tapering = tool.kind in ("V", "TAPERED")  # a cone cut off at `height` keeps its radius there
+    rings.append((rings[-1][0] if tapering and rings[-1][1] >= height else R, top))
     a = 2 * math.pi * np.arange(segments) / segments
     ca, sa = np.cos(a), np.sin(a)
     pts = []

@@ -16,6 +16,23 @@ FLAT = Tool(name="flat 3", kind="FLAT", diameter=3.0, flute_length=10.0)
 BALL = Tool(name="ball 4", kind="BALL", diameter=4.0, flute_length=10.0)
 BULL = Tool(name="bull 4", kind="BULL", diameter=4.0, corner_radius=1.0, flute_length=10.0)
 VBIT = Tool(name="v 60", kind="V", diameter=6.0, angle=60.0, flute_length=10.0)
+TAPERED = Tool(name="taper 4", kind="TAPERED", diameter=4.0, tip_radius=0.5, taper_angle=15.0, flute_length=10.0)
+RELIEF_BIT = Tool(name="taper 1/4", kind="TAPERED", diameter=6.35, tip_radius=0.25, taper_angle=3.0,
+                  flute_length=30.0)  # its flank ends 56 mm up, far above the height below
+
+
+def tapered_meridian(tool: Tool, height: float, n: int = 2000) -> list[tuple[float, float]]:
+    """The tapered ball nose's meridian section up to `height` (rho, z), finely sampled:
+    the tip ball, its tangent flank, the shank."""
+    r, a, R = tool.tip_radius, math.radians(tool.taper_angle), tool.radius
+    pts = [(r * math.sin(p), r - r * math.cos(p)) for p in np.linspace(0.0, 0.5 * math.pi - a, n)]
+    x0, z0 = pts[-1]
+    z_top = z0 + (R - x0) / math.tan(a)
+    if z_top < height:
+        pts += [(R, z_top), (R, height)]
+    else:
+        pts.append((x0 + (height - z0) * math.tan(a), height))
+    return [(0.0, 0.0)] + pts[1:] + [(0.0, height)]
 
 
 def manifold(V, T):
@@ -37,7 +54,7 @@ def test_motion_follows_the_links():
     assert len(toolpath_motion(Toolpath("empty", FLAT, []))) == 0
 
 
-@pytest.mark.parametrize("tool", [FLAT, BALL, BULL, VBIT], ids=lambda t: t.kind)
+@pytest.mark.parametrize("tool", [FLAT, BALL, BULL, VBIT, TAPERED, RELIEF_BIT], ids=lambda t: t.name)
 def test_cutter_polyhedron_lies_inside_the_cutter(tool):
     H = 8.0
     pts = cutter_points(tool, H, segments=64)
@@ -45,6 +62,11 @@ def test_cutter_polyhedron_lies_inside_the_cutter(tool):
     R = tool.radius
     if tool.kind == "V":
         limit = np.minimum(R, z * math.tan(math.radians(tool.angle) / 2))
+    elif tool.kind == "TAPERED":
+        r, a = tool.tip_radius, math.radians(tool.taper_angle)
+        ball = np.sqrt(np.maximum(0.0, z * (2 * r - z)))
+        flank = (z - (r - r / math.sin(a))) * math.tan(a)
+        limit = np.minimum(R, np.where(z <= r * (1 - math.sin(a)), ball, flank))
     elif tool.kind == "FLAT":
         limit = np.full_like(z, R)
     else:
@@ -58,6 +80,8 @@ def test_cutter_polyhedron_lies_inside_the_cutter(tool):
         true = 2 / 3 * math.pi * R**3 + math.pi * R**2 * (H - R)
     elif tool.kind == "FLAT":
         true = math.pi * R**2 * H
+    elif tool.kind == "TAPERED":  # the exact solid of revolution, manifold3d's revolve
+        true = m3.Manifold.revolve(m3.CrossSection([tapered_meridian(tool, H)]), 1024).volume()
     else:
         true = None
     if true is not None:

@@ -20,7 +20,7 @@ from collections import defaultdict
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import intaglio_native as ig
@@ -77,6 +77,7 @@ CUTTERS = {
     "ball": lambda: ig.BallCutter(4.0, 12.0),
     "bull": lambda: ig.BullCutter(4.0, 0.8, 12.0),
     "v": lambda: ig.VCutter(4.0, 70.0, 12.0),
+    "tapered": lambda: ig.TaperedBallCutter(4.0, 0.5, 15.0, 12.0),  # flank up to 6.03 mm
 }
 
 
@@ -88,6 +89,7 @@ def tool_for(name):
         "ball": Tool(kind="BALL", diameter=4.0, flute_length=12.0),
         "bull": Tool(kind="BULL", diameter=4.0, corner_radius=0.8, flute_length=12.0),
         "v": Tool(kind="V", diameter=4.0, angle=70.0, flute_length=12.0),
+        "tapered": Tool(kind="TAPERED", diameter=4.0, tip_radius=0.5, taper_angle=15.0, flute_length=12.0),
     }[name]
 
 
@@ -117,6 +119,14 @@ def cutter_profile_polygon(c, top=40.0, n=4000):
         half = math.radians(c.angle) / 2
         hc = R / math.tan(half)
         right = [(0.0, 0.0), (R, hc), (R, top)]
+    elif c.kind == "TAPERED":
+        r, taper = c.tip_radius, math.radians(c.taper_angle)
+        right = []
+        for k in range(n + 1):  # the tip ball up to the flank's tangent point
+            phi = (0.5 * math.pi - taper) * k / n
+            right.append((r * math.sin(phi), r - r * math.cos(phi)))
+        x, z = right[-1]
+        right += [(R, z + (R - x) / math.tan(taper)), (R, top)]
     else:
         r = c.corner_radius if c.kind != "FLAT" else 0.0
         flat = R - r
@@ -155,6 +165,10 @@ def test_single_cutter_distance_matches_shapely(name):
 @given(name=st.sampled_from(sorted(CUTTERS)),
        a=st.tuples(*[st.floats(-3, 3)] * 3), b=st.tuples(*[st.floats(-3, 3)] * 3),
        seed=st.integers(0, 2**31))
+# the tapered cutter: a descending diagonal move, a climbing one, a level one
+@example(name="tapered", a=(-2.0, 1.0, 2.5), b=(2.5, -1.5, -1.0), seed=5)
+@example(name="tapered", a=(1.0, -2.0, -2.0), b=(-1.5, 2.0, 2.9), seed=6)
+@example(name="tapered", a=(-3.0, 0.5, 0.0), b=(3.0, 0.7, 0.0), seed=7)
 def test_sweep_distance_is_minimum_over_positions(name, a, b, seed):
     c = CUTTERS[name]()
     a, b = np.array(a), np.array(b)
