@@ -18,7 +18,7 @@ from .tools import Tool
 
 
 def engine_cutter(tool: Tool) -> ig.Cutter:
-    """The intaglio_native cutter for `tool` (FLAT, BALL, BULL or V; length = flute length).
+    """The intaglio_native cutter for `tool` (FLAT, BALL, BULL, V or TAPERED; length = flute length).
 
     Raises ValueError naming the bad parameter (Tool.validate and the engine's own checks).
     """
@@ -29,6 +29,8 @@ def engine_cutter(tool: Tool) -> ig.Cutter:
         return ig.BallCutter(tool.diameter, tool.flute_length)
     if tool.kind == "BULL":
         return ig.BullCutter(tool.diameter, tool.corner_radius, tool.flute_length)
+    if tool.kind == "TAPERED":
+        return ig.TaperedBallCutter(tool.diameter, tool.tip_radius, tool.taper_angle, tool.flute_length)
     return ig.VCutter(tool.diameter, tool.angle, tool.flute_length)
 
 
@@ -53,6 +55,15 @@ def offset_cutter(tool: Tool, leave: float) -> tuple[ig.Cutter, float]:
       is reached lower), so it never leaves less than `leave`; it leaves
       exactly `leave` wherever the contact is on the flank, and more in
       grooves narrower than the cone where the ball tip would have touched.
+    - TAPERED d, tip r, taper a: grown = TAPERED (d + 2 leave, tip r + leave,
+      taper a), lift = leave. The tip ball and the flank grow exactly (the
+      cone under the flank keeps its apex at the tip ball's centre); only the
+      sharp edge where the flank meets the shank would be rounded by the
+      exact sum: the grown cutter keeps it sharp, a sliver at most
+      leave (1/cos(a/2) - 1) thick (2 um for leave 0.5 mm, a = 10 deg)
+      outside the exact shape. So it never leaves less than `leave`; it
+      leaves more only where the rim touches (walls steeper than the flank),
+      where its tip stands at most leave tan(a/2) higher than needed.
 
     leave == 0 returns (engine_cutter(tool), 0.0). Raises ValueError for a
     negative or non-finite leave.
@@ -70,5 +81,7 @@ def offset_cutter(tool: Tool, leave: float) -> tuple[ig.Cutter, float]:
         return ig.BallCutter(d, length), leave
     if tool.kind == "BULL":
         return ig.BullCutter(d, tool.corner_radius + leave, length), leave
+    if tool.kind == "TAPERED":
+        return ig.TaperedBallCutter(d, tool.tip_radius + leave, tool.taper_angle, length), leave
     half = math.radians(tool.angle / 2.0)
     return ig.VCutter(d, tool.angle, length), leave / math.sin(half)

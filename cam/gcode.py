@@ -233,6 +233,8 @@ def _tool_summary(tool: Tool) -> str:
         extra = f" r{format_number(tool.corner_radius, 3)}"
     elif tool.kind == "V":
         extra = f" {format_number(tool.angle, 2)}deg"
+    elif tool.kind == "TAPERED":
+        extra = f" tip r{format_number(tool.tip_radius, 3)} taper {format_number(tool.taper_angle, 2)}deg/side"
     return f"T{tool.number} {tool.kind} D{d}{extra} mm '{tool.name}'"
 
 
@@ -615,7 +617,9 @@ def tool_table(toolpaths: Sequence[Toolpath], units: str = "MM") -> str:
     """A LinuxCNC tool table (tool.tbl) listing every tool of the job, one
     `T<n> P<n> D<diameter> Z0 ;<name>` line each (pocket = tool number, zero
     length offset: measure lengths on the machine). LinuxCNC refuses `M6` to a
-    tool missing from its table. Diameters in the given units."""
+    tool missing from its table. Diameters in the given units. A tapered ball
+    nose's D is its largest cutting diameter; its comment adds the tip radius
+    (same units) and the taper per side, which the table has no column for."""
     u = _norm_units(units)
     k = 1.0 if u == "MM" else 1.0 / MM_PER_INCH
     seen: dict[int, Tool] = {}
@@ -629,6 +633,9 @@ def tool_table(toolpaths: Sequence[Toolpath], units: str = "MM") -> str:
     for n in sorted(seen):
         t = seen[n]
         name = "".join(ch if 32 <= ord(ch) < 127 else "?" for ch in t.name)
+        if t.kind == "TAPERED":
+            name += (f" [tapered ball tip r{format_number(t.tip_radius * k, _decimals(u))}"
+                     f" taper {format_number(t.taper_angle, 2)}deg/side]")
         lines.append(f"T{n} P{n} D{format_number(t.diameter * k, _decimals(u))} Z0 ;{name}")
     return "\n".join(lines) + "\n"
 

@@ -1,10 +1,10 @@
-"""Cutting tools: the four cutter shapes and their feeds, in mm and mm/min."""
+"""Cutting tools: the five cutter shapes and their feeds, in mm and mm/min."""
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-CUTTER_KINDS = ("FLAT", "BALL", "BULL", "V")
+CUTTER_KINDS = ("FLAT", "BALL", "BULL", "V", "TAPERED")
 
 
 @dataclass(frozen=True)
@@ -12,7 +12,10 @@ class Tool:
     """One cutter of the tool library.
 
     kind: FLAT (square end mill), BALL (ball nose), BULL (toroidal, corner
-    radius), V (V-bit with an included angle in degrees).
+    radius), V (V-bit with an included angle in degrees), TAPERED (tapered
+    ball nose: a tip ball of `tip_radius` and a tangent cone whose flank leans
+    `taper_angle` degrees per side, from the tool axis, out to `diameter`,
+    the largest cutting diameter, where the cone meets the shank).
     flute_length is the cutting length above the tip; above it is the shaft.
     """
 
@@ -22,6 +25,8 @@ class Tool:
     diameter: float = 6.0
     corner_radius: float = 0.0
     angle: float = 90.0
+    tip_radius: float = 0.25
+    taper_angle: float = 5.0
     flute_length: float = 20.0
     feed: float = 1000.0
     plunge_feed: float = 300.0
@@ -38,7 +43,8 @@ class Tool:
 
         if self.kind not in CUTTER_KINDS:
             bad(f"unknown cutter kind {self.kind!r} (expected one of {', '.join(CUTTER_KINDS)})")
-        for field in ("diameter", "corner_radius", "angle", "flute_length", "feed", "plunge_feed", "spindle_rpm"):
+        for field in ("diameter", "corner_radius", "angle", "tip_radius", "taper_angle", "flute_length", "feed",
+                      "plunge_feed", "spindle_rpm"):
             if not math.isfinite(getattr(self, field)):
                 bad(f"{field} is not a finite number")
         if self.diameter <= 0:
@@ -52,6 +58,14 @@ class Tool:
                 bad(f"corner radius {self.corner_radius:g} mm is larger than the cutter radius {self.radius:g} mm")
         if self.kind == "V" and not (0 < self.angle < 180):
             bad(f"V-bit included angle must be between 0 and 180 degrees, got {self.angle:g}")
+        if self.kind == "TAPERED":
+            if self.tip_radius <= 0:
+                bad(f"a tapered ball nose needs a positive tip radius, got {self.tip_radius:g} mm")
+            if not self.diameter > 2 * self.tip_radius:
+                bad(f"diameter {self.diameter:g} mm (where the taper meets the shank) must be larger than the "
+                    f"tip diameter {2 * self.tip_radius:g} mm")
+            if not (0 < self.taper_angle < 90):
+                bad(f"taper angle per side must be between 0 and 90 degrees, got {self.taper_angle:g}")
         if self.number < 0:
             bad(f"tool number must not be negative, got {self.number}")
 

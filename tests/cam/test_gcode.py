@@ -362,6 +362,38 @@ def test_tool_table():
     assert gcode.tool_table(small_job(), "INCH").splitlines()[1] == "T2 P2 D0.11811 Z0 ;ball 3"
 
 
+TAPERED = Tool(name="relief bit", kind="TAPERED", number=3, diameter=6.35, tip_radius=0.25, taper_angle=3.0)
+
+
+def test_tapered_tool_in_comments_and_tool_table():
+    job = small_job() + [Toolpath("finish", TAPERED, [Pass(np.array([[0.0, 0, -1], [5, 0, -1.5]]))], safe_z=3.0)]
+    text = program_text(job)
+    assert "(T3 TAPERED D6.35 tip r0.25 taper 3deg/side mm 'relief bit')" in text.splitlines()
+    table = gcode.tool_table(job).splitlines()
+    assert table[2] == "T3 P3 D6.35 Z0 ;relief bit [tapered ball tip r0.25 taper 3deg/side]"
+    assert gcode.tool_table(job, "INCH").splitlines()[2] == \
+        "T3 P3 D0.25 Z0 ;relief bit [tapered ball tip r0.00984 taper 3deg/side]"
+
+
+@pytest.mark.parametrize("fields, message", [
+    (dict(tip_radius=0.0), "tool 'bad taper': a tapered ball nose needs a positive tip radius, got 0 mm"),
+    (dict(tip_radius=-0.5), "needs a positive tip radius, got -0.5 mm"),
+    (dict(tip_radius=3.2), r"diameter 6.35 mm \(where the taper meets the shank\) must be larger than the tip "
+                           r"diameter 6.4 mm"),
+    (dict(taper_angle=0.0), "taper angle per side must be between 0 and 90 degrees, got 0"),
+    (dict(taper_angle=90.0), "taper angle per side must be between 0 and 90 degrees, got 90"),
+    (dict(taper_angle=float("nan")), "tool 'bad taper': taper_angle is not a finite number"),
+    (dict(tip_radius=float("inf")), "tool 'bad taper': tip_radius is not a finite number"),
+])
+def test_tapered_tool_validation_names_the_tool(fields, message):
+    tool = Tool(name="bad taper", kind="TAPERED", diameter=6.35, **fields)
+    with pytest.raises(ValueError, match=message):
+        tool.validate()
+    job = [Toolpath("finish", tool, [Pass(np.array([[0.0, 0, -1], [5, 0, -1.5]]))], safe_z=3.0)]
+    with pytest.raises(ValueError, match="toolpath 'finish': tool 'bad taper'"):
+        program_text(job)
+
+
 def test_lengths_and_time():
     pts = np.array([[0.0, 0.0, -1.0], [30.0, 0.0, -1.0], [30.0, 40.0, -1.0]])
     tp = Toolpath("l", T1, [Pass(pts)], safe_z=4.0)

@@ -35,6 +35,7 @@ BALL = Tool(name="ball", kind="BALL", diameter=6.0)
 FLAT = Tool(name="flat", kind="FLAT", diameter=4.0)
 BULL = Tool(name="bull", kind="BULL", diameter=6.0, corner_radius=1.0)
 VBIT = Tool(name="v", kind="V", diameter=6.0, angle=60.0)
+TAPERED = Tool(name="taper", kind="TAPERED", diameter=6.0, tip_radius=0.5, taper_angle=10.0)
 
 
 def plane(z0=2.0, gx=0.0, gy=0.0, size=40.0):
@@ -66,6 +67,15 @@ def test_engine_cutter_shapes():
     c = cutters.engine_cutter(VBIT)
     assert isinstance(c, ig.VCutter) and c.angle == pytest.approx(60.0)
     assert isinstance(cutters.engine_cutter(FLAT), ig.FlatCutter)
+    c = cutters.engine_cutter(TAPERED)
+    assert isinstance(c, ig.TaperedBallCutter) and (c.diameter, c.tip_radius, c.length) == (6.0, 0.5, 20.0)
+    assert c.taper_angle == pytest.approx(10.0)
+    grown, lift = cutters.offset_cutter(TAPERED, 0.3)
+    assert isinstance(grown, ig.TaperedBallCutter) and lift == 0.3
+    assert (grown.diameter, grown.tip_radius, grown.length) == (6.6, pytest.approx(0.8), 20.3)
+    assert grown.taper_angle == pytest.approx(10.0)
+    with pytest.raises(ValueError, match="tool 'taper': taper angle per side"):
+        cutters.engine_cutter(Tool(name="taper", kind="TAPERED", diameter=6.0, taper_angle=95.0))
     with pytest.raises(ValueError, match="corner radius"):
         cutters.engine_cutter(Tool(kind="BULL", diameter=4.0, corner_radius=3.0))
     with pytest.raises(ValueError, match="stock to leave"):
@@ -172,10 +182,23 @@ def _distance_to_tool(tool: Tool, samples: np.ndarray, tip: np.ndarray) -> np.nd
         dr = np.maximum(rho - R, 0)
         dz = np.maximum(-h, 0)
         return np.hypot(dr, dz)
+    if tool.kind == "TAPERED":
+        # the solid: points within the tip radius of the sharp cone (apex at the tip
+        # ball's centre, half angle the taper), and within R of the axis
+        r, a = tool.tip_radius, math.radians(tool.taper_angle)
+        w = h - r
+        beside = rho * math.sin(a) + w * math.cos(a) > 0  # nearest to the cone's flank, not its apex
+        cone = np.where(beside, rho * math.cos(a) - w * math.sin(a), np.hypot(rho, w))
+        grown = np.maximum(cone - r, 0)  # distance to the cone grown by r
+        # its nearest point lies beyond the shank's radius: then the shank's edge and side are nearest
+        foot_rho = np.where(beside, rho - grown * math.cos(a), rho * (1 - grown / np.maximum(grown + r, 1e-300)))
+        top = r - r / math.sin(a) + R / math.tan(a)  # where the flank meets the shank
+        shank = np.hypot(np.maximum(rho - R, 0), np.maximum(top - h, 0))
+        return np.where(foot_rho <= R, grown, shank)
     raise NotImplementedError(tool.kind)
 
 
-@pytest.mark.parametrize("tool", [BALL, FLAT], ids=["ball", "flat"])
+@pytest.mark.parametrize("tool", [BALL, FLAT, TAPERED], ids=["ball", "flat", "tapered"])
 def test_stock_to_leave_keeps_that_distance(tool):
     V, T = bump(n=41, height=6.0)
     leave = 0.5
