@@ -19,6 +19,7 @@ CUTTER_ITEMS = [
     ("BALL", "Ball", "Ball-nose end mill"),
     ("BULL", "Bull", "Toroidal end mill with a corner radius"),
     ("V", "V-bit", "V-bit with an included angle"),
+    ("TAPERED", "Tapered Ball", "Tapered ball nose (relief carving): a tip radius and a taper per side"),
 ]
 
 
@@ -49,6 +50,11 @@ class IntaglioTool(bpy.types.PropertyGroup):
     corner_radius: _mm("Corner Radius", 1.0, "Corner radius of a bull cutter")
     angle: FloatProperty(name="Angle", default=90.0, description="Included angle of a V-bit (degrees)",
                          precision=1)
+    tip_radius: _mm("Tip Radius", 0.25, "Radius of the ball at the tip of a tapered ball nose", 0.0)
+    taper_angle: FloatProperty(name="Taper Angle", default=5.0, min=0.0, max=90.0, precision=2,
+                               description="Taper per side of a tapered ball nose: angle between the flank and "
+                                           "the tool axis (degrees); the diameter is where the taper meets the "
+                                           "shank")
     flute_length: _mm("Flute Length", 20.0, "Cutting length above the tip")
     feed: FloatProperty(name="Feed", default=1000.0, min=0.0, description="Cutting feed rate (mm/min)")
     plunge_feed: FloatProperty(name="Plunge Feed", default=300.0, min=0.0, description="Plunge feed rate (mm/min)")
@@ -58,7 +64,8 @@ class IntaglioTool(bpy.types.PropertyGroup):
         return Tool(name=self.name, kind=self.kind, number=self.number, diameter=self.diameter,
                     corner_radius=self.corner_radius if self.kind == "BULL" else
                     (self.diameter / 2 if self.kind == "BALL" else 0.0),
-                    angle=self.angle, flute_length=self.flute_length, feed=self.feed,
+                    angle=self.angle, tip_radius=self.tip_radius, taper_angle=self.taper_angle,
+                    flute_length=self.flute_length, feed=self.feed,
                     plunge_feed=self.plunge_feed, spindle_rpm=self.spindle_rpm)
 
 

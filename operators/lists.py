@@ -5,7 +5,7 @@ import bpy
 from bpy.props import EnumProperty
 
 from ..cam import operations
-from ..properties import KIND_ITEMS
+from ..properties import CUTTER_ITEMS, KIND_ITEMS
 
 
 def has_active(cls, items, index: int, message: str) -> bool:
@@ -41,14 +41,14 @@ class INTAGLIO_OT_tool_add(bpy.types.Operator):
     bl_label = "Add Tool"
     bl_options = {"REGISTER", "UNDO"}
 
-    kind: EnumProperty(name="Cutter", items=[("FLAT", "Flat", ""), ("BALL", "Ball", ""), ("BULL", "Bull", ""),
-                                             ("V", "V-bit", "")], default="FLAT")
+    kind: EnumProperty(name="Cutter", items=CUTTER_ITEMS, default="FLAT")
 
     def execute(self, context):
         job = context.scene.intaglio
         tool = job.tools.add()
-        label = {"FLAT": "Flat", "BALL": "Ball", "BULL": "Bull", "V": "V-bit"}[self.kind]
-        tool.name = _unique_name(job.tools, f"{label} 6 mm" if self.kind != "V" else "V-bit 90°")
+        label = dict((k, name) for k, name, _ in CUTTER_ITEMS)[self.kind]
+        default_name = {"V": "V-bit 90°", "TAPERED": "Tapered Ball 6 mm r0.25 5°"}.get(self.kind, f"{label} 6 mm")
+        tool.name = _unique_name(job.tools, default_name)
         tool.kind = self.kind
         tool.number = max((t.number for t in job.tools), default=0) + (1 if len(job.tools) > 1 else 0)
         job.active_tool = len(job.tools) - 1

@@ -76,6 +76,9 @@ class INTAGLIO_PT_tools(_IntaglioPanel, bpy.types.Panel):
             layout.prop(tool, "corner_radius")
         if tool.kind == "V":
             layout.prop(tool, "angle")
+        if tool.kind == "TAPERED":
+            layout.prop(tool, "tip_radius")
+            layout.prop(tool, "taper_angle")
         for prop in ("flute_length", "feed", "plunge_feed", "spindle_rpm"):
             layout.prop(tool, prop)
 

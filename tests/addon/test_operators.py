@@ -19,14 +19,14 @@ def _select_only(*objects):
 
 def test_tool_library_add_remove(scene, run_op):
     job = scene.intaglio
-    for kind in ("FLAT", "BALL", "BULL", "V"):
+    for kind in ("FLAT", "BALL", "BULL", "V", "TAPERED"):
         assert run_op("tool_add", kind=kind)[0] == {"FINISHED"}
-    assert [t.kind for t in job.tools] == ["FLAT", "BALL", "BULL", "V"]
-    assert len({t.name for t in job.tools}) == 4
-    assert [t.number for t in job.tools] == [1, 2, 3, 4]
+    assert [t.kind for t in job.tools] == ["FLAT", "BALL", "BULL", "V", "TAPERED"]
+    assert len({t.name for t in job.tools}) == 5
+    assert [t.number for t in job.tools] == [1, 2, 3, 4, 5]
     job.active_tool = 1
     assert run_op("tool_remove")[0] == {"FINISHED"}
-    assert [t.kind for t in job.tools] == ["FLAT", "BULL", "V"]
+    assert [t.kind for t in job.tools] == ["FLAT", "BULL", "V", "TAPERED"]
 
 
 def test_tool_in_use_is_not_removed(scene, run_op):
@@ -142,3 +142,43 @@ def test_compute_writes_a_toolpath_and_recompute_replaces(scene, run_op):
     # A second compute replaces, never duplicates.
     assert run_op("compute")[0] == {"FINISHED"}
     assert len(bpy.data.collections["Toolpaths"].objects) == 1
+
+
+def test_tapered_tool_computes_a_raster_finish(scene, run_op):
+    """A tapered ball nose from the library: its fields reach cam's Tool, and the raster
+    finish over a dome rests the tapered cutter on it (heights = the engine's drop-cutter)."""
+    import numpy as np
+
+    import intaglio_native as ig
+
+    scene.unit_settings.scale_length = 0.001  # 1 BU = 1 mm
+    bpy.ops.mesh.primitive_uv_sphere_add(radius=10.0, segments=32, ring_count=16, location=(0, 0, -10))
+    dome = bpy.context.active_object
+    _select_only(dome)
+    assert run_op("tool_add", kind="TAPERED")[0] == {"FINISHED"}
+    tool = scene.intaglio.tools[0]
+    assert tool.kind == "TAPERED" and tool.name == "Tapered Ball 6 mm r0.25 5°"
+    tool.diameter, tool.tip_radius, tool.taper_angle, tool.flute_length = 6.35, 0.25, 3.0, 30.0
+    cam_tool = tool.to_tool()
+    assert cam_tool.kind == "TAPERED"
+    assert (cam_tool.diameter, cam_tool.tip_radius, cam_tool.taper_angle) == pytest.approx((6.35, 0.25, 3.0))
+    run_op("operation_add", kind="RASTER")
+    op = scene.intaglio.operations[0]
+    op.stepover, op.sampling = 1.5, 0.5
+    result, message = run_op("compute")
+    assert result == {"FINISHED"}, message
+    objs = list(bpy.data.collections["Toolpaths"].objects)
+    assert len(objs) == 1 and len(objs[0].data.splines) > 5
+    pts = np.array([tuple(objs[0].matrix_world @ p.co.xyz) for s in objs[0].data.splines for p in s.points])
+    mesh = dome.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh()
+    mesh.calc_loop_triangles()
+    V = np.array([tuple(dome.matrix_world @ v.co) for v in mesh.vertices])
+    T = np.array([tuple(t.vertices) for t in mesh.loop_triangles])
+    cutter = ig.TaperedBallCutter(cam_tool.diameter, cam_tool.tip_radius, cam_tool.taper_angle, 30.0)
+    expect = ig.drop_cutter(ig.Surface(V, T), cutter, pts[:, :2])
+    on_dome = np.isfinite(expect) & (expect > pts[:, 2].min() + 1e-3)
+    assert on_dome.sum() > 50
+    np.testing.assert_allclose(pts[on_dome, 2], expect[on_dome], atol=1e-4)  # curve points are float32
+    # and the tapered cutter is not the ball of its tip: over the dome's flanks it rests higher
+    ball = ig.drop_cutter(ig.Surface(V, T), ig.BallCutter(0.5, 30.0), pts[:, :2])
+    assert np.mean(expect[on_dome] - ball[on_dome]) > 0.1
