@@ -3,9 +3,13 @@
 1. The same 50k-triangle relief and the same points through our
    intaglio_native.drop_cutter and opencamlib's BatchDropCutter, both on 2
    threads, index build included (ours: Surface(); ocl: setSTL() builds its
-   kd-tree inside the timing), for the four cutters. Prints the ratio
-   ocl time / our time (target: at least 20). Filling ocl's STLSurf from
-   Python, triangle by triangle, is data conversion and is printed apart.
+   kd-tree inside the timing), for the five cutters (the tapered ball nose
+   against ocl's BallConeCutter). Prints the ratio ocl time / our time
+   (target: at least 20). Filling ocl's STLSurf from Python, triangle by
+   triangle, is data conversion and is printed apart. Where ocl's cone and
+   ball-cone leave the cutter lower than we do it gouges
+   (tests/engine/test_dropcutter_ocl.py proves each case); the count of
+   such points is printed.
 2. A 1M-triangle relief over 100 x 100 mm, finished at 0.2 mm stepover and
    0.2 mm sampling (251,001 points): the engine alone (Surface build + one
    drop_cutter call, 2 threads) and cam.raster.raster_finish end to end
@@ -76,6 +80,7 @@ def versus_ocl() -> None:
         ("ball d6", ig.BallCutter(6.0, 20.0), ocl.BallCutter(6.0, 20.0)),
         ("bull d6 r1", ig.BullCutter(6.0, 1.0, 20.0), ocl.BullCutter(6.0, 1.0, 20.0)),
         ("V d6 90deg", ig.VCutter(6.0, 90.0, 20.0), ocl.ConeCutter(6.0, math.pi / 4, 0.0)),
+        ("taper r.25 3deg", ig.TaperedBallCutter(6.35, 0.25, 3.0, 30.0), ocl.BallConeCutter(0.5, 6.35, math.radians(3.0))),
     ]
     ratios = []
     for name, ours_c, ocl_c in pairs:
@@ -96,9 +101,10 @@ def versus_ocl() -> None:
             z = ig.drop_cutter(s, ours_c, xy, floor=floor, threads=THREADS)
             best = min(best, time.perf_counter() - t0)
         diff = float(np.abs(z - z_ocl).max())
+        low = int(np.sum(z_ocl < z - 1e-6))
         ratios.append(t_ocl / best)
-        print(f"   {name:11s} ocl {t_ocl:7.3f} s   ours {best:7.4f} s   ratio {t_ocl / best:7.1f}x   "
-              f"max |dz| {diff:.2g} mm")
+        print(f"   {name:15s} ocl {t_ocl:7.3f} s   ours {best:7.4f} s   ratio {t_ocl / best:7.1f}x   "
+              f"max |dz| {diff:.2g} mm" + (f", ocl lower at {low} points" if low else ""))
     print(f"   ratio ocl/ours: min {min(ratios):.1f}x (target >= 20x)")
 
 
@@ -113,7 +119,8 @@ def full_size() -> None:
           f"(load average now {os.getloadavg()[0]:.1f})")
     rss0 = maxrss_mb()
     for name, cutter in [("ball d6", ig.BallCutter(6.0, 20.0)), ("bull d6 r1", ig.BullCutter(6.0, 1.0, 20.0)),
-                         ("flat d6", ig.FlatCutter(6.0, 20.0)), ("V d6 90deg", ig.VCutter(6.0, 90.0, 20.0))]:
+                         ("flat d6", ig.FlatCutter(6.0, 20.0)), ("V d6 90deg", ig.VCutter(6.0, 90.0, 20.0)),
+                         ("taper r.25 3deg", ig.TaperedBallCutter(6.35, 0.25, 3.0, 30.0))]:
         c0, t0 = time.process_time(), time.perf_counter()
         s = ig.Surface(V, T)
         t1 = time.perf_counter()
@@ -121,7 +128,7 @@ def full_size() -> None:
         c2, t2 = time.process_time(), time.perf_counter()
         del s
         # CPU seconds over all threads: on a busy machine the wall time says more about the others
-        print(f"   engine {name:11s} build {t1 - t0:5.2f} s + drop {t2 - t1:5.2f} s = {t2 - t0:5.2f} s "
+        print(f"   engine {name:15s} build {t1 - t0:5.2f} s + drop {t2 - t1:5.2f} s = {t2 - t0:5.2f} s "
               f"(target < 10 s)   {1e6 * (t2 - t1) / len(xy):.1f} us/point   CPU {c2 - c0:5.2f} s")
         assert np.isfinite(z).all()
     print(f"   maxrss {maxrss_mb():.0f} MB (mesh arrays alone: {rss0:.0f} MB before the engine)")
