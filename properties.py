@@ -114,6 +114,16 @@ class IntaglioOperation(bpy.types.PropertyGroup):
                                     description="Flat end mill that clears V-carve floors deeper than Max Depth "
                                                 "(empty: the V-bit's tip clears them)")
 
+    # ---- 3D roughing (ROUGHING): parameters of its own ----
+    rough_stepdown: _mm("Stepdown", 2.0, "Height between roughing levels (the most any move cuts into uncut stock)",
+                        1e-4)
+    rough_stepover: _mm("Stepover", 2.4, "Distance between roughing offset loops (at most the tool diameter)", 1e-4)
+    rough_stock_to_leave: _mm("Stock to Leave", 0.5, "Material left on the model for the finishing passes", 0.0)
+    rough_ramp_angle: FloatProperty(name="Ramp Angle", default=3.0, min=0.1, max=45.0,
+                                    description="Slope of the helix and ramp entries (degrees from horizontal)")
+    rough_terrace: BoolProperty(name="Terrace", default=False,
+                                description="Finish the last level with a contour along the model")
+
     def params(self) -> dict:
         """Parameter values for cam.operations.compute (plain Python, mm)."""
         keys = ("stepover", "sampling", "tolerance", "raster_angle", "pattern", "stock_to_leave", "limit_depth",
@@ -123,6 +133,10 @@ class IntaglioOperation(bpy.types.PropertyGroup):
         params["climb"] = self.direction == "CLIMB"
         if self.kind in {"PROFILE", "POCKET"}:
             params["stepdown"] = self.stepdown_2d
+        if self.kind == "ROUGHING":
+            params.update(stepdown=self.rough_stepdown, stepover=self.rough_stepover,
+                          stock_to_leave=self.rough_stock_to_leave, ramp_angle=self.rough_ramp_angle,
+                          terrace=self.rough_terrace)
         return params
 
 

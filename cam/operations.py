@@ -47,6 +47,12 @@ KINDS: dict[str, OperationKind] = {
     )
 }
 
+# ---- 3D roughing: a block of its own (other kinds join KINDS the same way) ----
+KINDS["ROUGHING"] = OperationKind(
+    "ROUGHING", "3D roughing",
+    "Clear the stock down to the model plus stock to leave in Z levels (flat or bull end mill)", "MESH",
+    ("waterline", "drop_cutter", "OutlineRegion"), "roughing", "roughing_operation")
+
 
 @dataclass
 class OperationInputs:

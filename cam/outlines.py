@@ -110,3 +110,160 @@ def point_in_loop(loop: np.ndarray, point) -> bool:
     with np.errstate(divide="ignore", invalid="ignore"):
         xs = a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
     return bool(np.count_nonzero(crosses & (x < xs)) % 2)
+
+
+# ---- Region difference (for 3D roughing: the boundary minus the model's islands) ----
+
+def _signed_area(loop: np.ndarray) -> float:
+    x, y = loop[:, 0], loop[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+def _crossings(a_loops, f_loops, eps: float):
+    """Proper crossings between edges of A and F loops: list of (ia, ea, ta, if_, ef, tf, point).
+
+    Returns None when an edge pair is degenerate (an end point within eps of the other edge,
+    or collinear overlap): the caller perturbs and tries again.
+    """
+    fa = np.concatenate(f_loops)
+    fb = np.concatenate([np.roll(L, -1, axis=0) for L in f_loops])
+    f_loop = np.concatenate([np.full(len(L), i) for i, L in enumerate(f_loops)])
+    f_edge = np.concatenate([np.arange(len(L)) for L in f_loops])
+    lo, hi = np.minimum(fa, fb), np.maximum(fa, fb)
+    out = []
+    for ia, L in enumerate(a_loops):
+        for ea in range(len(L)):
+            p, q = L[ea], L[(ea + 1) % len(L)]
+            near = np.flatnonzero((lo[:, 0] <= max(p[0], q[0]) + eps) & (hi[:, 0] >= min(p[0], q[0]) - eps) &
+                                  (lo[:, 1] <= max(p[1], q[1]) + eps) & (hi[:, 1] >= min(p[1], q[1]) - eps))
+            if len(near) == 0:
+                continue
+            c, d = fa[near], fb[near]
+            r, s = q - p, d - c
+            denom = r[0] * s[:, 1] - r[1] * s[:, 0]
+            w = c - p
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = (w[:, 0] * s[:, 1] - w[:, 1] * s[:, 0]) / denom
+                u = (w[:, 0] * r[1] - w[:, 1] * r[0]) / denom
+            # Distances of each end point to the other edge's line, for the degeneracy test.
+            lr, ls = np.hypot(*r), np.hypot(s[:, 0], s[:, 1])
+            dc = np.abs(r[0] * w[:, 1] - r[1] * w[:, 0]) / max(lr, 1e-300)
+            dd = np.abs(r[0] * (d - p)[:, 1] - r[1] * (d - p)[:, 0]) / max(lr, 1e-300)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                dp = np.abs(s[:, 0] * (p - c)[:, 1] - s[:, 1] * (p - c)[:, 0]) / ls
+                dq = np.abs(s[:, 0] * (q - c)[:, 1] - s[:, 1] * (q - c)[:, 0]) / ls
+            span_t = (t > -eps / lr) & (t < 1 + eps / lr)
+            span_u = (u > -eps / ls) & (u < 1 + eps / ls)
+            touching = ((dc < eps) | (dd < eps) | (dp < eps) | (dq < eps)) & span_t & span_u
+            if np.any(touching | ((denom == 0) & (np.minimum(dc, dd) < eps))):
+                return None
+            hit = (denom != 0) & (t > 0) & (t < 1) & (u > 0) & (u < 1)
+            for k in np.flatnonzero(hit):
+                j = near[k]
+                out.append((ia, ea, float(t[k]), int(f_loop[j]), int(f_edge[j]), float(u[k]), p + t[k] * r))
+    return out
+
+
+def _split(loops, cuts):
+    """Pieces of closed loops between crossing ids: {loop: [(start id, end id, points)]} plus uncut loops."""
+    by_loop: dict[int, list] = {}
+    for edge, t, cid, point in cuts:
+        by_loop.setdefault(edge[0], []).append((edge[1], t, cid, point))
+    pieces, whole = [], []
+    for i, L in enumerate(loops):
+        marks = sorted(by_loop.get(i, []), key=lambda m: (m[0], m[1]))
+        if not marks:
+            whole.append(L)
+            continue
+        for k, (e0, _, c0, p0) in enumerate(marks):
+            e1, _, c1, p1 = marks[(k + 1) % len(marks)]
+            if k + 1 < len(marks):
+                idx = list(range(e0 + 1, e1 + 1))
+            else:  # wrap around the loop's start
+                idx = list(range(e0 + 1, len(L))) + list(range(0, e1 + 1))
+            pts = np.vstack([p0[None, :], L[idx] if idx else np.zeros((0, 2)), p1[None, :]])
+            pieces.append((c0, c1, pts))
+    return pieces, whole
+
+
+def region_difference(boundary: Sequence[np.ndarray], islands: Sequence[np.ndarray],
+                      eps: float = 1e-9) -> list[np.ndarray]:
+    """Closed loops bounding (even-odd region of `boundary`) minus (even-odd region of `islands`).
+
+    boundary: loops that do not cross each other; islands: loops that do not cross each other
+    (the waterline engine's loops), either orientation. The two sets may cross each other
+    anywhere. Where an island only touches a boundary edge (a vertex on it, an overlapping
+    edge) the boundary is moved by a few nanometres and the difference taken again, so
+    the result is exact to that shift. Returns (K, 2) loops (first point not repeated) for
+    region(); empty when nothing remains.
+    """
+    from .waterline import inside_even_odd
+
+    a0 = [np.asarray(L, dtype=np.float64)[:, :2] for L in boundary]
+    f = [np.asarray(L, dtype=np.float64)[:, :2] for L in islands if len(L) >= 3]
+    f = [L if _signed_area(L) > 0 else L[::-1] for L in f]  # orient below, by nesting
+    for attempt in range(8):
+        shift = 1e-6 * attempt * np.array([0.7548776662466927, 0.5698402909980532])
+        a = [L + shift for L in a0]
+        result = _difference_once(a, f, eps, inside_even_odd)
+        if result is not None:
+            return result
+    raise ValueError("the boundary and the model's outline at this level could not be combined "
+                     "(they touch along a line in every position tried)")
+
+
+def _orient_even_odd(loops, inside_even_odd):
+    """Loops oriented with their even-odd region on the left (outer CCW, holes CW)."""
+    out = []
+    for i, L in enumerate(loops):
+        others = [M for j, M in enumerate(loops) if j != i]
+        depth_odd = bool(others) and inside_even_odd(others, L[:1])[0]
+        ccw = _signed_area(L) > 0
+        out.append(L if ccw != depth_odd else L[::-1].copy())
+    return out
+
+
+def _difference_once(a, f, eps, inside_even_odd):
+    if not f:
+        return [L.copy() for L in a]
+    a = _orient_even_odd(a, inside_even_odd)
+    f = _orient_even_odd(f, inside_even_odd)
+    crossings = _crossings(a, f, eps)
+    if crossings is None:
+        return None
+    a_cuts = [((ia, ea), ta, k, pt) for k, (ia, ea, ta, _, _, _, pt) in enumerate(crossings)]
+    f_cuts = [((jf, ef), tf, k, pt) for k, (_, _, _, jf, ef, tf, pt) in enumerate(crossings)]
+    a_pieces, a_whole = _split(a, a_cuts)
+    f_pieces, f_whole = _split(f, f_cuts)
+    out = [L for L in a_whole if not inside_even_odd(f, L[:1])[0]]
+    out += [L[::-1].copy() for L in f_whole if inside_even_odd(a, L[:1])[0]]
+
+    def probe(pts):
+        return 0.5 * (pts[0] + pts[1])
+
+    kept = [(c0, c1, pts) for c0, c1, pts in a_pieces if not inside_even_odd(f, probe(pts)[None, :])[0]]
+    # Island pieces inside the boundary bound the difference with the island on their right.
+    kept += [(c1, c0, pts[::-1]) for c0, c1, pts in f_pieces if inside_even_odd(a, probe(pts)[None, :])[0]]
+    starts = {}
+    for piece in kept:
+        if piece[0] in starts:
+            return None
+        starts[piece[0]] = piece
+    used = set()
+    for c0, _, _ in kept:
+        if c0 in used:
+            continue
+        chain, c = [], c0
+        while c not in used:
+            if c not in starts:
+                return None
+            used.add(c)
+            _, c_next, pts = starts[c]
+            chain.append(pts[:-1])
+            c = c_next
+        if c != c0:
+            return None
+        loop = np.concatenate(chain)
+        if len(loop) >= 3:
+            out.append(loop)
+    return out

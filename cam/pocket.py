@@ -25,8 +25,11 @@ the middle of its innermost regions); axis_cleanup() adds passes along the
 medial axis there, so the whole pocket is cleared for any stepover up to the
 tool diameter.
 
-Loops are cut climb-milling for a clockwise spindle (the uncut material on
-the tool's left) unless params["climb"] is False.
+Loops are cut climb-milling for a clockwise spindle unless params["climb"] is
+False (cam/direction.py): cleared from the inside out, every loop has the uncut
+material towards the walls, i.e. on the right of the engine's region-on-the-left
+loops, so climb keeps them (counter-clockwise around the pocket's outline,
+clockwise around islands) and conventional reverses them.
 
 Parameters (params dict, mm): depth, stepover, offset_count, tolerance,
 stepdown (optional: depth levels every stepdown mm), stock_to_leave
@@ -38,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from . import ordering
+from . import direction, ordering
 from . import outlines as ol
 from .toolpath import Pass, Toolpath
 from .tools import Tool
@@ -65,7 +68,7 @@ def pocket_distances(first: float, stepover: float, offset_count: int, max_clear
 
 
 def plan_loops(loops, level, component, parent, radius: float, climb: bool = True, origin=None, extra=None,
-               skip=()):
+               skip=(), starts=None):
     """Order nested offset loops into branches.
 
     loops, level, component, parent: as returned by OutlineRegion.levels().
@@ -74,7 +77,9 @@ def plan_loops(loops, level, component, parent, radius: float, climb: bool = Tru
     Returns a list of branches (one per separate pocket, i.e. per level-0
     component), each a list of (points (K, 2), linked) in cutting order (loops closed:
     first point repeated). skip: loop indices that shape the tree but are cut
-    elsewhere (not emitted).
+    elsewhere (not emitted). starts: {root component: (x, y)} where the greedy order of
+    that branch begins (default: the root region's centroid); its first pass is the
+    deepest loop nearest that point.
     """
     extra = extra or {}
     skip = set(skip)
@@ -96,10 +101,8 @@ def plan_loops(loops, level, component, parent, radius: float, climb: bool = Tru
             children.setdefault(p, []).append(c)
         else:
             roots.append(c)
-    loops = [np.asarray(L, dtype=np.float64) for L in loops]
-    if climb:
-        # Region on the left -> uncut material on the right; climb wants it on the left.
-        loops = [L[::-1].copy() for L in loops]
+    # Region on the left and cut from the inside out: the uncut material is on the right.
+    loops = [direction.orient(np.asarray(L, dtype=np.float64), direction.RIGHT, climb) for L in loops]
 
     def nearest_distance(loop, pos):
         if pos is None:
@@ -147,10 +150,9 @@ def plan_loops(loops, level, component, parent, radius: float, climb: bool = Tru
 
     branches = []
     for r in roots:
-        start = None
         # Start each branch at its deepest first loop: begin from the centroid of the root region.
-        pts = loops[r]
-        start = pts.mean(axis=0)
+        start = None if starts is None else starts.get(r)
+        start = loops[r].mean(axis=0) if start is None else np.asarray(start, dtype=np.float64)[:2]
         branches.append(build(r, start))
     # The first pass of a branch is never linked (it is reached by a rapid).
     for b in branches:

@@ -14,7 +14,9 @@ the slot just cut (linked). Within each separate shape the inner loops are
 cut before the loop that encloses them (holes before the outside of a part,
 so the part stays held), and the shapes are ordered by the TSP heuristic of
 cam.ordering. Loops run climb-milling for a clockwise spindle unless
-params["climb"] is False (ON: the outline's own direction, material-left).
+params["climb"] is False (cam/direction.py: OUTSIDE clockwise around parts and
+counter-clockwise in their holes, INSIDE counter-clockwise; ON: the outline's
+own direction, material-left).
 
 Tabs (params "tabs" = count per loop, "tab_width" mm measured on the part,
 "tab_height" mm above the final depth): along each loop at equal arc-length
@@ -28,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from . import ordering
+from . import direction, ordering
 from . import outlines as ol
 from .toolpath import Pass, Toolpath
 from .tools import Tool
@@ -117,9 +119,11 @@ def profile_operation(inputs, tool: Tool, params: dict[str, Any], progress=None,
     loops = profile_loops(region, side, tool.radius + leave, tolerance)
     if not loops:
         raise ValueError(f"no inside profile fits: the outlines are narrower than the {tool.diameter:g} mm tool")
-    if climb and side == "INSIDE":
-        # Region on the left = the hole being cut; the wall is on the right: reverse for climb.
-        loops = [L[::-1].copy() for L in loops]
+    if side != "ON":
+        # Offsets keep the region on their left: inside a hole the wall (material) is then on
+        # the right; outside a part, the part is on the left.
+        material = direction.RIGHT if side == "INSIDE" else direction.LEFT
+        loops = [direction.orient(np.asarray(L), material, climb) for L in loops]
     levels = ol.depth_levels(top, depth, stepdown)
     floor_z = top - depth
     tab_top = floor_z + tab_height

@@ -10,8 +10,9 @@ Copy and adapt it. It runs two ways:
   With Blender itself, where the extension is already installed:
       blender -b model.blend -P examples/batch_job.py -- --relief-object Relief --out job.ngc
 
-Steps: open a .blend or import an STL; set up the job (tools, a raster
-finish of the model, a V-carve of the text); compute; simulate the stock;
+Steps: open a .blend or import an STL; set up the job (tools, optionally a
+3D roughing of the model (--rough DIAMETER), a raster finish of it, a V-carve
+of the text); compute; simulate the stock;
 write G-code (and the .blend beside it). Every step goes through the
 add-on's operators, exactly as the buttons in the sidebar do.
 """
@@ -92,6 +93,8 @@ def main(argv=None):
     parser.add_argument("--relief-object", help="name of the mesh to finish (default: all meshes)")
     parser.add_argument("--text", default="", help="text to V-carve beside the model")
     parser.add_argument("--stepover", type=float, default=0.5, help="raster stepover (mm)")
+    parser.add_argument("--rough", type=float, default=0.0, metavar="DIAMETER",
+                        help="rough the model first with a flat end mill of this diameter (mm; 0: no roughing)")
     parser.add_argument("--post", default="linuxcnc", help="G-code post: linuxcnc, grbl or mach3")
     parser.add_argument("--simulate", choices=["FAST", "EXACT", "NONE"], default="FAST")
     parser.add_argument("--out", type=Path, required=True, help="G-code file to write")
@@ -116,6 +119,10 @@ def main(argv=None):
     if not meshes:
         sys.exit("no mesh to machine: open a .blend with a mesh, import an STL, or fix --relief-object")
 
+    if args.rough > 0:  # 3D roughing: levels 2 mm apart, loops 40% of the tool apart, 0.5 mm left for the finish
+        add_tool(bpy, "FLAT", f"Flat {args.rough:g} mm", 3, args.rough)
+        add_operation(bpy, "ROUGHING", meshes, f"Flat {args.rough:g} mm", rough_stepdown=2.0,
+                      rough_stepover=0.4 * args.rough, rough_stock_to_leave=0.5, sampling=0.5)
     add_tool(bpy, "BALL", "Ball 3 mm", 1, 3.0)
     add_operation(bpy, "RASTER", meshes, "Ball 3 mm", stepover=args.stepover, sampling=0.25)
     if args.text:

@@ -94,7 +94,7 @@ def prepare(context, op, stock: tuple[np.ndarray, np.ndarray]) -> PreparedOperat
         if op.boundary is not None:
             inputs.boundary = scene_outlines.outline_loops([op.boundary], depsgraph, context.scene,
                                                            tolerance=op.tolerance)
-        elif kind.source == "MESH":
+        elif kind.source == "MESH" and op.kind != "ROUGHING":  # roughing clears the whole stock box
             # Without a boundary curve a 3D finish covers its own models' footprint (plus the
             # margin) within the stock, not the whole job's stock: other operations' areas stay
             # untouched.

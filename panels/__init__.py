@@ -90,6 +90,9 @@ PARAMS_BY_KIND = {
     "POCKET": ("stepover", "offset_count", "depth", "stepdown_2d", "direction", "stock_to_leave", "tolerance"),
     "VCARVE": ("max_depth", "stepover", "tolerance"),
 }
+# 3D roughing: a block of its own.
+PARAMS_BY_KIND["ROUGHING"] = ("rough_stepdown", "rough_stepover", "rough_stock_to_leave", "sampling", "tolerance",
+                              "direction", "rough_ramp_angle", "rough_terrace", "boundary")
 
 
 class INTAGLIO_PT_operations(_IntaglioPanel, bpy.types.Panel):

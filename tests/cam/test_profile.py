@@ -67,7 +67,7 @@ def test_outside_profile_climbs_and_cuts_holes_before_their_letter(words):
         area = 0.5 * float(np.dot(pts[:-1, 0], pts[1:, 1]) - np.dot(pts[:-1, 1], pts[1:, 0]))
         letter = next(i for i, g in enumerate(pieces) if g.buffer(0.25).contains(Point(pts[0])))
         inside_letter = pieces[letter].contains(Point(pts[0]))  # a counter's loop lies in the letter's hole
-        if area > 0:  # the outside of a letter: counter-clockwise (part on the left: climb, M3)
+        if area < 0:  # the outside of a letter: clockwise (part on the right: climb, M3)
             seen_outer.add(letter)
         else:
             assert letter not in seen_outer, "a hole is cut after the letter around it"
