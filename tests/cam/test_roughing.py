@@ -388,3 +388,52 @@ def test_bad_inputs_are_refused_by_name(change, message):
     with pytest.raises(ValueError, match=message):
         roughing.rough((V, T), args["tool"], args["lo"], args["hi"], stepdown=args["stepdown"],
                        stepover=args["stepover"], stock_to_leave=args["stock_to_leave"])
+
+
+def _even_odd_area(loops):
+    from shapely.geometry import Polygon
+
+    region = Polygon()
+    for L in loops:
+        region = region.symmetric_difference(Polygon(L))
+    return region
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_region_difference_matches_shapely(seed):
+    from shapely.geometry import Point, Polygon
+
+    from intaglio.cam import outlines
+
+    rng = np.random.default_rng(seed)
+    box = np.array([[0.0, 0.0], [30.0, 0.0], [30.0, 20.0], [0.0, 20.0]])
+    circles = []
+    while len(circles) < 8:  # disjoint circles, many crossing the box's edges
+        c, r = rng.uniform([-4, -4], [34, 24]), rng.uniform(1.0, 5.0)
+        if all(np.hypot(*(c - c2)) > r + r2 + 0.1 for c2, r2 in circles):
+            circles.append((c, r))
+    islands = []
+    for c, r in circles:
+        a = np.linspace(0, 2 * np.pi, 48, endpoint=False)
+        islands.append(c + r * np.column_stack([np.cos(a), np.sin(a)]))
+        if r > 3:  # a hole in the island, with an island in it: nested even-odd
+            islands.append(c + 0.6 * r * np.column_stack([np.cos(a), -np.sin(a)]))
+            islands.append(c + 0.3 * r * np.column_stack([np.cos(a), np.sin(a)]))
+    loops = outlines.region_difference([box], islands)
+    want = Polygon(box).difference(_even_odd_area(islands))
+    got = _even_odd_area(loops)
+    assert abs(got.area - want.area) <= 1e-9 * Polygon(box).area
+    assert got.symmetric_difference(want).area <= 1e-9 * Polygon(box).area
+
+
+def test_region_difference_where_an_island_touches_the_boundary():
+    from shapely.geometry import Polygon
+
+    from intaglio.cam import outlines
+
+    box = np.array([[0.0, 0.0], [30.0, 0.0], [30.0, 20.0], [0.0, 20.0]])
+    on_edge = np.array([[10.0, -5.0], [15.0, 0.0], [20.0, -5.0], [20.0, 5.0], [10.0, 5.0]])  # a vertex on y = 0
+    along = np.array([[25.0, 10.0], [30.0, 10.0], [30.0, 15.0], [25.0, 15.0]])  # an edge along x = 30
+    loops = outlines.region_difference([box], [on_edge, along])
+    want = Polygon(box).difference(Polygon(on_edge)).difference(Polygon(along))
+    assert abs(_even_odd_area(loops).area - want.area) < 1e-4  # the boundary moves by a few nanometres
