@@ -437,3 +437,29 @@ def test_region_difference_where_an_island_touches_the_boundary():
     loops = outlines.region_difference([box], [on_edge, along])
     want = Polygon(box).difference(Polygon(on_edge)).difference(Polygon(along))
     assert abs(_even_odd_area(loops).area - want.area) < 1e-4  # the boundary moves by a few nanometres
+
+
+@pytest.mark.parametrize("closed", [True, False])
+def test_ramp_along_a_pass_stays_on_it_and_ends_at_its_start(closed):
+    path = np.array([[0.0, 0.0], [4.0, 0.0], [4.0, 1.0], [0.0, 1.0]])
+    if closed:
+        path = np.vstack([path, path[:1]])
+    ramp = roughing.ramp_along(path, -1.0, -3.0, 3.0)
+    assert np.allclose(ramp[-1], [0.0, 0.0, -3.0]) and np.isclose(ramp[0, 2], -1.0)
+    step = np.hypot(*np.diff(ramp[:, :2], axis=0).T)
+    dz = -np.diff(ramp[:, 2])
+    assert (dz >= -1e-12).all() and (dz <= step * math.tan(math.radians(3.0)) + 1e-9).all()
+    # every ramp point lies on the pass
+    from shapely.geometry import LineString, Point
+    line = LineString(path)
+    assert max(line.distance(Point(p)) for p in ramp[:, :2]) < 1e-9
+
+
+def test_helix_fits_its_radius_and_climbs():
+    h = roughing.helix(np.array([5.0, 5.0]), 1.5, 0.2, -2.0, 3.0, 0.01, climb=True)
+    r = np.hypot(h[:-1, 0] - 5.0, h[:-1, 1] - 5.0)
+    assert np.allclose(r, 1.5) and np.allclose(h[-1], [5.0, 5.0, -2.0])
+    turn = np.cross(h[1:-1, :2] - h[:-2, :2], h[2:, :2] - h[1:-1, :2])
+    assert (turn > 0).all()  # counter-clockwise: the uncut material outside on the right
+    step = np.hypot(*np.diff(h[:-1, :2], axis=0).T)
+    assert (-np.diff(h[:-1, 2]) <= step * math.tan(math.radians(3.0)) + 1e-9).all()
