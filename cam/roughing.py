@@ -239,7 +239,8 @@ def _lead_in(p0: np.ndarray, z: float, lo: np.ndarray, hi: np.ndarray, radius: f
 
 
 def _edge_starts(loops, level, comp, eps: float, lo, hi) -> dict[int, np.ndarray]:
-    """For each root (level-0 outer) loop reaching the stock edge: a point of it at the edge."""
+    """For each root (level-0 outer) loop that reaches the stock's edge (open): its first point
+    on or outside that edge, where its branch's greedy order starts."""
     starts = {}
     for i, L in enumerate(loops):
         if level[i] != 0 or comp[i] != i:
@@ -332,7 +333,7 @@ def rough(surface: Any, tool: Tool, stock_min, stock_max, *, stepdown: float, st
         lv_loops, level, comp, parent, _ = region.levels(distances, tolerance, threads)
         last = (lv_loops, level, z)
         extra = pocket.axis_cleanup(region, distances, lv_loops, level, comp, tool.radius, tolerance)
-        starts = {} if user_boundary else _edge_starts(lv_loops, level, comp, tolerance, lo - out, hi + out)
+        starts = _edge_starts(lv_loops, level, comp, tolerance, lo, hi)
         branches = pocket.plan_loops(lv_loops, level, comp, parent, tool.radius, climb, extra=extra,
                                      starts=starts)
         opened = {id(b) for b, root in zip(branches, _roots(lv_loops, comp, parent)) if root in starts}
