@@ -64,6 +64,7 @@ elsewhere; stock slivers narrower than `tolerance` between two islands are left.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
 import numpy as np
@@ -273,16 +274,24 @@ def _level_passes(branches, z: float, z_above: float, region_loops, ctx, opened:
                     entry = helix(pts[0], rho, z_from, z, ctx.ramp_angle, ctx.tolerance, ctx.climb)
                 else:
                     entry = ramp_along(pts, z_from, z, ctx.ramp_angle)
-                    if entry is None:
-                        ctx.skipped += 1
+                    if entry is None:  # a pass of no length: nothing to cut
                         continue
             out.append(Pass(np.vstack([entry, p3])))
             here = p3[-1]
     return out
 
 
+@dataclass
 class _Context:
-    pass
+    """What the entries and links of every level need."""
+
+    tool: Tool
+    lo: np.ndarray  # stock corners
+    hi: np.ndarray
+    tolerance: float
+    climb: bool
+    ramp_angle: float
+    legal: _Legal
 
 
 def rough(surface: Any, tool: Tool, stock_min, stock_max, *, stepdown: float, stepover: float,
@@ -309,10 +318,8 @@ def rough(surface: Any, tool: Tool, stock_min, stock_max, *, stepdown: float, st
     if bottom >= top:
         raise ValueError(f"{WHERE}: nothing to rough: the model plus {leave:g} mm stock to leave reaches "
                          f"{bottom:g} mm, at or above the stock top {top:g} mm")
-    ctx = _Context()
-    ctx.tool, ctx.lo, ctx.hi, ctx.tolerance, ctx.climb, ctx.ramp_angle, ctx.skipped = (
-        tool, lo, hi, tolerance, climb, ramp_angle, 0)
-    ctx.legal = _Legal(surface, cutter, lift, user_boundary, lo, hi, 0.5 * sampling, threads)
+    ctx = _Context(tool, lo, hi, tolerance, climb, ramp_angle,
+                   _Legal(surface, cutter, lift, user_boundary, lo, hi, 0.5 * sampling, threads))
     zs = level_list(top, bottom, stepdown)
     progress = _monotonic(progress)
     staged = StagedProgress(progress, len(zs))
