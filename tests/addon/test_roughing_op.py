@@ -44,3 +44,39 @@ def test_roughing_with_a_ball_nose_is_refused(scene, run_op):
     result, message = run_op("compute")
     assert result == {"ERROR"} and "flat or bull end mill" in message
     assert "Toolpaths" not in bpy.data.collections or not bpy.data.collections["Toolpaths"].objects
+
+
+def test_batch_job_roughs_before_the_finish(scene, tmp_path):
+    """examples/batch_job.py --rough: a ROUGHING operation with a flat end mill, before the raster finish."""
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    spec = importlib.util.spec_from_file_location("intaglio_demo", root / "examples" / "demo.py")
+    demo = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(demo)
+    V, T = demo.relief_arrays(size_x=40.0, size_y=30.0, step=1.0, depth=5.0)
+    stl = tmp_path / "relief.stl"
+    with open(stl, "w") as f:  # ASCII STL, mm
+        f.write("solid relief\n")
+        for tri in T:
+            a, b, c = V[tri]
+            n = np.cross(b - a, c - a)
+            n = n / (np.linalg.norm(n) or 1.0)
+            f.write(f"facet normal {n[0]} {n[1]} {n[2]}\nouter loop\n")
+            for p in (a, b, c):
+                f.write(f"vertex {p[0]} {p[1]} {p[2]}\n")
+            f.write("endloop\nendfacet\n")
+        f.write("endsolid relief\n")
+    sys.path.insert(0, str(root / "examples"))
+    try:
+        import batch_job
+    finally:
+        sys.path.pop(0)
+    out = tmp_path / "job.ngc"
+    batch_job.main(["--stl", str(stl), "--rough", "6", "--stepover", "1.5", "--simulate", "NONE", "--out", str(out)])
+    job = bpy.context.scene.intaglio
+    assert [op.kind for op in job.operations] == ["ROUGHING", "RASTER"]
+    text = out.read_text()
+    assert text.index("[ROUGHING]") < text.index("[RASTER]") and text.index("T3 M6") < text.index("T1 M6")
