@@ -187,22 +187,23 @@ def _split(loops, cuts):
 
 
 def region_difference(boundary: Sequence[np.ndarray], islands: Sequence[np.ndarray],
-                      eps: float = 1e-9) -> list[np.ndarray]:
+                      eps: float = 1e-9, first_shift: int = 0) -> list[np.ndarray]:
     """Closed loops bounding (even-odd region of `boundary`) minus (even-odd region of `islands`).
 
     boundary: loops that do not cross each other; islands: loops that do not cross each other
     (the waterline engine's loops), either orientation. The two sets may cross each other
     anywhere. Where an island only touches a boundary edge (a vertex on it, an overlapping
     edge) the boundary is moved by a few nanometres and the difference taken again, so
-    the result is exact to that shift. Returns (K, 2) loops (first point not repeated) for
-    region(); empty when nothing remains.
+    the result is exact to that shift (first_shift > 0 starts with a shift: for a caller
+    whose region() refused the unshifted result). Returns (K, 2) loops (first point not
+    repeated) for region(); empty when nothing remains.
     """
     from .waterline import inside_even_odd
 
     a0 = [np.asarray(L, dtype=np.float64)[:, :2] for L in boundary]
     f = [np.asarray(L, dtype=np.float64)[:, :2] for L in islands if len(L) >= 3]
     f = [L if _signed_area(L) > 0 else L[::-1] for L in f]  # orient below, by nesting
-    for attempt in range(8):
+    for attempt in range(first_shift, first_shift + 8):
         shift = 1e-6 * attempt * np.array([0.7548776662466927, 0.5698402909980532])
         a = [L + shift for L in a0]
         result = _difference_once(a, f, eps, inside_even_odd)

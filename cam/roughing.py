@@ -330,10 +330,9 @@ def rough(surface: Any, tool: Tool, stock_min, stock_max, *, stepdown: float, st
             raise ig.Cancelled("3D roughing was cancelled")
         islands = level_loops(surface, cutter, z, lift, sampling, tolerance, "CONVENTIONAL", threads,
                               staged.stage(k), cancel)
-        loops = ol.region_difference(limit, [L[:, :2] for L in islands])
-        if not loops:
+        region = _centre_region(limit, [L[:, :2] for L in islands], cancel)
+        if region is None:
             continue
-        region = ol.region(loops, cancel=cancel)
         distances = pocket.pocket_distances(tolerance, stepover, -1, region.max_clearance)
         if not distances:
             continue
@@ -356,6 +355,21 @@ def rough(surface: Any, tool: Tool, stock_min, stock_max, *, stepdown: float, st
         progress(1.0)
     toolpath = Toolpath(name=name, tool=tool, passes=passes, safe_z=top + 5.0, kind="ROUGHING")
     return toolpath
+
+
+def _centre_region(limit, islands, cancel):
+    """The OutlineRegion of limit minus islands, None when empty. Where an island only touches
+    the limit, the engine refuses the loops (they touch); the limit is then shifted a little."""
+    for attempt in range(3):
+        loops = ol.region_difference(limit, islands, first_shift=8 * attempt)
+        if not loops:
+            return None
+        try:
+            return ol.region(loops, cancel=cancel)
+        except ValueError:
+            if attempt == 2:
+                raise
+    return None
 
 
 def _monotonic(progress):
