@@ -23,7 +23,7 @@ WHEEL313 := wheels/intaglio_native-$(VERSION)-cp313-cp313-linux_x86_64.whl
 ZIP := dist/intaglio-$(VERSION).zip
 BLENDER_EXT = $(PY) $(shell ls -d $(VENV)/lib/python3.11/site-packages/bpy/*/scripts/addons_core/bl_pkg/cli/blender_ext.py 2>/dev/null | head -1)
 
-.PHONY: demo test dist venv engine debian-packages bench clean
+.PHONY: demo test dist venv engine debian-packages grbl-validator bench clean
 
 venv: $(VENV)/.stamp
 $(VENV)/.stamp: requirements-dev.txt
@@ -39,6 +39,12 @@ debian-packages:
 	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq linuxcnc-uspace; \
 	  else echo "note: rs274 missing; run 'sudo apt-get install linuxcnc-uspace' for the G-code tests"; fi; \
 	fi
+
+# grbl 1.1's own G-code parser (grbl-sim's gvalidate) for tests/cam/test_gcode_grbl.py,
+# built once into a cache outside the checkout (the script skips a finished build).
+GRBL_TOOLS ?= ../shared/tools/grbl
+grbl-validator:
+	$(GRBL_TOOLS)/build-gvalidate $${XDG_CACHE_HOME:-$$HOME/.cache}/grbl-gvalidate
 
 # The cp311 engine wheel, built incrementally, installed into build/pyengine for the
 # tests (kept out of the venv so the demo can prove the zip's own wheel is used).
@@ -57,7 +63,7 @@ $(WHEEL313): $(ENGINE_SOURCES)
 	build/venv313/bin/python -m pip wheel --quiet --no-build-isolation --no-deps -w wheels ./native
 	touch $@
 
-test: venv engine dist debian-packages
+test: venv engine dist debian-packages grbl-validator
 	$(PY) -m pytest $(PYTEST_ARGS)
 
 dist: $(ZIP)

@@ -346,3 +346,42 @@ def test_model_heights_and_surface_comparison():
     hm.top[lower] += 0.3
     cmp = gr.compare_surface(hm, model)
     assert cmp.within == pytest.approx(1 - lower.sum() / inside.sum()) and cmp.max_left == pytest.approx(0.25)
+
+
+# ------------------------------------------------------------ our posts' programs
+def _small_job_report(post, units="MM", entry="PLUNGE", arcs=True, zero=(0.0, 0.0, 0.0)):
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import test_gcode
+
+    from cam.gcode import JobSettings, build_program
+
+    job = test_gcode.small_job()
+    text = build_program(job, JobSettings(post=post, units=units, entry=entry, use_arcs=arcs, program_zero=zero,
+                                          ramp_angle=3.0))[0]
+    tools = {tp.tool.number: tp.tool for tp in job}  # cam.tools.Tool read by its attribute names
+    return gr.check_program(text, tools, (-5.0, -5.0, -3.0), (25.0, 20.0, 0.0), cell=0.2)
+
+
+def test_every_post_and_unit_cuts_the_same_stock():
+    base = _small_job_report("linuxcnc")
+    assert [name for name, _ in base.operations] == ["circle", "rows"]
+    assert set(base.tool[base.op == 0]) == {1} and set(base.tool[base.op == 1]) == {2}
+    assert (base.heightmap.top < -0.9).sum() > 500
+    for post, units, arcs, zero in (("grbl", "MM", True, (0, 0, 0)), ("mach3", "MM", True, (0, 0, 0)),
+                                    ("linuxcnc", "INCH", True, (3.0, -2.0, 0.5)), ("grbl", "INCH", True, (0, 0, 0)),
+                                    ("linuxcnc", "MM", False, (0, 0, 0))):
+        rep = _small_job_report(post, units, arcs=arcs, zero=zero)
+        assert rep.program_zero == tuple(float(v) for v in zero)
+        # 4 decimals in mm, 5 in inches; arc fitting within 0.005 mm (the profiles' slopes below 3 there)
+        tol = 2e-3 if arcs else 0.02
+        assert np.abs(rep.heightmap.top - base.heightmap.top).max() < tol, (post, units, arcs)
+
+
+def test_plunge_entry_is_flagged_and_ramps_are_not():
+    plunge = _small_job_report("linuxcnc", entry="PLUNGE")
+    deep = plunge.plunges(0.5)
+    assert len(deep) >= 1 and plunge.op_name(deep[0]) == "circle" and plunge.depth[deep[0]] == pytest.approx(1.0)
+    ramp = _small_job_report("grbl", entry="RAMP")
+    assert len(ramp.plunges(0.5)) == 0 and len(ramp.rapid_touches()) == 0
+    # the ramps reach the same depth: the circle's stock is the same
+    assert np.abs(ramp.heightmap.top - plunge.heightmap.top).max() < 2e-3
