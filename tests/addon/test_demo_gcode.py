@@ -1,6 +1,7 @@
 """The demo job's G-code, for every post, read back by LinuxCNC's own
 interpreter (rs274): no errors, and its canonical moves trace the toolpaths
-the scene shows within 0.01 mm (the checks of tests/cam/test_gcode_rs274.py)."""
+the scene shows within 0.01 mm (the checks of tests/cam/test_gcode_rs274.py);
+its grbl program passes grbl 1.1's own parser (tests/fixtures/grbl_parser.py)."""
 import importlib
 import importlib.util
 import shutil
@@ -53,3 +54,11 @@ def test_every_post_of_the_demo_job_traces_the_toolpaths(demo_job, post, tmp_pat
     assert canon.units == "CANON_UNITS_MM"
     checks.check_against_job(canon, toolpaths, settings)
     assert info.toolpath_count == len(toolpaths) >= 6
+
+
+def test_grbl_program_of_the_demo_job_passes_grbls_parser(demo_job, tmp_path):
+    job, toolpaths, stock, export, gcode = demo_job
+    grbl = _load(ROOT / "tests" / "fixtures" / "grbl_parser.py", "grbl_parser")
+    job.post = "grbl"
+    text, info = gcode.build_program(toolpaths, export.job_settings(job, stock))
+    assert grbl.gvalidate(text, tmp_path) == info.line_count

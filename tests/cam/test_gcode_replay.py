@@ -11,6 +11,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fixtures"))
 import gcode_replay as gr  # noqa: E402
+import replay_surface  # noqa: E402
 
 SHAPES = {
     "flat": gr.ToolShape("FLAT", 6.0),
@@ -330,7 +331,7 @@ def test_model_heights_and_surface_comparison():
     hm = gr.Heightmap.of_stock(*STOCK, 0.5)
     V = np.array([[5, 5, -1], [45, 5, -3], [45, 35, -2], [5, 35, 0]], dtype=float)
     T = np.array([[0, 1, 2], [0, 2, 3]])
-    model = gr.model_heights(V, T, hm)
+    model = replay_surface.model_heights(V, T, hm)
     X, Y = hm.centers()
     inside = (X >= 5) & (X <= 45) & (Y >= 5) & (Y <= 35)
     assert np.array_equal(np.isfinite(model), inside)
@@ -338,13 +339,13 @@ def test_model_heights_and_surface_comparison():
     lower = inside & ((Y - 5) * 40 <= (X - 5) * 30)
     assert np.abs(model[lower] - (-1 - (X[lower] - 5) / 20 + (Y[lower] - 5) / 30)).max() < 1e-9
     hm.top[:] = np.where(inside, model, 0.0)
-    cmp = gr.compare_surface(hm, model)
+    cmp = replay_surface.compare_surface(hm, model)
     assert cmp.within == 1.0 and cmp.gouges == 0 and cmp.cells == inside.sum()
     hm.top[lower] -= 0.05
-    cmp = gr.compare_surface(hm, model, tolerance=0.1, gouge_tolerance=0.01)
+    cmp = replay_surface.compare_surface(hm, model, tolerance=0.1, gouge_tolerance=0.01)
     assert cmp.within == 1.0 and cmp.gouges == lower.sum() and cmp.max_gouge == pytest.approx(0.05)
     hm.top[lower] += 0.3
-    cmp = gr.compare_surface(hm, model)
+    cmp = replay_surface.compare_surface(hm, model)
     assert cmp.within == pytest.approx(1 - lower.sum() / inside.sum()) and cmp.max_left == pytest.approx(0.25)
 
 
