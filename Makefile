@@ -44,6 +44,7 @@ debian-packages:
 # built once into a cache outside the checkout (the script skips a finished build).
 GRBL_TOOLS ?= ../shared/tools/grbl
 grbl-validator:
+	@test -x $(GRBL_TOOLS)/build-gvalidate || { echo "error: $(GRBL_TOOLS)/build-gvalidate not found (shared/ beside the checkout, or set GRBL_TOOLS)"; exit 1; }
 	$(GRBL_TOOLS)/build-gvalidate $${XDG_CACHE_HOME:-$$HOME/.cache}/grbl-gvalidate
 
 # The cp311 engine wheel, built incrementally, installed into build/pyengine for the
