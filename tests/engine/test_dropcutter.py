@@ -322,6 +322,11 @@ def _check_exact(V, T, cutter, xy, floor=-1e3):
     """The drop height agrees to 1e-6 mm with the brute-force concave maximisation."""
     z = ig.drop_cutter(ig.Surface(V, T), cutter, xy, floor=floor)
     expect = ref.exact_drop_height(cutter, V, T, xy, floor=floor)
+    # the nested searches can stop short where f is steep at the footprint's rim
+    # (a steep triangle under the rim): search those points again, narrower
+    again = np.flatnonzero(np.abs(z - expect) > 1e-6)
+    if len(again):
+        expect[again] = ref.exact_drop_height(cutter, V, T, xy[again], floor=floor, iterations=96)
     diff = z - expect
     worst = int(np.argmax(np.abs(diff)))
     assert np.abs(diff).max() <= 1e-6, f"{cutter}: off by {diff[worst]:.3g} mm at {xy[worst]}"
