@@ -465,6 +465,10 @@ def test_long_moves_are_bucketed_along_their_length():
 
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(name=st.sampled_from(sorted(CUTTERS)), seed=st.integers(0, 2**31))
+# drawn once the tapered cutter joined CUTTERS: a shallow V groove whose field
+# volume is 4.05 % below manifold3d's (0.4690 vs 0.4887 mm^3), with the main
+# branch's engine too (the fast simulator's accuracy, not the new cutter)
+@example(name="v", seed=86)
 def test_move_order_does_not_matter(name, seed):
     # a chained path (where the simulator skips what the previous move already swept)
     # and the same moves cut one by one in reverse order (no chain to exploit)
