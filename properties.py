@@ -170,6 +170,8 @@ class IntaglioJob(bpy.types.PropertyGroup):
         ("RAMP", "Ramp", "Ramp down along the start of each pass")], default="PLUNGE")
     ramp_angle: FloatProperty(name="Ramp Angle", default=3.0, min=0.1, max=45.0,
                               description="Ramp slope from horizontal (degrees)")
+    ramp_height: _mm("Ramp Height", 0.0, "Height above each pass start where the ramp begins; the tool "
+                     "feeds straight down to it first (0: ramp all the way from the safe height)", 0.0)
     use_arcs: BoolProperty(name="Fit Arcs", default=True,
                            description="Write G2/G3 arcs where the toolpath follows a circle within the tolerance")
     arc_tolerance: _mm("Arc Tolerance", 0.005, "Largest distance of the written path from the toolpath", 1e-5)

@@ -25,6 +25,7 @@ def job_settings(job, stock):
 
     return gcode.JobSettings(post=job.post, units=job.gcode_units, clearance_z=float(stock[1][2] + job.clearance_z),
                              program_zero=program_zero(job, stock), entry=job.entry, ramp_angle=job.ramp_angle,
+                             ramp_height=job.ramp_height if job.ramp_height > 0 else None,
                              use_arcs=job.use_arcs, arc_tolerance=job.arc_tolerance, rapid_rate=job.rapid_rate,
                              program_name=bpy.path.display_name(bpy.data.filepath) or "Intaglio job")
 

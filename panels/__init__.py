@@ -48,6 +48,7 @@ class INTAGLIO_PT_job(_IntaglioPanel, bpy.types.Panel):
         layout.prop(job, "entry")
         if job.entry == "RAMP":
             layout.prop(job, "ramp_angle")
+            layout.prop(job, "ramp_height")
         layout.prop(job, "use_arcs")
         if job.use_arcs:
             layout.prop(job, "arc_tolerance")
