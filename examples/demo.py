@@ -2,8 +2,13 @@
 
 Installs the built extension zip into a fresh, temporary Blender user folder
 (so the engine comes from the zip's own wheel), builds a scene with a
-generated relief and a text object, runs every available operation kind
-through the add-on's operators, and writes demo.blend, demo.ngc and demo.png.
+generated relief and two text objects on a 12 mm slab, and machines them as a
+carver would: 3D roughing with a 6 mm flat end mill, the finish with a 3 mm
+ball nose (in layers where the roughing left more than its depth of cut), a
+rest pass with a tapered ball nose where the ball could not reach, then the
+lettering (pocket, profile with tabs, V-carve with a flat floor tool). All
+through the add-on's operators; writes demo.blend, demo.ngc and demo.png and
+prints the estimated machining time.
 
     python examples/demo.py --zip dist/intaglio-0.1.0.zip --out out
 """
@@ -52,6 +57,29 @@ def mesh_object(bpy, name, verts, tris):
     return obj
 
 
+# The slab the relief is carved from (mm): the relief's background is 8 mm deep, the
+# lettering sits on the slab's top beside it.
+STOCK_CORNER = (-6.0, -40.0, -12.0)
+STOCK_SIZE = (112.0, 126.0, 12.0)
+# Where the roughing tool's centre may go: the relief's footprint and 3 mm around it
+# (the tool cuts 3 mm further), so the lettering's part of the slab stays whole.
+RELIEF_BOUNDARY = ((-3.0, -3.0), (103.0, -3.0), (103.0, 83.0), (-3.0, 83.0))
+
+
+def boundary_object(bpy, name, corners):
+    """A closed poly curve through `corners` (mm, XY), hidden in renders."""
+    curve = bpy.data.curves.new(name, "CURVE")
+    spline = curve.splines.new("POLY")
+    spline.points.add(len(corners) - 1)
+    for point, (x, y) in zip(spline.points, corners):
+        point.co = (x, y, 0.0, 1.0)
+    spline.use_cyclic_u = True
+    obj = bpy.data.objects.new(name, curve)
+    obj.hide_render = True
+    bpy.context.scene.collection.objects.link(obj)
+    return obj
+
+
 def build_scene(bpy):
     scene = bpy.context.scene
     scene.unit_settings.system = "METRIC"
@@ -68,36 +96,74 @@ def build_scene(bpy):
     plaque.name = "Plaque"
     plaque.data.body = "O8"
     plaque.data.size = 20.0
+    boundary_object(bpy, "Relief boundary", RELIEF_BOUNDARY)
     return relief, lettering, plaque
 
 
-# Per operation kind: (source, tool, parameters). Every kind the build offers is run.
-DEMO_OPERATIONS = {
-    "RASTER": ("relief", "Ball 3 mm", dict(stepover=0.6, sampling=0.3)),
-    "WATERLINE": ("relief", "Ball 3 mm", dict(stepdown=1.5, sampling=0.5)),
-    "STEEP_SHALLOW": ("relief", "Ball 3 mm", dict(stepover=0.8, stepdown=1.5, sampling=0.4, steep_angle=40.0)),
-    "POCKET": ("plaque", "Flat 1 mm", dict(stepover=0.4, depth=1.0)),
-    "PROFILE": ("plaque", "Flat 1 mm", dict(profile_side="OUTSIDE", depth=1.5, tabs=2, tab_width=2.0)),
-    "VCARVE": ("lettering", "V-bit 60", dict(max_depth=1.5, stepover=0.4, floor_tool_name="Flat 1 mm")),
-}
+# The tool library: (kind, name, tool number, diameter, other settings).
+DEMO_TOOLS = (
+    ("FLAT", "Flat 6 mm", 1, 6.0, dict(feed=1500.0, plunge_feed=400.0)),
+    ("BALL", "Ball 3 mm", 2, 3.0, dict(feed=1200.0)),
+    ("TAPERED", "Tapered 0.5 mm", 3, 3.175, dict(tip_radius=0.25, taper_angle=5.0, feed=900.0, plunge_feed=250.0)),
+    ("V", "V-bit 60", 4, 12.0, dict(angle=60.0)),
+    ("FLAT", "Flat 1 mm", 5, 1.0, dict(feed=600.0, plunge_feed=200.0)),
+)
+# The job, in machining order: (kind, source, tool, parameters). A kind the build lacks is skipped.
+DEMO_OPERATIONS = (
+    ("ROUGHING", "relief", "Flat 6 mm", dict(rough_stepdown=2.0, rough_stepover=2.4, rough_stock_to_leave=0.5,
+                                             sampling=0.5)),
+    ("RASTER", "relief", "Ball 3 mm", dict(stepover=0.6, sampling=0.3)),
+    ("REST", "relief", "Tapered 0.5 mm", dict(stepover=0.3, sampling=0.25, rest_threshold=0.1)),
+    ("POCKET", "plaque", "Flat 1 mm", dict(stepover=0.4, depth=1.0)),
+    ("PROFILE", "plaque", "Flat 1 mm", dict(profile_side="OUTSIDE", depth=1.5, stepdown_2d=0.75, tabs=2,
+                                            tab_width=2.0)),
+    ("VCARVE", "lettering", "V-bit 60", dict(max_depth=1.0, stepover=0.4, floor_tool_name="Flat 1 mm")),
+)
+RELIEF_KINDS = ("ROUGHING", "RASTER", "REST")  # the relief's part of the job, timed on its own
 
 
 def setup_job(bpy, relief, lettering, plaque):
     from batch_job import add_operation, add_tool
 
     job = bpy.context.scene.intaglio
-    job.stock_mode = "FROM_SOURCES"
+    job.stock_mode = "EXPLICIT"
+    job.stock_origin, job.stock_size = STOCK_CORNER, STOCK_SIZE
     job.stock_margin = 3.0
-    add_tool(bpy, "BALL", "Ball 3 mm", 1, 3.0)
-    add_tool(bpy, "V", "V-bit 60", 2, 12.0, angle=60.0)
-    add_tool(bpy, "FLAT", "Flat 1 mm", 3, 1.0, feed=600.0, plunge_feed=200.0)
+    # Ramp into every pass that does not enter from the air; 3 mm above its start is above
+    # whatever stock the earlier operations left there.
+    job.entry, job.ramp_angle, job.ramp_height = "RAMP", 5.0, 3.0
+    for kind, name, number, diameter, extra in DEMO_TOOLS:
+        add_tool(bpy, kind, name, number, diameter, **extra)
     sources = {"relief": relief, "lettering": lettering, "plaque": plaque}
     planned = []
-    for kind_id, (source, tool_name, params) in DEMO_OPERATIONS.items():
+    for kind_id, source, tool_name, params in DEMO_OPERATIONS:
         op = add_operation(bpy, kind_id, [sources[source]], tool_name, **params)
-        if op is not None:
-            planned.append(op.name)
+        if op is None:
+            continue
+        if kind_id == "ROUGHING":
+            op.boundary = bpy.data.objects["Relief boundary"]
+        planned.append(op.name)
     return planned
+
+
+def machining_times(bpy):
+    """Estimated minutes (feeds plus rapids at the job's rapid rate) of the relief's
+    operations alone and of the whole job, from the G-code the export would write."""
+    from importlib import import_module
+
+    from batch_job import addon_module
+
+    gather = import_module(f"{addon_module()}.operators.gather")
+    export = import_module(f"{addon_module()}.operators.export")
+    gcode = import_module(f"{addon_module()}.cam.gcode")
+    job = bpy.context.scene.intaglio
+    times = {}
+    for label, ops in (("relief", [op for op in job.operations if op.enabled and op.kind in RELIEF_KINDS]),
+                       ("job", [op for op in job.operations if op.enabled])):
+        if ops:
+            toolpaths, stock = gather.scene_toolpaths(bpy.context, ops, require_feeds=True)
+            times[label] = gcode.build_program(toolpaths, export.job_settings(job, stock))[1].machining_time
+    return times, gcode.format_minutes
 
 
 def render(bpy, out_png: Path):
@@ -165,6 +231,11 @@ def main(argv=None):
         if result != {"FINISHED"}:
             sys.exit(f"demo: Simulate failed ({result})")
         bpy.data.objects["Stock (simulated)"].hide_render = True  # the render shows the toolpaths
+    if planned:
+        times, fmt = machining_times(bpy)
+        rate = bpy.context.scene.intaglio.rapid_rate
+        print(f"demo: estimated machining time (rapids at {rate:g} mm/min): relief (roughing, finish, rest) "
+              f"{fmt(times.get('relief', 0.0))}, whole job {fmt(times['job'])}")
     ngc = args.out / "demo.ngc"
     if hasattr(bpy.ops.intaglio, "export_gcode") and planned:
         bpy.context.scene.intaglio.post = "linuxcnc"
