@@ -51,15 +51,21 @@ double SweepCutter::profile(double rho, double z, double& g_rho, double& g_z) co
         g_rho = 1; g_z = 0;
         return s2;
     }
-    // Outside: nearest point on the cone segment (apex to rim) or the shaft line above the rim.
-    double l2 = R_ * R_ + hc_ * hc_;
-    double s = std::clamp((rho * R_ + z * hc_) / l2, 0.0, 1.0);
-    double c1r = s * R_, c1z = s * hc_;
-    double d1 = root((rho - c1r) * (rho - c1r) + (z - c1z) * (z - c1z));
-    double c2z = std::max(z, hc_);
-    double d2 = root((rho - R_) * (rho - R_) + (z - c2z) * (z - c2z));
-    double cr = c1r, cz = c1z, d = d1;
-    if (d2 < d1) { cr = R_; cz = c2z; d = d2; }
+    // Outside. Where the nearest point lies inside the shaft line or the cone
+    // segment, the distance and direction are those of that line, taken from
+    // the line's equation: the difference to the foot point loses all its
+    // digits as the point nears the surface, and edge crossings sit on it.
+    if (z >= hc_ && s2 > 0) {  // beside the shaft
+        g_rho = 1; g_z = 0;
+        return s2;
+    }
+    double s = (rho * R_ + z * hc_) / (R_ * R_ + hc_ * hc_);
+    if (s > 0 && s < 1) {  // over the cone
+        g_rho = cos_a_; g_z = -sin_a_;
+        return s1;
+    }
+    double cr = s <= 0 ? 0.0 : R_, cz = s <= 0 ? 0.0 : hc_;  // below the apex, or off the rim
+    double d = root((rho - cr) * (rho - cr) + (z - cz) * (z - cz));
     if (d > 0) {
         g_rho = (rho - cr) / d;
         g_z = (z - cz) / d;
