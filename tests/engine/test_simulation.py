@@ -10,6 +10,11 @@ Checked against peers and invariants, not against itself:
 - a flat cutter's channel keeps its sharp corners within a tenth of a cell
   (marching cubes on the same field, printed beside it, cannot);
 - simplification at 1e-3 keeps at most a fifth of the triangles;
+- a ball raster over a smooth relief: no face over the height field faces
+  down (normal z < 0), vertices within the scallops of the model, volume
+  within 1 % of manifold3d;
+- shallow V grooves (and the other cutters) against manifold3d at 0.1 and
+  0.2 mm;
 - deviation against a target plane and sphere; bad input, cancel, progress,
   and the same bits at any thread count.
 """
@@ -477,3 +482,135 @@ def test_move_order_does_not_matter(name, seed):
     exact = 12 * 12 * 3 - manifold_of(Ve, Te).volume()
     for s in (a, b):
         assert s.removed_volume() == pytest.approx(exact, rel=0.04, abs=5e-3)
+
+
+# ---------------------------------------------------------------- shallow V grooves (issue 12)
+
+def random_walk_groove(seed):
+    """The path of test_move_order_does_not_matter: a 30-move random walk of the tip
+    0.1 to 0.5 mm under the top of a 12 x 12 x 3 block, then a retract."""
+    rng = np.random.default_rng(seed)
+    path = np.cumsum(rng.uniform([-0.4, -0.4, -0.15], [0.6, 0.6, 0.15], size=(30, 3)), axis=0) + [2, 2, 2.5]
+    return np.vstack([path, path[-1] + [0, 0, 3.0]])
+
+
+def groove_errors(name, path, resolutions):
+    """Relative removed-volume error of the field against manifold3d (96 segments: its
+    inscribed cutter removes about 0.1 % less than the true one)."""
+    from cam.simulate import simulate_exact
+    from cam.toolpath import Pass, Toolpath
+
+    Ve, Te = simulate_exact((0, 0, 0), (12, 12, 3), [Toolpath("p", tool_for(name), [Pass(path)], safe_z=10.0)],
+                            segments=96)
+    exact = 12 * 12 * 3 - manifold_of(Ve, Te).volume()
+    out = {}
+    for h in resolutions:
+        s = ig.Stock((0, 0, 0), (12, 12, 3), h)
+        s.cut(CUTTERS[name](), path)
+        out[h] = s.removed_volume() / exact - 1.0
+    return exact, out
+
+
+# The required accuracy: 1 % at 0.1 mm, 4 % at 0.2 mm.
+GROOVE_TOLERANCE = {0.1: 0.01, 0.2: 0.04}
+
+
+@pytest.mark.parametrize("h", [0.1, pytest.param(0.2, marks=pytest.mark.xfail(
+    strict=True, reason="issue 12: -7 % at 0.2 mm; two thirds of this groove's volume lies above the "
+                        "top corner layer, where it is narrower than a cell and only a few edge crossings see it"))])
+def test_shallow_v_groove_seed_420(h):
+    # The case a fresh clone drew in test_move_order_does_not_matter (8.5 % off at 0.2 mm).
+    exact, err = groove_errors("v", random_walk_groove(420), [h])
+    print(f"\nseed 420 V groove: {exact:.4f} mm^3 removed, field {100 * err[h]:+.2f} % at {h} mm")
+    assert abs(err[h]) <= GROOVE_TOLERANCE[h]
+
+
+# ---------------------------------------------------------------- no folds over a height field (issue 14)
+
+def terrain(x, y):
+    """A smooth relief no steeper than about 20 degrees."""
+    return 2.6 + 0.5 * np.sin(x / 2.1) * np.cos(y / 2.7) + 0.3 * np.sin((x + y) / 3.3)
+
+
+def terrain_mesh(size=(12.0, 10.0), step=0.25):
+    x = np.arange(-2.0, size[0] + 2.0 + 1e-9, step)
+    y = np.arange(-2.0, size[1] + 2.0 + 1e-9, step)
+    X, Y = np.meshgrid(x, y)
+    V = np.column_stack([X.ravel(), Y.ravel(), terrain(X, Y).ravel()])
+    nx = len(x)
+    idx = np.arange(len(V)).reshape(len(y), nx)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, 1:].ravel(), idx[1:, :-1].ravel()
+    return V, np.concatenate([np.column_stack([a, b, c]), np.column_stack([a, c, d])]).astype(np.int32)
+
+
+def downward_faces(V, T, region, top, bottom):
+    """Faces facing down (normal z < 0, from the exact cross product in float64) among
+    those over the height field: centroid inside region (xmin, ymin, xmax, ymax),
+    below the uncut top and above the stock's bottom face."""
+    a, b, c = V[T[:, 0]], V[T[:, 1]], V[T[:, 2]]
+    n = np.cross(b - a, c - a)
+    cen = (a + b + c) / 3
+    over = ((cen[:, 0] > region[0]) & (cen[:, 0] < region[2]) & (cen[:, 1] > region[1]) & (cen[:, 1] < region[3])
+            & (cen[:, 2] < top - 0.05) & (cen[:, 2] > bottom + 0.05))
+    return int((over & (n[:, 2] < 0)).sum()), int(over.sum())
+
+
+@pytest.fixture(scope="module")
+def relief_raster():
+    from cam.raster import raster_finish
+    from cam.tools import Tool
+
+    V, T = terrain_mesh()
+    tool = Tool(kind="BALL", diameter=3.0, flute_length=12.0)
+    tp = raster_finish((V, T), tool, stepover=0.6, sampling=0.3, stock=(0.0, 0.0, 12.0, 10.0))
+    return V, T, tp
+
+
+@pytest.mark.parametrize("h,simplify", [(0.25, 1e-3), (0.25, 0.0), (0.1, 0.0)])
+def test_cut_relief_has_no_folds(relief_raster, h, simplify):
+    # The cut surface of a 3-axis raster is a height field: no face over it may face down.
+    from cam.simulate import simulate_stock
+
+    V, T, tp = relief_raster
+    lo, hi = (-1.0, -1.0, 0.0), (13.0, 11.0, 3.6)
+    s = simulate_stock(lo, hi, [tp], resolution=h)
+    Vm, Tm = s.mesh(simplify=simplify)
+    assert_valid_manifold(Vm, Tm)
+    down, over = downward_faces(Vm, Tm, (0.5, 0.5, 11.5, 9.5), hi[2], lo[2])
+    print(f"\nrelief raster at h={h}, simplify={simplify}: {down} of {over} faces over the relief face down")
+    assert over > 1000
+    assert down == 0
+    # the deviation colours: vertices over the relief sit on or above the model, within the scallops
+    inner = ((Vm[:, 0] > 0.5) & (Vm[:, 0] < 11.5) & (Vm[:, 1] > 0.5) & (Vm[:, 1] < 9.5) & (Vm[:, 2] < hi[2] - 0.05)
+             & (Vm[:, 2] > lo[2] + 0.05))
+    d = ig.deviation(Vm[inner], ig.Surface(V, T))
+    scallop = 1.5 - math.sqrt(1.5**2 - 0.3**2)
+    assert d.min() >= -0.02
+    assert d.max() <= scallop + 0.05
+
+
+def test_cut_relief_volume_matches_manifold(relief_raster):
+    from cam.simulate import simulate_exact, simulate_stock
+
+    _, _, tp = relief_raster
+    lo, hi = (-1.0, -1.0, 0.0), (13.0, 11.0, 3.6)
+    Ve, Te = simulate_exact(lo, hi, [tp], segments=48)
+    exact = float(np.prod(np.subtract(hi, lo))) - manifold_of(Ve, Te).volume()
+    for h in (0.1, 0.25):
+        s = simulate_stock(lo, hi, [tp], resolution=h)
+        print(f"\nrelief raster: removed {s.removed_volume():.3f} mm^3 at h={h} vs {exact:.3f} (manifold3d)")
+        assert s.removed_volume() == pytest.approx(exact, rel=0.01)
+
+
+SUBCELL_GROOVE = pytest.mark.xfail(strict=True, reason="issue 12: this V groove (0.11 mm^3) is mostly narrower "
+                                   "than a cell; -2.2 % at 0.1 mm, -5.3 % at 0.2 mm")
+
+
+@pytest.mark.parametrize("name,seed", [pytest.param(n, s, marks=SUBCELL_GROOVE if (n, s) == ("v", 4) else ())
+                                       for n in sorted(CUTTERS) for s in (1, 4, 6, 7, 12)])
+def test_shallow_random_walk_grooves_match_manifold(name, seed):
+    # Random walks 0.1 to 0.5 mm deep (removed volumes 0.1 to 1.5 mm^3), at both resolutions.
+    exact, err = groove_errors(name, random_walk_groove(seed), GROOVE_TOLERANCE)
+    print(f"\n{name} seed {seed}: {exact:.4f} mm^3; field " + ", ".join(f"{100 * e:+.2f} % at {h} mm" for h, e in err.items()))
+    for h, e in err.items():
+        assert abs(e) <= GROOVE_TOLERANCE[h], (h, e)

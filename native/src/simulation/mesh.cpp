@@ -14,6 +14,12 @@ namespace {
 
 constexpr int B = Stock::kBrick;
 
+double comp(Vec3 v, int axis) { return axis == 0 ? v.x : (axis == 1 ? v.y : v.z); }
+
+// Crossing normals at least this far above the horizontal make a cell part of
+// a height field, where no face of the mesh may face downward.
+constexpr double kUpward = 0.2;
+
 struct Crossing {
     Vec3 p;
     float n[3];
@@ -37,8 +43,10 @@ struct Qef {
     double b[3] = {0, 0, 0};
     double c = 0;
     double m[3] = {0, 0, 0};
+    double min_nz = 1;  // lowest z component of the normals
     int count = 0;
     void add(Vec3 p, Vec3 n) {
+        min_nz = std::min(min_nz, n.z);
         double d = dot(n, p);
         a[0] += n.x * n.x; a[1] += n.x * n.y; a[2] += n.x * n.z;
         a[3] += n.y * n.y; a[4] += n.y * n.z; a[5] += n.z * n.z;
@@ -51,6 +59,7 @@ struct Qef {
         for (int i = 0; i < 6; ++i) a[i] += o.a[i];
         for (int i = 0; i < 3; ++i) { b[i] += o.b[i]; m[i] += o.m[i]; }
         c += o.c;
+        min_nz = std::min(min_nz, o.min_nz);
         count += o.count;
     }
     Vec3 mass() const { return count ? Vec3{m[0], m[1], m[2]} / double(count) : Vec3{}; }
@@ -114,9 +123,19 @@ struct Cell {
     std::int32_t vert[4];
 };
 
+// Where a dual contouring vertex may go when its QEF position folds the mesh.
+struct VertexHome {
+    Vec3 lo, hi;  // its cell (or merged cube)
+    Vec3 mass;    // the mean of its crossings
+    bool upward;  // all its crossing normals point up (kUpward)
+    std::int16_t node = -1;  // merged: its octree node in the brick (level * 512 + index)
+};
+
 struct BrickCells {
     std::vector<Cell> cells;  // sorted by local
     std::vector<Vec3> verts;  // dual contouring vertices of this brick (absolute)
+    std::vector<VertexHome> homes;  // one per vertex
+    std::vector<std::int16_t> unmergeable;  // octree nodes whose merged vertex folded (sorted)
     std::vector<std::int32_t> tris;
     std::vector<Vec3> extra;  // marching cubes: loop centres
     const Cell* find(std::uint16_t l) const {
@@ -149,15 +168,42 @@ public:
         parallel_for(alloc_.size(), 2, threads_, progress_, [&](std::size_t begin, std::size_t end) {
             for (std::size_t i = begin; i < end; ++i) cells_of(i, simplify);
         });
+        gather_vertices();
+        for (int pass = 0;; ++pass) {
+            std::vector<std::int32_t> still = unfold();
+            // A merged vertex that no position unfolds: split its cube and mesh the brick again.
+            std::vector<std::size_t> redo;
+            for (std::int32_t id : still) {
+                const VertexHome& home = homes_[std::size_t(id)];
+                if (home.node < 0) continue;
+                std::size_t slot = std::size_t(std::upper_bound(voff_.begin(), voff_.end(), id) - voff_.begin()) - 1;
+                auto& un = cells_[slot].unmergeable;
+                un.insert(std::lower_bound(un.begin(), un.end(), home.node), home.node);
+                redo.push_back(slot);
+            }
+            if (redo.empty() || pass == 8) break;
+            std::sort(redo.begin(), redo.end());
+            redo.erase(std::unique(redo.begin(), redo.end()), redo.end());
+            parallel_for(redo.size(), 1, threads_, nullptr, [&](std::size_t begin, std::size_t end) {
+                for (std::size_t r = begin; r < end; ++r) cells_of(redo[r], simplify);
+            });
+            gather_vertices();
+        }
+        parallel_for(alloc_.size(), 2, threads_, progress_, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t i = begin; i < end; ++i) quads_of(i, cells_[i].tris, nullptr);
+        });
+        return assemble(verts_, false);
+    }
+
+    void gather_vertices() {
         voff_.assign(alloc_.size() + 1, 0);
         for (std::size_t i = 0; i < alloc_.size(); ++i) voff_[i + 1] = voff_[i] + std::int32_t(cells_[i].verts.size());
         verts_.resize(std::size_t(voff_.back()));
-        for (std::size_t i = 0; i < alloc_.size(); ++i)
+        homes_.resize(verts_.size());
+        for (std::size_t i = 0; i < alloc_.size(); ++i) {
             std::copy(cells_[i].verts.begin(), cells_[i].verts.end(), verts_.begin() + voff_[i]);
-        parallel_for(alloc_.size(), 2, threads_, progress_, [&](std::size_t begin, std::size_t end) {
-            for (std::size_t i = begin; i < end; ++i) quads_of(i);
-        });
-        return assemble(verts_, false);
+            std::copy(cells_[i].homes.begin(), cells_[i].homes.end(), homes_.begin() + voff_[i]);
+        }
     }
 
     SimMesh marching_cubes() {
@@ -384,12 +430,16 @@ private:
         const double h = s_.resolution();
         const Vec3 origin = s_.corner_position(I0, J0, K0);
         BrickCells& out = cells_[i];
+        out.cells.clear();
+        out.verts.clear();
+        out.homes.clear();
         std::uint8_t signs[9][9][9];
         load_signs(bi, bj, bk, signs);
         std::vector<Qef> loop_qef;  // 4 per cell slot
         std::vector<std::int16_t> at(512, -1);
         loop_qef.reserve(256);
         std::vector<Vec3> leaf_pos;
+        std::vector<VertexHome> leaf_home;
         for (int k = 0; k < B; ++k)
             for (int j = 0; j < B; ++j)
                 for (int ii = 0; ii < B; ++ii) {
@@ -420,6 +470,8 @@ private:
                             v = q[lp].mass();
                         c.vert[lp] = std::int32_t(leaf_pos.size());
                         leaf_pos.push_back(v);
+                        leaf_home.push_back({lo + origin, lo + Vec3{h, h, h} + origin, q[lp].mass() + origin,
+                                             q[lp].min_nz >= kUpward});
                     }
                     at[c.local] = std::int16_t(out.cells.size());
                     for (int lp = 0; lp < 4; ++lp) loop_qef.push_back(q[lp]);
@@ -463,7 +515,12 @@ private:
                             if (bad) { state[L][std::size_t(id)] = 2; continue; }
                             if (!some) continue;
                             int I = I0 + x * S, J = J0 + y * S, K = K0 + z * S;
-                            if (!safe_to_merge(I, J, K, S)) { state[L][std::size_t(id)] = 2; continue; }
+                            const auto node = std::int16_t(L * 512 + id);
+                            if (std::binary_search(out.unmergeable.begin(), out.unmergeable.end(), node) ||
+                                !safe_to_merge(I, J, K, S)) {
+                                state[L][std::size_t(id)] = 2;
+                                continue;
+                            }
                             Vec3 v = merged.solve();
                             Vec3 lo = s_.corner_position(I, J, K) - origin;
                             double ext = S * h, tol = 1e-9 * h;
@@ -494,12 +551,19 @@ private:
                 if (vid < 0) {
                     vid = std::int32_t(out.verts.size());
                     out.verts.push_back(npos[repL][std::size_t(repId)] + origin);
+                    const int S = 1 << repL, n = B >> repL;
+                    int x = repId % n, y = (repId / n) % n, z = repId / (n * n);
+                    Vec3 lo = s_.corner_position(I0 + x * S, J0 + y * S, K0 + z * S);
+                    const Qef& mq = nq[repL][std::size_t(repId)];
+                    out.homes.push_back({lo, lo + Vec3{S * h, S * h, S * h}, mq.mass() + origin, mq.min_nz >= kUpward,
+                                         std::int16_t(repL * 512 + repId)});
                 }
                 c.vert[0] = vid;
             } else {
                 int lc = cube::pattern(c.mask).loop_count;
                 for (int lp = 0; lp < lc; ++lp) {
                     Vec3 v = leaf_pos[std::size_t(c.vert[lp])] + origin;
+                    out.homes.push_back(leaf_home[std::size_t(c.vert[lp])]);
                     c.vert[lp] = std::int32_t(out.verts.size());
                     out.verts.push_back(v);
                 }
@@ -516,7 +580,11 @@ private:
         return *c;
     }
 
-    void emit(std::vector<std::int32_t>& tris, const std::vector<Vec3>& pos, std::int32_t q[4]) const {
+    // The quad's triangles (0, 1 or 2, into t), the diagonal chosen so that both
+    // triangles face the edge's air side (`side` along `axis`): with every vertex
+    // in its cell the quad's projection along the edge winds once around it, so
+    // one diagonal always does. Else (or for both) the flatter split.
+    int triangulate(const std::int32_t q[4], int axis, double side, std::int32_t t[6]) const {
         std::int32_t v[4];
         int n = 0;
         for (int k = 0; k < 4; ++k) {
@@ -524,31 +592,75 @@ private:
             v[n++] = q[k];
         }
         while (n > 1 && v[n - 1] == v[0]) --n;
-        if (n < 3) return;
+        if (n < 3) return 0;
         if (n == 3) {
-            tris.insert(tris.end(), {v[0], v[1], v[2]});
-            return;
+            std::copy(v, v + 3, t);
+            return 1;
         }
-        if (v[0] == v[2] || v[1] == v[3]) return;
+        if (v[0] == v[2] || v[1] == v[3]) return 0;
         auto nrm = [&](int a, int b, int c) {
+            const std::vector<Vec3>& pos = verts_;
             return cross(pos[std::size_t(v[b])] - pos[std::size_t(v[a])], pos[std::size_t(v[c])] - pos[std::size_t(v[a])]);
         };
         auto agree = [](Vec3 a, Vec3 b) {
             double la = norm(a), lb = norm(b);
             return la > 0 && lb > 0 ? dot(a, b) / (la * lb) : -2.0;
         };
-        double sa = agree(nrm(0, 1, 2), nrm(0, 2, 3));
-        double sb = agree(nrm(1, 2, 3), nrm(1, 3, 0));
-        if (sa >= sb) tris.insert(tris.end(), {v[0], v[1], v[2], v[0], v[2], v[3]});
-        else tris.insert(tris.end(), {v[1], v[2], v[3], v[1], v[3], v[0]});
+        auto faces_air = [&](int a, int b, int c) { return comp(nrm(a, b, c), axis) * side > 0; };
+        bool fa = faces_air(0, 1, 2) && faces_air(0, 2, 3), fb = faces_air(1, 2, 3) && faces_air(1, 3, 0);
+        bool first = fa != fb ? fa : agree(nrm(0, 1, 2), nrm(0, 2, 3)) >= agree(nrm(1, 2, 3), nrm(1, 3, 0));
+        const int a = first ? 0 : 1;
+        const std::int32_t out[6] = {v[a], v[a + 1], v[a + 2], v[a], v[a + 2], v[(a + 3) & 3]};
+        std::copy(out, out + 6, t);
+        return 2;
     }
 
-    void quads_of(std::size_t i) {
+    // A triangle folds when it faces the material side of its edge, or faces down
+    // where all three vertices belong to a height field (a triangle of zero area,
+    // two vertices on one crease, faces neither way).
+    bool folds(const std::int32_t* t, int axis, double side) const {
+        Vec3 a = verts_[std::size_t(t[0])], b = verts_[std::size_t(t[1])], c = verts_[std::size_t(t[2])];
+        Vec3 n = cross(b - a, c - a);
+        if (comp(n, axis) * side < 0) return true;
+        bool up = homes_[std::size_t(t[0])].upward && homes_[std::size_t(t[1])].upward && homes_[std::size_t(t[2])].upward;
+        return up && n.z < 0;
+    }
+
+    // Vertices whose QEF position folds a triangle move into their cell, then (if
+    // that is not enough) to their cells' mass point; a few rounds settle it.
+    // Returns the vertices of triangles that still fold.
+    std::vector<std::int32_t> unfold() {
+        std::vector<std::vector<std::int32_t>> bad(alloc_.size());
+        for (int round = 0;; ++round) {
+            parallel_for(alloc_.size(), 2, threads_, nullptr, [&](std::size_t begin, std::size_t end) {
+                for (std::size_t i = begin; i < end; ++i) {
+                    bad[i].clear();
+                    quads_of(i, cells_[i].tris, &bad[i]);
+                    cells_[i].tris.clear();
+                }
+            });
+            std::vector<std::int32_t> move;
+            for (const auto& b : bad) move.insert(move.end(), b.begin(), b.end());
+            std::sort(move.begin(), move.end());
+            move.erase(std::unique(move.begin(), move.end()), move.end());
+            if (move.empty() || round == 3) return move;
+            for (std::int32_t id : move) {
+                Vec3& v = verts_[std::size_t(id)];
+                const VertexHome& home = homes_[std::size_t(id)];
+                Vec3 target = round == 0 ? v : home.mass;
+                v = {std::clamp(target.x, home.lo.x, home.hi.x), std::clamp(target.y, home.lo.y, home.hi.y),
+                     std::clamp(target.z, home.lo.z, home.hi.z)};
+            }
+        }
+    }
+
+    // The triangles of brick slot i's quads into tris; with `folded`, also the
+    // vertices of triangles that fold.
+    void quads_of(std::size_t i, std::vector<std::int32_t>& tris, std::vector<std::int32_t>* folded) const {
         std::size_t b = alloc_[i];
         int bi, bj, bk;
         brick_coords(b, bi, bj, bk);
         const BrickEdges& e = edges_[i];
-        std::vector<std::int32_t>& tris = cells_[i].tris;
         static const int off[4][2] = {{-1, -1}, {0, -1}, {0, 0}, {-1, 0}};
         for (std::size_t k = 0; k < e.key.size(); ++k) {
             int l = e.key[k] / 3, axis = e.key[k] % 3;
@@ -573,7 +685,13 @@ private:
                 std::swap(q[0], q[3]);
                 std::swap(q[1], q[2]);
             }
-            emit(tris, verts_, q);
+            const double side = material_low ? 1.0 : -1.0;
+            std::int32_t t[6];
+            int nt = triangulate(q, axis, side, t);
+            tris.insert(tris.end(), t, t + 3 * nt);
+            if (folded)
+                for (int k = 0; k < nt; ++k)
+                    if (folds(t + 3 * k, axis, side)) folded->insert(folded->end(), t + 3 * k, t + 3 * k + 3);
         }
     }
 
@@ -658,6 +776,7 @@ private:
     std::vector<BrickCells> cells_;
     std::vector<std::int32_t> voff_, xoff_;
     std::vector<Vec3> verts_;
+    std::vector<VertexHome> homes_;
 };
 
 }  // namespace

@@ -25,8 +25,15 @@
 // minimiser of the component's quadratic error function; optional octree
 // simplification merges the eight children's QEFs inside a brick (2^3, 4^3,
 // 8^3 cells) while the QEF residual stays under `simplify` (mm^2) and the
-// topology-safety tests of Ju et al. hold. Marching cubes on the same field
-// and crossings is available for comparison.
+// topology-safety tests of Ju et al. hold. Then no triangle may fold: none
+// may face the material side of its grid edge, and none whose three vertices
+// have only upward crossing normals (n_z >= 0.2: a height field, as every
+// 3-axis cut surface) may face down (n_z < 0). Each quad takes the diagonal
+// that keeps its triangles facing the edge's air side; a vertex of a folding
+// triangle moves into its cell (QEF minimisers may sit up to half a cell
+// outside it), then to its crossings' mean; a merged vertex that still folds
+// has its cube split again. Marching cubes on the same field and crossings is
+// available for comparison.
 #pragma once
 #include <cstdint>
 #include <memory>
