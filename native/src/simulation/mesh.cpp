@@ -168,15 +168,17 @@ public:
         parallel_for(alloc_.size(), 2, threads_, progress_, [&](std::size_t begin, std::size_t end) {
             for (std::size_t i = begin; i < end; ++i) cells_of(i, simplify);
         });
-        gather_vertices();
+        std::vector<std::uint8_t> fresh(alloc_.size(), 1);
+        gather_vertices(fresh);
+        std::vector<std::uint8_t> check(alloc_.size(), 1);
         for (int pass = 0;; ++pass) {
-            std::vector<std::int32_t> still = unfold();
+            std::vector<std::int32_t> still = unfold(check);
             // A merged vertex that no position unfolds: split its cube and mesh the brick again.
             std::vector<std::size_t> redo;
             for (std::int32_t id : still) {
                 const VertexHome& home = homes_[std::size_t(id)];
                 if (home.node < 0) continue;
-                std::size_t slot = std::size_t(std::upper_bound(voff_.begin(), voff_.end(), id) - voff_.begin()) - 1;
+                std::size_t slot = slot_of_vertex(id);
                 auto& un = cells_[slot].unmergeable;
                 un.insert(std::lower_bound(un.begin(), un.end(), home.node), home.node);
                 redo.push_back(slot);
@@ -187,7 +189,11 @@ public:
             parallel_for(redo.size(), 1, threads_, nullptr, [&](std::size_t begin, std::size_t end) {
                 for (std::size_t r = begin; r < end; ++r) cells_of(redo[r], simplify);
             });
-            gather_vertices();
+            std::fill(fresh.begin(), fresh.end(), 0);
+            for (std::size_t slot : redo) fresh[slot] = 1;
+            gather_vertices(fresh);
+            std::fill(check.begin(), check.end(), 0);
+            for (std::size_t slot : redo) mark_around(slot, check);
         }
         parallel_for(alloc_.size(), 2, threads_, progress_, [&](std::size_t begin, std::size_t end) {
             for (std::size_t i = begin; i < end; ++i) quads_of(i, cells_[i].tris, nullptr);
@@ -195,14 +201,30 @@ public:
         return assemble(verts_, false);
     }
 
-    void gather_vertices() {
+    // The global vertex list: bricks flagged `fresh` bring their new vertices (and
+    // give up their own copies), the others keep theirs from the previous list.
+    void gather_vertices(const std::vector<std::uint8_t>& fresh) {
+        std::vector<std::int32_t> old_off = std::move(voff_);
+        std::vector<Vec3> old_verts = std::move(verts_);
+        std::vector<VertexHome> old_homes = std::move(homes_);
         voff_.assign(alloc_.size() + 1, 0);
-        for (std::size_t i = 0; i < alloc_.size(); ++i) voff_[i + 1] = voff_[i] + std::int32_t(cells_[i].verts.size());
+        for (std::size_t i = 0; i < alloc_.size(); ++i) {
+            std::int32_t n = fresh[i] ? std::int32_t(cells_[i].verts.size()) : old_off[i + 1] - old_off[i];
+            voff_[i + 1] = voff_[i] + n;
+        }
         verts_.resize(std::size_t(voff_.back()));
         homes_.resize(verts_.size());
         for (std::size_t i = 0; i < alloc_.size(); ++i) {
-            std::copy(cells_[i].verts.begin(), cells_[i].verts.end(), verts_.begin() + voff_[i]);
-            std::copy(cells_[i].homes.begin(), cells_[i].homes.end(), homes_.begin() + voff_[i]);
+            BrickCells& c = cells_[i];
+            if (fresh[i]) {
+                std::copy(c.verts.begin(), c.verts.end(), verts_.begin() + voff_[i]);
+                std::copy(c.homes.begin(), c.homes.end(), homes_.begin() + voff_[i]);
+                std::vector<Vec3>().swap(c.verts);
+                std::vector<VertexHome>().swap(c.homes);
+            } else {
+                std::copy(old_verts.begin() + old_off[i], old_verts.begin() + old_off[i + 1], verts_.begin() + voff_[i]);
+                std::copy(old_homes.begin() + old_off[i], old_homes.begin() + old_off[i + 1], homes_.begin() + voff_[i]);
+            }
         }
     }
 
@@ -629,12 +651,15 @@ private:
     // Vertices whose QEF position folds a triangle move into their cell, then (if
     // that is not enough) to their cells' mass point; a few rounds settle it.
     // Returns the vertices of triangles that still fold.
-    std::vector<std::int32_t> unfold() {
+    // Only bricks flagged in `check` are examined; each round then examines the
+    // bricks around the vertices it moved.
+    std::vector<std::int32_t> unfold(std::vector<std::uint8_t> check) {
         std::vector<std::vector<std::int32_t>> bad(alloc_.size());
         for (int round = 0;; ++round) {
-            parallel_for(alloc_.size(), 2, threads_, nullptr, [&](std::size_t begin, std::size_t end) {
+            parallel_for(alloc_.size(), 16, threads_, nullptr, [&](std::size_t begin, std::size_t end) {
                 for (std::size_t i = begin; i < end; ++i) {
                     bad[i].clear();
+                    if (!check[i]) continue;
                     quads_of(i, cells_[i].tris, &bad[i]);
                     cells_[i].tris.clear();
                 }
@@ -644,14 +669,36 @@ private:
             std::sort(move.begin(), move.end());
             move.erase(std::unique(move.begin(), move.end()), move.end());
             if (move.empty() || round == 3) return move;
+            std::fill(check.begin(), check.end(), 0);
             for (std::int32_t id : move) {
                 Vec3& v = verts_[std::size_t(id)];
                 const VertexHome& home = homes_[std::size_t(id)];
                 Vec3 target = round == 0 ? v : home.mass;
                 v = {std::clamp(target.x, home.lo.x, home.hi.x), std::clamp(target.y, home.lo.y, home.hi.y),
                      std::clamp(target.z, home.lo.z, home.hi.z)};
+                mark_around(slot_of_vertex(id), check);
             }
         }
+    }
+
+    std::size_t slot_of_vertex(std::int32_t id) const {
+        return std::size_t(std::upper_bound(voff_.begin(), voff_.end(), id) - voff_.begin()) - 1;
+    }
+
+    // Flags brick slot i and its stored neighbours (their quads may use its vertices).
+    void mark_around(std::size_t i, std::vector<std::uint8_t>& check) const {
+        int bi, bj, bk;
+        brick_coords(alloc_[i], bi, bj, bk);
+        for (int dz = -1; dz <= 1; ++dz)
+            for (int dy = -1; dy <= 1; ++dy)
+                for (int dx = -1; dx <= 1; ++dx) {
+                    int x = bi + dx, y = bj + dy, z = bk + dz;
+                    if (x < 0 || y < 0 || z < 0 || x >= s_.bricks_along(0) || y >= s_.bricks_along(1) ||
+                        z >= s_.bricks_along(2))
+                        continue;
+                    std::int32_t sl = slot_[s_.brick_index(x, y, z)];
+                    if (sl >= 0) check[std::size_t(sl)] = 1;
+                }
     }
 
     // The triangles of brick slot i's quads into tris; with `folded`, also the
