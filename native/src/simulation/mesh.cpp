@@ -195,6 +195,8 @@ public:
             std::fill(check.begin(), check.end(), 0);
             for (std::size_t slot : redo) mark_around(slot, check);
         }
+        std::vector<VertexHome>().swap(homes_);
+        for (BrickCells& c : cells_) std::vector<std::int16_t>().swap(c.unmergeable);
         parallel_for(alloc_.size(), 2, threads_, progress_, [&](std::size_t begin, std::size_t end) {
             for (std::size_t i = begin; i < end; ++i) quads_of(i, cells_[i].tris, nullptr);
         });
