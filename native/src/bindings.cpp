@@ -9,6 +9,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -24,6 +25,7 @@
 #include "cutters/cutter.hpp"
 #include "dropcutter/dropcutter.hpp"
 #include "geometry/surface.hpp"
+#include "simulation/heightmap.hpp"
 #include "simulation/stock.hpp"
 #include "voronoi/voronoi.hpp"
 #include "offset/offset.hpp"
@@ -1039,6 +1041,131 @@ PYBIND11_MODULE(intaglio_native, m) {
             "the point is outside/above the model (material left over), negative inside/below it (a gouge).\n"
             "Inside means an odd number of model crossings on the vertical ray up from the point, which also\n"
             "suits open height-field models.");
+    }
+
+    // ==== height map (the stock as earlier operations leave it) ====
+    {
+        auto token_of = [](const py::object& cancel) {
+            std::shared_ptr<CancelToken> token;
+            if (!cancel.is_none()) token = cancel.cast<std::shared_ptr<CancelToken>>();
+            return token;
+        };
+        auto corner = [](const py::object& o, const char* what) {
+            DoubleArray a = DoubleArray::ensure(o);
+            if (!a || a.size() != 3) throw InputError(std::string(what) + " must be 3 numbers (x, y, z)");
+            return std::vector<double>(a.data(), a.data() + 3);
+        };
+        auto xy_of = [](const py::object& o, const char* what) {
+            DoubleArray a = DoubleArray::ensure(o);
+            if (!a) throw InputError(std::string(what) + ": xy must be an array of numbers");
+            require_shape(a, "xy", 2);
+            return a;
+        };
+        py::class_<HeightMap, std::shared_ptr<HeightMap>>(
+            m, "HeightMap",
+            "The stock as a height field: a grid of column tops over the stock's XY rectangle (spacing at\n"
+            "most resolution, both ends included), lowered by the cutters swept over it; never below the\n"
+            "stock bottom. Cut heights are never below the true swept surface and above it by < 1e-6 mm\n"
+            "(exact for flat and ball cutters); the material between columns is not represented.\n"
+            "Not safe to cut from two threads at once.")
+            .def(py::init([corner](const py::object& lo_in, const py::object& hi_in, double resolution) {
+                     auto lo = corner(lo_in, "min_corner"), hi = corner(hi_in, "max_corner");
+                     return std::make_shared<HeightMap>(lo[0], lo[1], hi[0], hi[1], hi[2], lo[2], resolution);
+                 }),
+                 py::arg("min_corner"), py::arg("max_corner"), py::arg("resolution"),
+                 "A full stock box from min_corner to max_corner (mm); resolution: largest column spacing (mm).")
+            .def(
+                "cut",
+                [token_of](HeightMap& hm, const CutterShape& cutter, const py::object& paths_in, int threads,
+                           const py::object& progress_cb, const py::object& cancel) {
+                    std::vector<DoubleArray> keep;
+                    if (py::isinstance<py::array>(paths_in)) {
+                        keep.push_back(DoubleArray::ensure(paths_in));
+                    } else {
+                        for (const py::handle& h : paths_in) keep.push_back(DoubleArray::ensure(h));
+                    }
+                    std::vector<HeightMap::Path> paths;
+                    for (std::size_t i = 0; i < keep.size(); ++i) {
+                        if (!keep[i]) throw InputError("cut: path " + std::to_string(i) + " must be an array of numbers");
+                        require_shape(keep[i], ("path " + std::to_string(i)).c_str(), 3);
+                        paths.push_back({keep[i].data(), std::size_t(keep[i].shape(0))});
+                    }
+                    Progress progress;
+                    run_with_progress(progress, progress_cb, token_of(cancel), [&]() {
+                        hm.cut(cutter, paths, threads, &progress);
+                        return 0;
+                    });
+                },
+                py::arg("cutter"), py::arg("paths"), py::arg("threads") = 0, py::arg("progress") = py::none(),
+                py::arg("cancel") = py::none(),
+                "Lower the columns under the cutter while its tip moves linearly through each path: a (K, 3)\n"
+                "array or a list of them (mm; one point: the cutter at rest). Any cutter kind (its profile).\n"
+                "A cancelled cut leaves the map partly cut. Same bits at any thread count.")
+            .def(
+                "drop",
+                [token_of, xy_of](const HeightMap& hm, const CutterShape& cutter, const py::object& xy_in, int threads,
+                                  const py::object& progress_cb, const py::object& cancel) {
+                    DoubleArray xy = xy_of(xy_in, "drop");
+                    std::size_t n = std::size_t(xy.shape(0));
+                    py::array_t<double> out(static_cast<py::ssize_t>(n));
+                    double* o = out.mutable_data();
+                    const double* p = xy.data();
+                    Progress progress;
+                    run_with_progress(progress, progress_cb, token_of(cancel), [&]() {
+                        hm.drop(cutter, p, n, o, threads, &progress);
+                        return 0;
+                    });
+                    return out;
+                },
+                py::arg("cutter"), py::arg("xy"), py::arg("threads") = 0, py::arg("progress") = py::none(),
+                py::arg("cancel") = py::none(),
+                "(K,) lowest tip heights at which the cutter at each (x, y) of xy (K, 2) touches no column:\n"
+                "max over the columns within its radius of top - profile_height(distance); -inf where no\n"
+                "column is within the radius. A tip at z there cuts drop - z deep into the map's material.")
+            .def(
+                "sample",
+                [xy_of](const HeightMap& hm, const py::object& xy_in) {
+                    DoubleArray xy = xy_of(xy_in, "sample");
+                    py::array_t<double> out(xy.shape(0));
+                    hm.sample(xy.data(), std::size_t(xy.shape(0)), out.mutable_data());
+                    return out;
+                },
+                py::arg("xy"), "(K,) bilinear column heights at (K, 2) points (clamped to the rectangle).")
+            .def_property(
+                "heights",
+                [](const HeightMap& hm) {
+                    py::array_t<double> a({py::ssize_t(hm.ny()), py::ssize_t(hm.nx())});
+                    std::copy(hm.heights().begin(), hm.heights().end(), a.mutable_data());
+                    return a;
+                },
+                [](HeightMap& hm, const py::object& in) {
+                    DoubleArray a = DoubleArray::ensure(in);
+                    if (!a || a.ndim() != 2 || a.shape(0) != hm.ny() || a.shape(1) != hm.nx())
+                        throw InputError("heights must have shape (" + std::to_string(hm.ny()) + ", " +
+                                         std::to_string(hm.nx()) + ")");
+                    const double* d = a.data();
+                    for (std::size_t k = 0; k < hm.heights().size(); ++k) {
+                        if (!std::isfinite(d[k])) throw InputError("heights: column " + std::to_string(k) + " is not finite");
+                        hm.heights()[k] = std::clamp(d[k], hm.bottom(), hm.top());
+                    }
+                },
+                "(ny, nx) column tops, row j at y[j], column i at x[i] (a copy); assigning clamps to the box.")
+            .def_property_readonly("x", [](const HeightMap& hm) {
+                py::array_t<double> a(hm.nx());
+                for (int i = 0; i < hm.nx(); ++i) a.mutable_data()[i] = hm.x(i);
+                return a;
+            }, "(nx,) column x coordinates (mm).")
+            .def_property_readonly("y", [](const HeightMap& hm) {
+                py::array_t<double> a(hm.ny());
+                for (int j = 0; j < hm.ny(); ++j) a.mutable_data()[j] = hm.y(j);
+                return a;
+            }, "(ny,) row y coordinates (mm).")
+            .def_property_readonly("min_corner", [](const HeightMap& hm) { return py::make_tuple(hm.xmin(), hm.ymin(), hm.bottom()); })
+            .def_property_readonly("max_corner", [](const HeightMap& hm) { return py::make_tuple(hm.xmax(), hm.ymax(), hm.top()); })
+            .def("copy", [](const HeightMap& hm) { return std::make_shared<HeightMap>(hm); }, "An independent copy.")
+            .def("__repr__", [](const HeightMap& hm) {
+                return "<intaglio_native.HeightMap " + std::to_string(hm.nx()) + " x " + std::to_string(hm.ny()) + " columns>";
+            });
     }
 
     (void)&run_with_progress<std::function<int()>>;
