@@ -99,6 +99,21 @@ class IntaglioOperation(bpy.types.PropertyGroup):
     overlap: FloatProperty(name="Overlap", default=10.0, min=0.0, max=90.0,
                            description="Angle band around the steep angle cut by both strategies (degrees)")
 
+    # Depth-safe finishing and rest machining (RASTER, WATERLINE, STEEP_SHALLOW, REST).
+    max_depth_of_cut: _mm("Max Depth of Cut", 0.0,
+                          "Deepest cut into the stock the operations above leave; deeper stock is finished "
+                          "in layers (0: the tool's diameter)", 0.0)
+    off_model: EnumProperty(name="Off Model", default="SKIP", description="Where the model has no surface under "
+                            "the cutter (inside the boundary)", items=[
+                                ("SKIP", "Skip", "Do not cut there; passes end at the model's edge"),
+                                ("STOCK_TOP", "Stock Top", "Hold the tool at the stock top there"),
+                                ("FLOOR", "Floor", "Cut the background flat at the floor height (in layers)")])
+    use_floor_z: BoolProperty(name="Floor Height", default=False,
+                              description="Give the floor height (default: the model's lowest point)")
+    floor_z: _mm("Floor Z", -10.0, "Height of the floor where the model has no surface")
+    rest_threshold: _mm("Rest Threshold", 0.1, "Machine only where the operations above left more than this "
+                        "above what this tool reaches", 1e-4)
+
     # 2D operations.
     depth: _mm("Depth", 2.0, "Cut depth below the outline's plane", 0.0)
     profile_side: EnumProperty(name="Side", items=[("OUTSIDE", "Outside", ""), ("INSIDE", "Inside", ""),
@@ -123,6 +138,12 @@ class IntaglioOperation(bpy.types.PropertyGroup):
         params["climb"] = self.direction == "CLIMB"
         if self.kind in {"PROFILE", "POCKET"}:
             params["stepdown"] = self.stepdown_2d
+        if self.kind in {"RASTER", "WATERLINE", "STEEP_SHALLOW", "REST"}:
+            # 0 in the panel means "the tool's diameter", which cam/ spells None
+            params["max_depth_of_cut"] = self.max_depth_of_cut if self.max_depth_of_cut > 0 else None
+            params["off_model"] = self.off_model
+            params["floor_z"] = self.floor_z if self.use_floor_z else None
+            params["rest_threshold"] = self.rest_threshold
         return params
 
 

@@ -44,6 +44,11 @@ KINDS: dict[str, OperationKind] = {
                       ("VoronoiDiagram", "offset"), "pocket", "pocket_operation"),
         OperationKind("VCARVE", "V-carve", "Medial-axis V-bit carving of outlines and lettering", "CURVE",
                       ("VoronoiDiagram", "vcarve"), "vcarve", "vcarve_operation"),
+        # ---- depth-safe finishing and rest machining (issue 13, sections 2-3); appended, so the
+        # enum numbers of the kinds saved in .blend files stay ----
+        OperationKind("REST", "Rest finish", "A smaller tool finishes only where the operations above left "
+                      "more than a threshold", "MESH", ("drop_cutter", "HeightMap"), "rest", "rest_operation"),
+        # ---- end of rest machining ----
     )
 }
 
@@ -58,6 +63,9 @@ class OperationInputs:
     boundary: list[np.ndarray] = field(default_factory=list)  # optional closed XY boundary loops
     stock_min: np.ndarray = field(default_factory=lambda: np.zeros(3))
     stock_max: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    # The toolpaths of the enabled operations above this one in the job, in order (the stock
+    # as they leave it: cam.rest_stock); empty when this one comes first.
+    previous_toolpaths: list[Toolpath] = field(default_factory=list)
 
 
 def _engine():

@@ -35,8 +35,11 @@ How a raster is made
    would be shorter than `min_spacing` (default sampling / 32).
 5. Heights: stock to leave uses the grown cutter of cam.cutters.offset_cutter
    (the tool's tip is lifted above the grown cutter's drop height); then
-   min_z and max_z clamp the tip (min_z also serves as the floor under the
-   cutter where no triangle is; default floor: the surface's lowest point).
+   min_z and max_z clamp the tip. Where no triangle is under the cutter,
+   `off_model` decides: SKIP (the default) leaves those points out and splits
+   the pass there, STOCK_TOP holds the tip at the stock top, FLOOR sends it
+   to floor_z (default min_z or the surface's lowest point). Refinement
+   locates the model's edge to min_spacing in every mode.
    max_z lowers the tip where the model is higher: use it for a band below a
    height, knowing the model above it is cut flat there.
 6. Order: zig-zag reverses every other line (and the order of its passes);
@@ -58,11 +61,13 @@ import numpy as np
 import intaglio_native as ig
 
 from .cutters import offset_cutter
+from .layers import depth_safe
 from .params import number
 from .toolpath import Pass, Toolpath
 from .tools import Tool
 
 PATTERNS = ("ZIGZAG", "ONE_WAY")
+OFF_MODEL = ("SKIP", "STOCK_TOP", "FLOOR")
 
 # Lines exactly on the region's extremes are nudged this far inside, so a
 # line along an outline edge still meets the region.
@@ -197,6 +202,9 @@ def raster_finish(
     max_z: float | None = None,
     safe_z: float | None = None,
     link: bool = True,
+    off_model: str = "SKIP",
+    floor_z: float | None = None,
+    stock_top: float | None = None,
     name: str = "Raster finish",
     threads: int = 0,
     progress: Callable[[float], Any] | None = None,
@@ -214,11 +222,17 @@ def raster_finish(
         XY bounds, unless a boundary is given).
     boundary: closed (K, 2) loops the cutter axis stays inside (even-odd); with stock, inside both.
     stock_to_leave: mm of material left on the model (>= 0).
-    min_z, max_z: clamp the tip height (None: no clamp; the floor is then the surface's lowest point).
+    min_z, max_z: clamp the tip height (None: no clamp).
     safe_z: rapid height recorded in the toolpath (default 5 mm above the highest cut point);
         it must be above every cut point.
     link: zig-zag only: join neighbouring passes along the surface where that is short and
         stays inside the region (linked passes); False retracts between all passes.
+    off_model: where the cutter has no triangle under it (outside the model's footprint, inside
+        the region): "SKIP" (default: no cut there; the passes end at the model's edge),
+        "STOCK_TOP" (the tip stays at stock_top, default the model's highest point: over uncut
+        stock it only touches the top) or "FLOOR" (the tip goes down to floor_z, default min_z or
+        the model's lowest point: the background is cut flat; combine it with a maximum depth of
+        cut, cam.layers, so it is reached in layers).
     threads, progress, cancel: as for intaglio_native.drop_cutter (progress is 0..1 over the whole job).
     Returns a Toolpath (kind "RASTER") whose passes hold (N, 3) cutter-tip points in mm; it is
     empty when the region misses the lines entirely. Raises ValueError naming bad input;
@@ -351,26 +365,36 @@ def raster_finish(
             us.append(u)
             line_of.append(-1)
 
-    floor = (min_z if min_z is not None else float(bounds[0, 2])) - lift
+    if off_model not in OFF_MODEL:
+        raise ValueError(f"raster: unknown off_model {off_model!r} (expected one of {', '.join(OFF_MODEL)})")
+    floor = _finite("floor_z", floor_z) if floor_z is not None else (
+        min_z if min_z is not None else float(bounds[0, 2]))
+    top_z = _finite("stock_top", stock_top) if stock_top is not None else float(bounds[1, 2])
+    # Where no triangle is under the cutter: FLOOR and SKIP use the floor (SKIP so that
+    # refinement still finds the model's edge, then drops those points), STOCK_TOP the top.
+    off_z = top_z if off_model == "STOCK_TOP" else floor
     stages = _Progress(progress)
 
-    def heights(points_xy: np.ndarray) -> np.ndarray:
-        z = ig.drop_cutter(surface, cutter, points_xy, floor=floor, threads=threads,
+    def heights(points_xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        z = ig.drop_cutter(surface, cutter, points_xy, threads=threads,
                            progress=stages.stage(), cancel=cancel) + lift
+        off = ~np.isfinite(z)
         if min_z is not None:
             z = np.maximum(z, min_z)
         if max_z is not None:
             z = np.minimum(z, max_z)
-        return z
+        z[off] = off_z
+        return z, off
 
     def xy_of(k: int, u: np.ndarray) -> np.ndarray:
         return origins[k] + u[:, None] * dirs[k]
 
     # initial samples, all pieces in one engine call
-    z_all = heights(np.concatenate([xy_of(k, u) for k, u in enumerate(us)]))
-    zs, offs = [], 0
+    z_all, off_all = heights(np.concatenate([xy_of(k, u) for k, u in enumerate(us)]))
+    zs, outs, offs = [], [], 0
     for u in us:
         zs.append(z_all[offs:offs + len(u)])
+        outs.append(off_all[offs:offs + len(u)])
         offs += len(u)
 
     # adaptive refinement, one engine call per round over all pieces
@@ -382,11 +406,12 @@ def raster_finish(
                 idx = np.flatnonzero(ch)
                 mids.append(xy_of(k, 0.5 * (u[idx] + u[idx + 1])))
                 owners.append((k, idx))
-        zm_all = heights(np.concatenate(mids))
+        zm_all, om_all = heights(np.concatenate(mids))
         offs = 0
         for k, idx in owners:
             u, z = us[k], zs[k]
             zm = zm_all[offs:offs + len(idx)]
+            om = om_all[offs:offs + len(idx)]
             offs += len(idx)
             off = np.abs(zm - 0.5 * (z[idx] + z[idx + 1])) > tolerance
             new_check = np.zeros(len(u) - 1, dtype=bool)
@@ -394,6 +419,7 @@ def raster_finish(
                 ins = idx[off]
                 us[k] = np.insert(u, ins + 1, 0.5 * (u[ins] + u[ins + 1]))
                 zs[k] = np.insert(z, ins + 1, zm[off])
+                outs[k] = np.insert(outs[k], ins + 1, om[off])
                 # both halves of every split segment are checked next round
                 half_ok = (0.5 * (u[ins + 1] - u[ins]) * 0.5) >= min_spacing
                 new_check = np.zeros(len(us[k]) - 1, dtype=bool)
@@ -405,18 +431,29 @@ def raster_finish(
     out: list[Pass] = []
     for pos, (k, rev) in enumerate(order):
         pts = np.column_stack([xy_of(k, us[k]), zs[k]])
+        off = outs[k]
         if rev:
-            pts = pts[::-1]
+            pts, off = pts[::-1], off[::-1]
+        linked = False
         lk = link_before.get(pos)
         if lk is not None:
             link_xy = xy_of(lk, us[lk])
             if region.contains(link_xy).all():
                 # the link's inner points lead into the pass; its ends are the
                 # previous pass's end and this pass's start
-                inner = np.column_stack([link_xy, zs[lk]])[1:-1]
-                out.append(Pass(points=np.concatenate([inner, pts]), linked=True))
-                continue
-        out.append(Pass(points=pts))
+                pts = np.concatenate([np.column_stack([link_xy, zs[lk]])[1:-1], pts])
+                off = np.concatenate([outs[lk][1:-1], off])
+                linked = True
+        if off_model != "SKIP" or not off.any():
+            out.append(Pass(points=pts, linked=linked))
+            continue
+        # SKIP: the runs over the model become passes of their own
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], (~off).astype(np.int8), [0]])))
+        for a, b in zip(edges[::2], edges[1::2]):
+            out.append(Pass(points=pts[a:b], linked=linked and a == 0))
+    if not out:
+        raise ValueError("raster: the model is under none of the passes (the cutter never has a surface "
+                         "under it inside the region)")
     toolpath.passes = out
     top = max(float(p.points[:, 2].max()) for p in out)
     if safe_z is None:
@@ -435,14 +472,16 @@ def raster_operation(inputs: Any, tool: Tool, params: dict[str, Any],
 
     inputs: OperationInputs (vertices, triangles, boundary loops, stock_min/stock_max; a stock box
     with no XY extent means "the surface's bounds"). params: stepover, sampling, tolerance,
-    raster_angle, pattern, stock_to_leave, limit_depth, min_z, max_z (missing keys get
-    raster_finish's defaults; min_z/max_z apply only when limit_depth is true).
+    raster_angle, pattern, stock_to_leave, limit_depth, min_z, max_z, off_model, floor_z (missing
+    keys get raster_finish's defaults; min_z/max_z apply only when limit_depth is true), and
+    max_depth_of_cut (mm, default the tool's diameter): the finish is cut in layers against the
+    stock the earlier operations left (inputs.previous_toolpaths), see cam.layers.
     """
     lo = np.asarray(inputs.stock_min, dtype=np.float64)
     hi = np.asarray(inputs.stock_max, dtype=np.float64)
     stock = (lo[0], lo[1], hi[0], hi[1]) if (hi[0] > lo[0] and hi[1] > lo[1]) else None
     limit = bool(params.get("limit_depth", False))
-    return raster_finish(
+    toolpath = raster_finish(
         (inputs.vertices, inputs.triangles),
         tool,
         stepover=params.get("stepover", 0.5),
@@ -455,7 +494,12 @@ def raster_operation(inputs: Any, tool: Tool, params: dict[str, Any],
         stock_to_leave=params.get("stock_to_leave", 0.0),
         min_z=params.get("min_z") if limit else None,
         max_z=params.get("max_z") if limit else None,
+        off_model=params.get("off_model", "SKIP"),
+        floor_z=params.get("floor_z"),
+        stock_top=float(hi[2]) if hi[2] > lo[2] else None,
         name=params.get("name", "Raster finish"),
-        progress=progress,
+        progress=None if progress is None else (lambda f: progress(0.7 * f)),
         cancel=cancel,
     )
+    return depth_safe(toolpath, inputs, params, "raster", progress=None if progress is None else
+                      (lambda f: progress(0.7 + 0.3 * f)), cancel=cancel)

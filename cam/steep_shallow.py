@@ -45,6 +45,7 @@ import intaglio_native as ig
 
 from . import raster as raster_mod
 from .cutters import offset_cutter
+from .layers import depth_safe
 from .toolpath import Pass, Toolpath
 from .tools import Tool
 from .waterline import (DIRECTIONS, StagedProgress, as_loops, as_surface, clip_polyline, depth_range, level_heights,
@@ -105,6 +106,9 @@ def steep_shallow_finish(
     min_z: float | None = None,
     max_z: float | None = None,
     max_link: float | None = None,
+    off_model: str = "SKIP",
+    floor_z: float | None = None,
+    stock_top: float | None = None,
     name: str = "Steep and shallow",
     threads: int = 0,
     progress: Callable[[float], Any] | None = None,
@@ -116,6 +120,8 @@ def steep_shallow_finish(
     overlap: width in degrees of the band of slopes that gets both strategies (>= 0).
     top/bottom: the waterline levels' range (default: the surface's top and bottom).
     stock: (xmin, ymin, xmax, ymax) for the raster region (default: the surface bounds).
+    off_model, floor_z, stock_top: the raster part's choice where the model has no surface under
+        the cutter (cam.raster.raster_finish; default SKIP).
     Raises ValueError naming bad input; intaglio_native.Cancelled when cancelled.
     """
     where = "steep and shallow"
@@ -173,7 +179,8 @@ def steep_shallow_finish(
     rast = raster_mod.raster_finish(
         surface, tool, stepover=stepover, angle=raster_angle, pattern=pattern, sampling=sampling,
         tolerance=tolerance, stock=stock, boundary=loops_boundary or None, stock_to_leave=stock_to_leave,
-        min_z=min_z, max_z=max_z, threads=threads, progress=staged.stage(len(zs)), cancel=cancel)
+        min_z=min_z, max_z=max_z, off_model=off_model, floor_z=floor_z, stock_top=stock_top, threads=threads,
+        progress=staged.stage(len(zs)), cancel=cancel)
     here = out[-1].points[-1] if out else None
     for p in rast.passes:
         pts = p.points
@@ -202,7 +209,9 @@ def steep_shallow_operation(inputs: Any, tool: Tool, params: dict[str, Any],
 
     params: steep_angle, stepdown, stepover, raster_angle, pattern, sampling, tolerance,
     stock_to_leave, limit_depth, min_z, max_z; optional "overlap" (degrees, default 10),
-    "direction" ("CLIMB"/"CONVENTIONAL"), "max_link" (mm), "name".
+    "direction" ("CLIMB"/"CONVENTIONAL"), "max_link" (mm), "name"; off_model, floor_z (the raster
+    part's choice where the model has no surface, see cam.raster) and max_depth_of_cut (mm, default
+    the tool's diameter; layers against the earlier operations' stock, see cam.layers).
     """
     surface = as_surface((inputs.vertices, inputs.triangles), "steep and shallow")
     top, bottom = depth_range(inputs, params, surface)
@@ -210,7 +219,7 @@ def steep_shallow_operation(inputs: Any, tool: Tool, params: dict[str, Any],
     hi = np.asarray(inputs.stock_max, dtype=np.float64)
     stock = (lo[0], lo[1], hi[0], hi[1]) if (hi[0] > lo[0] and hi[1] > lo[1]) else None
     limit = bool(params.get("limit_depth", False))
-    return steep_shallow_finish(
+    toolpath = steep_shallow_finish(
         surface,
         tool,
         steep_angle=params.get("steep_angle", 45.0),
@@ -230,7 +239,12 @@ def steep_shallow_operation(inputs: Any, tool: Tool, params: dict[str, Any],
         min_z=params.get("min_z") if limit else None,
         max_z=params.get("max_z") if limit else None,
         max_link=params.get("max_link"),
+        off_model=params.get("off_model", "SKIP"),
+        floor_z=params.get("floor_z"),
+        stock_top=float(hi[2]) if hi[2] > lo[2] else None,
         name=params.get("name", "Steep and shallow"),
-        progress=progress,
+        progress=None if progress is None else (lambda f: progress(0.7 * f)),
         cancel=cancel,
     )
+    return depth_safe(toolpath, inputs, params, "steep and shallow", progress=None if progress is None else
+                      (lambda f: progress(0.7 + 0.3 * f)), cancel=cancel)

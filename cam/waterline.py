@@ -44,6 +44,7 @@ import numpy as np
 import intaglio_native as ig
 
 from .cutters import offset_cutter
+from .layers import depth_safe
 from .params import number as _number
 from .toolpath import Pass, Toolpath
 from .tools import Tool
@@ -353,11 +354,14 @@ def waterline_operation(inputs: Any, tool: Tool, params: dict[str, Any],
 
     params: stepdown, sampling, tolerance, stock_to_leave, limit_depth, min_z, max_z; optional
     "levels" (list of tip heights, overrides the stepdown levels), "direction" ("CLIMB" default
-    or "CONVENTIONAL"), "max_link" (mm), "name".
+    or "CONVENTIONAL"), "max_link" (mm), "name"; "max_depth_of_cut" (mm, default the tool's
+    diameter): loops are cut in layers against the stock the earlier operations left, see
+    cam.layers. Where the model has no surface a waterline cuts nothing (it only follows the
+    model's outline at each level), so it needs no off-model choice.
     """
     surface = as_surface((inputs.vertices, inputs.triangles), "waterline")
     top, bottom = depth_range(inputs, params, surface)
-    return waterline_finish(
+    toolpath = waterline_finish(
         surface,
         tool,
         stepdown=params.get("stepdown", 1.0),
@@ -371,6 +375,8 @@ def waterline_operation(inputs: Any, tool: Tool, params: dict[str, Any],
         boundary=list(inputs.boundary) or None,
         max_link=params.get("max_link"),
         name=params.get("name", "Waterline"),
-        progress=progress,
+        progress=None if progress is None else (lambda f: progress(0.7 * f)),
         cancel=cancel,
     )
+    return depth_safe(toolpath, inputs, params, "waterline", progress=None if progress is None else
+                      (lambda f: progress(0.7 + 0.3 * f)), cancel=cancel)

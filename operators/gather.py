@@ -2,7 +2,7 @@
 plain Python and numpy, so the computation itself never touches bpy."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -23,6 +23,11 @@ class PreparedOperation:
     tool: Tool
     params: dict
     safe_z: float
+    # The enabled operations above this one (names, in order) whose toolpaths are the stock this one
+    # starts from, and those of them already in the scene; the runner fills
+    # inputs.previous_toolpaths from these and from the ones it computes first.
+    previous: list = field(default_factory=list)
+    scene_previous: dict = field(default_factory=dict)
 
 
 def find_tool(job, name: str):
@@ -110,8 +115,34 @@ def prepare(context, op, stock: tuple[np.ndarray, np.ndarray]) -> PreparedOperat
         if floor_item is None:
             raise ValueError(f"{label}: floor tool '{op.floor_tool_name}' is not in the tool library")
         params["floor_tool"] = floor_item.to_tool()
-    return PreparedOperation(name=op.name, kind=op.kind, inputs=inputs, tool=tool, params=params,
-                             safe_z=float(stock[1][2] + job.safe_z))
+    prepared = PreparedOperation(name=op.name, kind=op.kind, inputs=inputs, tool=tool, params=params,
+                                 safe_z=float(stock[1][2] + job.safe_z))
+    if kind.source == "MESH":  # the depth-aware kinds start from the stock the operations above leave
+        prepared.previous, prepared.scene_previous = previous_toolpaths(context, op, stock)
+    return prepared
+
+
+def previous_toolpaths(context, op, stock) -> tuple[list[str], dict]:
+    """Names of the enabled operations above `op` (in order, a V-carve's floor before it), and
+    {name: Toolpath} of those whose toolpath objects exist in the scene."""
+    job = context.scene.intaglio
+    names, found = [], {}
+    for other in job.operations:
+        if other == op:
+            break
+        if not other.enabled:
+            continue
+        tool_item = find_tool(job, other.tool_name)
+        for name, tool_name in ((floor_name(other.name), other.floor_tool_name), (other.name, other.tool_name)):
+            obj = writers.find_toolpath_object(context.scene, name)
+            if name != other.name and obj is None:
+                continue  # no V-carve floor
+            names.append(name)
+            item = find_tool(job, tool_name) or tool_item
+            if obj is not None and item is not None:
+                found[name] = Toolpath(name=name, tool=item.to_tool(), kind=other.kind,
+                                       safe_z=float(stock[1][2] + job.safe_z), passes=_scene_passes(context.scene, obj))
+    return names, found
 
 
 def floor_name(operation_name: str) -> str:

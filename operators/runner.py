@@ -38,10 +38,12 @@ class Cancelled(Exception):
 def compute_all(prepared, progress=None, cancel: CancelFlag | None = None):
     """Compute each prepared operation in turn; returns [(prepared, toolpath)]."""
     results = []
+    fresh = {}  # toolpaths computed in this run, by toolpath name (a V-carve's floor by its own)
     n = len(prepared)
     for i, p in enumerate(prepared):
         if cancel is not None and cancel.cancelled:
             raise Cancelled()
+        p.inputs.previous_toolpaths = previous_of(p, fresh)
 
         def sub_progress(fraction, i=i):
             if progress is not None:
@@ -53,6 +55,10 @@ def compute_all(prepared, progress=None, cancel: CancelFlag | None = None):
         toolpath.name = p.name
         toolpath.safe_z = p.safe_z
         results.append((p, toolpath))
+        floor = getattr(toolpath, "floor", None)
+        if floor is not None and not floor.is_empty():
+            fresh[f"{p.name} (floor)"] = floor
+        fresh[p.name] = toolpath
     if progress is not None:
         progress(1.0)
     return results
@@ -92,3 +98,15 @@ class BackgroundRun:
 
     def join(self, timeout=None):
         self._thread.join(timeout)
+
+
+def previous_of(p, fresh: dict) -> list:
+    """The toolpaths of the operations above p, in order: computed in this run, else from the scene."""
+    out = []
+    for name in getattr(p, "previous", []):
+        tp = fresh.get(name) or p.scene_previous.get(name)
+        if tp is None:
+            raise ValueError(f"operation '{p.name}' starts from the stock the operations above it leave, "
+                             f"but '{name}' has no toolpath yet: compute it first (or use Compute All)")
+        out.append(tp)
+    return out

@@ -85,6 +85,9 @@ PARAMS_BY_KIND = {
     "WATERLINE": ("stepdown", "sampling", "tolerance", "direction", "stock_to_leave", "boundary"),
     "STEEP_SHALLOW": ("steep_angle", "overlap", "stepover", "stepdown", "raster_angle", "pattern", "sampling",
                       "tolerance", "direction", "stock_to_leave", "boundary"),
+    # depth-safe finishing and rest machining
+    "REST": ("rest_threshold", "stepover", "sampling", "tolerance", "raster_angle", "pattern", "stock_to_leave",
+             "boundary"),
     "PROFILE": ("profile_side", "depth", "stepdown_2d", "direction", "tabs", "tab_width", "tab_height",
                 "stock_to_leave", "tolerance"),
     "POCKET": ("stepover", "offset_count", "depth", "stepdown_2d", "direction", "stock_to_leave", "tolerance"),
@@ -127,7 +130,15 @@ class INTAGLIO_PT_operations(_IntaglioPanel, bpy.types.Panel):
             layout.prop(op, prop)
         if op.kind == "VCARVE":
             layout.prop_search(op, "floor_tool_name", job, "tools", text="Floor Tool")
-        if op.kind in {"RASTER", "WATERLINE", "STEEP_SHALLOW"}:
+        if op.kind in {"RASTER", "WATERLINE", "STEEP_SHALLOW", "REST"}:
+            layout.prop(op, "max_depth_of_cut")
+            if op.kind != "WATERLINE":  # a waterline only follows the model's outline
+                layout.prop(op, "off_model")
+                if op.off_model == "FLOOR":
+                    layout.prop(op, "use_floor_z")
+                    if op.use_floor_z:
+                        layout.prop(op, "floor_z")
+        if op.kind in {"RASTER", "WATERLINE", "STEEP_SHALLOW", "REST"}:
             layout.prop(op, "limit_depth")
             if op.limit_depth:
                 layout.prop(op, "min_z")

@@ -274,13 +274,34 @@ def test_operation_adapter():
 def test_boundary_alone_may_reach_past_the_mesh():
     V, T = plane(1.0, size=20.0)
     loop = np.array([[-5, -5], [25, -5], [25, 25], [-5, 25.0]])
-    tp = raster.raster_finish((V, T), FLAT, stepover=2.0, sampling=1.0, boundary=[loop], min_z=-3.0)
+    tp = raster.raster_finish((V, T), FLAT, stepover=2.0, sampling=1.0, boundary=[loop], min_z=-3.0,
+                              off_model="FLOOR")
     pts = all_points(tp)
     assert pts[:, 0].min() == pytest.approx(-5.0) and pts[:, 1].max() == pytest.approx(25.0, abs=1e-5)
-    # off the mesh by more than the radius (2 mm) the tool goes down to min_z (the floor)
+    # FLOOR: off the mesh by more than the radius (2 mm) the tool goes down to min_z (the floor)
     off = np.hypot(pts[:, 0] - np.clip(pts[:, 0], 0, 20), pts[:, 1] - np.clip(pts[:, 1], 0, 20))
     assert np.all(pts[off > 2 + 1e-9, 2] == -3.0) and np.all(pts[off <= 2, 2] == 1.0)
     assert (off > 2 + 1e-9).sum() > 50
+
+
+@pytest.mark.parametrize("mode", ["SKIP", "STOCK_TOP"])
+def test_off_model_skip_and_stock_top(mode):
+    """SKIP (the default) never goes where no triangle is under the cutter; STOCK_TOP stays at the top."""
+    V, T = plane(1.0, size=20.0)
+    loop = np.array([[-5, -5], [25, -5], [25, 25], [-5, 25.0]])
+    kw = {} if mode == "SKIP" else {"off_model": mode, "stock_top": 4.0}
+    tp = raster.raster_finish((V, T), FLAT, stepover=2.0, sampling=1.0, boundary=[loop], **kw)
+    pts = all_points(tp)
+    off = np.hypot(pts[:, 0] - np.clip(pts[:, 0], 0, 20), pts[:, 1] - np.clip(pts[:, 1], 0, 20))
+    s = ig.Surface(V, T)
+    under = np.isfinite(ig.drop_cutter(s, ig.FlatCutter(4.0, 10.0), pts[:, :2]))
+    if mode == "SKIP":
+        assert under.all() and np.all(pts[:, 2] == 1.0)
+        assert off.max() <= 2 + 1e-6 and off.max() > 1.9  # up to the model's edge, found by refinement
+    else:
+        assert np.all(pts[~under, 2] == 4.0) and np.all(pts[under, 2] == 1.0) and (~under).sum() > 50
+    with pytest.raises(ValueError, match="off_model"):
+        raster.raster_finish((V, T), FLAT, stepover=2.0, boundary=[loop], off_model="DOWN")
 
 
 def test_zigzag_links_follow_the_surface_inside_the_region():

@@ -20,7 +20,9 @@ from intaglio.cam.tools import Tool
 BALL = Tool(name="ball", kind="BALL", diameter=4.0)
 PARAMS = {"steep_angle": 45.0, "overlap": 10.0, "stepdown": 1.0, "stepover": 1.0, "sampling": 0.5,
           "tolerance": 0.01, "raster_angle": 0.0, "pattern": "ZIGZAG", "stock_to_leave": 0.0,
-          "limit_depth": False, "min_z": -10.0, "max_z": 0.0}
+          "limit_depth": False, "min_z": -10.0, "max_z": 0.0,
+          # the strategy's own geometry, in one layer (tests/cam/test_layers.py covers the layers)
+          "max_depth_of_cut": 1000.0}
 
 
 def relief():

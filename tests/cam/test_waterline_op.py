@@ -21,7 +21,9 @@ from intaglio.cam.tools import Tool
 BALL = Tool(name="ball", kind="BALL", diameter=6.0)
 FLAT = Tool(name="flat", kind="FLAT", diameter=6.0)
 PARAMS = {"stepdown": 1.0, "sampling": 0.5, "tolerance": 0.01, "stock_to_leave": 0.0, "limit_depth": False,
-          "min_z": -10.0, "max_z": 0.0}
+          "min_z": -10.0, "max_z": 0.0,
+          # the strategy's own geometry, in one layer (tests/cam/test_layers.py covers the layers)
+          "max_depth_of_cut": 1000.0}
 
 
 def grid_mesh(Z, spacing=1.0):
