@@ -25,9 +25,20 @@ max(z_finish, h - max_depth): where the stock is within max_depth of the
 finish surface that is the finish itself, one pass as without layers; where
 it is deeper the tip is held max_depth under the stock. The layer is then cut
 into the stock, h is dropped again and layer k + 1 runs the same passes with
-the same rule, but only the runs where material is still above the finish
-(h > z_finish + tolerance / 2; one point more at each end, so a run starts
-and ends in cleared material), until no material is left above the finish.
+the same rule, but only the runs of points that layer k held above their
+finish and that still have material above it (h > z_finish + tolerance / 2;
+one point more at each end, so a run starts and ends in cleared material),
+until every point has been cut at its finish height.
+
+h is the height map's "spread" drop: a column's material is taken to reach
+one column spacing around it, because a wall left by an earlier tool (a flat
+end mill's terrace) may stand anywhere between two columns; so the depth of
+cut is bounded for any material consistent with the map. The spacing is
+chosen (layer_resolution) so that this allowance is at most half the max
+depth of cut, which keeps every layer at least max_depth / 2 deeper than the
+one before where it is held above the finish; the next layer is also never
+less than max_depth / 2 deeper than the last, because the spread drop can
+hold a point on columns just beyond its own rim that only other passes cut.
 So a finish after a roughing that left little is one layer, and layers never
 visit cleared ground. A segment whose midpoint would cut deeper than
 max_depth + tolerance (h is not linear between points) gets the midpoint
@@ -67,43 +78,78 @@ def max_depth_of(params: dict[str, Any], tool, where: str) -> float:
     return number(where, "max_depth_of_cut", value, positive=True)
 
 
-def _layer_points(xy, zf, h, max_depth):
-    return np.maximum(zf, h - max_depth)
+def _refine(stock, cutter, pieces, max_depth, tolerance, threads, cancel):
+    """Insert midpoints where a straight move would cut deeper than max_depth + tolerance.
 
-
-def _refine(stock, cutter, pts, zf, z, max_depth, tolerance, threads, cancel):
-    """Insert midpoints where the straight move would cut deeper than max_depth + tolerance."""
+    pieces: [(xy (N, 2), zf (N,), z (N,))]; one engine call per round for all of them."""
     shortest = min(0.05, tolerance)
+    todo = list(range(len(pieces)))
     for _ in range(8):
-        if len(pts) < 2:
+        cands, mids = [], []
+        for k in todo:
+            xy, zf, z = pieces[k]
+            c = np.flatnonzero(np.linalg.norm(np.diff(xy, axis=0), axis=1) > 2 * shortest)
+            cands.append(c)
+            mids.append(0.5 * (xy[c] + xy[c + 1]))
+        if not todo or sum(len(c) for c in cands) == 0:
             break
-        seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-        cand = np.flatnonzero(seg > 2 * shortest)
-        if len(cand) == 0:
-            break
-        mid_xy = 0.5 * (pts[cand, :2] + pts[cand + 1, :2])
-        h_mid = stock.drop(cutter, mid_xy, threads=threads, cancel=cancel)
-        z_line = 0.5 * (z[cand] + z[cand + 1])
-        bad = h_mid - z_line > max_depth + tolerance
-        if not bad.any():
-            break
-        ins = cand[bad]
-        zf_mid = 0.5 * (zf[ins] + zf[ins + 1])
-        z_mid = np.maximum(zf_mid, h_mid[bad] - max_depth)
-        pts = np.insert(pts, ins + 1, np.column_stack([mid_xy[bad], z_mid]), axis=0)
-        zf = np.insert(zf, ins + 1, zf_mid)
-        z = np.insert(z, ins + 1, z_mid)
-    pts = pts.copy()
-    pts[:, 2] = z
-    return pts, zf
+        h_all = stock.drop(cutter, np.concatenate(mids), spread=True, threads=threads, cancel=cancel)
+        offset, again = 0, []
+        for k, c, mid in zip(todo, cands, mids):
+            h_mid = h_all[offset:offset + len(c)]
+            offset += len(c)
+            xy, zf, z = pieces[k]
+            bad = h_mid - 0.5 * (z[c] + z[c + 1]) > max_depth + tolerance
+            if not bad.any():
+                continue
+            ins = c[bad]
+            zf_mid = 0.5 * (zf[ins] + zf[ins + 1])
+            z_mid = np.maximum(zf_mid, h_mid[bad] - max_depth)
+            pieces[k] = (np.insert(xy, ins + 1, mid[bad], axis=0), np.insert(zf, ins + 1, zf_mid),
+                         np.insert(z, ins + 1, z_mid))
+            again.append(k)
+        todo = again
+    return pieces
 
 
-def _link_ok(stock, cutter, a, b, max_depth, tolerance, threads):
-    n = max(2, int(math.ceil(float(np.linalg.norm(b[:2] - a[:2])) / stock_spacing(stock))) + 1)
-    t = np.linspace(0.0, 1.0, n)
-    seg = a[None, :] + (b - a)[None, :] * t[:, None]
-    h = stock.drop(cutter, seg[:, :2], threads=threads)
-    return bool(np.all(h - seg[:, 2] <= max_depth + tolerance))
+def _links_ok(stock, cutter, pairs, limits, threads):
+    """For each (a, b) tip pair: does the straight feed a -> b cut no deeper than its limit?"""
+    if not pairs:
+        return []
+    step = stock_spacing(stock)
+    segs = []
+    for a, b in pairs:
+        n = max(2, int(math.ceil(float(np.linalg.norm(b[:2] - a[:2])) / step)) + 1)
+        t = np.linspace(0.0, 1.0, n)
+        segs.append(a[None, :] + (b - a)[None, :] * t[:, None])
+    h_all = stock.drop(cutter, np.concatenate(segs)[:, :2], spread=True, threads=threads)
+    out, offset = [], 0
+    for seg, limit in zip(segs, limits):
+        h = h_all[offset:offset + len(seg)]
+        offset += len(seg)
+        out.append(bool(np.all(h - seg[:, 2] <= limit)))
+    return out
+
+
+def layer_resolution(tool, max_depth: float) -> float:
+    """Column spacing for layering with `tool` at `max_depth`: cam.rest_stock.resolution_for(tool),
+    or finer where the tool's profile rises more than max_depth / 2 over the diagonal of a spacing
+    at its rim (the spread drop's allowance), so that every layer gets at least max_depth / 2
+    deeper where it is held above the finish (no stalling)."""
+    cutter = engine_cutter(tool)
+    R = cutter.radius
+
+    def rise(dx: float) -> float:
+        return cutter.profile_height(R) - cutter.profile_height(max(0.0, R - math.sqrt(2.0) * dx))
+
+    dx = resolution_for(tool)
+    if rise(dx) <= 0.5 * max_depth:
+        return dx
+    lo, hi = 0.0, dx
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if rise(mid) <= 0.5 * max_depth else (lo, mid)
+    return max(lo, 0.01)
 
 
 def stock_spacing(stock: ig.HeightMap) -> float:
@@ -116,10 +162,9 @@ def layer_toolpath(toolpath: Toolpath, stock: ig.HeightMap, max_depth: float, *,
     max_depth = number("layers", "max_depth_of_cut", max_depth, positive=True)
     tolerance = number("layers", "tolerance", tolerance, positive=True)
     cutter = engine_cutter(toolpath.tool)
-    finish = [(p.points, p.linked) for p in toolpath.passes]
+    finish = [(p.points, p.linked, np.ones(len(p.points), bool), None) for p in toolpath.passes]
     eps = 0.5 * tolerance
     out: list[Pass] = []
-    here = None
     layer = 0
     while finish:
         layer += 1
@@ -127,16 +172,20 @@ def layer_toolpath(toolpath: Toolpath, stock: ig.HeightMap, max_depth: float, *,
             raise ValueError(f"layers: more than {_MAX_LAYERS} layers of {max_depth:g} mm; raise max_depth_of_cut")
         if progress is not None and progress(min(0.95, 1.0 - 1.0 / (layer + 1))) is False:
             raise ig.Cancelled("cancelled")
-        xy_all = np.concatenate([pts[:, :2] for pts, _ in finish])
-        h_all = stock.drop(cutter, xy_all, threads=threads, cancel=cancel)
-        level: list[Pass] = []
-        remaining: list[tuple[np.ndarray, bool]] = []
+        xy_all = np.concatenate([pts[:, :2] for pts, _, _, _ in finish])
+        h_all = stock.drop(cutter, xy_all, spread=True, threads=threads, cancel=cancel)
+        pieces, starts = [], []  # (xy, zf, z) and (the finish's own link?) per piece
         offset = 0
-        for pts, linked in finish:
+        for pts, linked, held, z_prev in finish:
             h = h_all[offset:offset + len(pts)]
             offset += len(pts)
             zf = pts[:, 2]
-            keep = np.ones(len(pts), bool) if layer == 1 else (h > zf + eps)
+            keep = held if layer == 1 else held & (h > zf + eps)
+            target = h - max_depth
+            if z_prev is not None:
+                # at least max_depth / 2 deeper than the layer before: the spread drop may
+                # hold a point on columns only other passes reach (beyond its own rim)
+                target = np.minimum(target, z_prev - 0.5 * max_depth)
             if not keep.any():
                 continue
             # runs of points that still have material above the finish, one point more each side
@@ -145,28 +194,34 @@ def layer_toolpath(toolpath: Toolpath, stock: ig.HeightMap, max_depth: float, *,
             grown[:-1] |= keep[1:]
             edges = np.flatnonzero(np.diff(np.concatenate([[0], grown.astype(np.int8), [0]])))
             for a, b in zip(edges[::2], edges[1::2]):
-                piece_xy = pts[a:b]
-                z = _layer_points(piece_xy[:, :2], zf[a:b], h[a:b], max_depth)
-                layered, zf_piece = _refine(stock, cutter, piece_xy, zf[a:b], z, max_depth, tolerance, threads, cancel)
-                is_linked = False
-                if here is not None and level:
-                    if linked and a == 0:  # the finish's own link: it may cut, as deep as a pass may
-                        is_linked = _link_ok(stock, cutter, here, layered[0], max_depth, tolerance, threads)
-                    elif float(np.linalg.norm(layered[0, :2] - here[:2])) <= 2 * toolpath.tool.diameter:
-                        # a new link only through cleared stock (the model is under the stock)
-                        is_linked = _link_ok(stock, cutter, here, layered[0], 0.0, eps, threads)
-                level.append(Pass(points=layered, linked=bool(is_linked)))
-                here = layered[-1]
-                if np.any(layered[:, 2] > zf_piece + 1e-9):
-                    remaining.append((np.column_stack([layered[:, :2], zf_piece]), False))
+                pieces.append((pts[a:b, :2], zf[a:b], np.maximum(zf[a:b], target[a:b])))
+                starts.append(bool(linked and a == 0))
+        pieces = _refine(stock, cutter, pieces, max_depth, tolerance, threads, cancel)
+        # links: the finish's own may cut as deep as a pass may; a new one (to a piece within two
+        # tool diameters) only through cleared stock, so it cannot touch the model under the stock
+        pairs, limits, which = [], [], []
+        for k in range(1, len(pieces)):
+            a = np.append(pieces[k - 1][0][-1], pieces[k - 1][2][-1])
+            b = np.append(pieces[k][0][0], pieces[k][2][0])
+            if starts[k]:
+                pairs.append((a, b)), limits.append(max_depth + tolerance), which.append(k)
+            elif float(np.linalg.norm(b[:2] - a[:2])) <= 2 * toolpath.tool.diameter:
+                pairs.append((a, b)), limits.append(eps), which.append(k)
+        linked_at = {k for k, ok in zip(which, _links_ok(stock, cutter, pairs, limits, threads)) if ok}
+        level: list[Pass] = []
+        remaining = []
+        for k, (xy, zf, z) in enumerate(pieces):
+            level.append(Pass(points=np.column_stack([xy, z]), linked=k in linked_at))
+            above = z > zf + 1e-9
+            if above.any():
+                remaining.append((np.column_stack([xy, zf]), False, above, z))
         if not level:
             break
         stock.cut(cutter, cutting_paths(Toolpath(name="", tool=toolpath.tool, passes=level)), threads=threads,
                   cancel=cancel)
         out.extend(level)
-        # the next layer revisits every pass that was held above its finish anywhere
-        finish = [(np.column_stack([p[:, :2], p[:, 2]]), False) for p, _ in remaining]
-        here = None
+        # the next layer revisits every piece that was held above its finish anywhere
+        finish = remaining
     result = Toolpath(name=toolpath.name, tool=toolpath.tool, passes=out, safe_z=toolpath.safe_z, kind=toolpath.kind)
     if out:
         result.safe_z = max(toolpath.safe_z, max(float(p.points[:, 2].max()) for p in out) + 1.0)
@@ -185,7 +240,7 @@ def depth_safe(toolpath: Toolpath, inputs: Any, params: dict[str, Any], where: s
         inputs = type(inputs)(**{**vars(inputs), "stock_min": v.min(axis=0) - [r, r, 0.0],
                                  "stock_max": v.max(axis=0) + [r, r, 0.0]})
     lo, hi = check_stock(inputs, toolpath.tool, float(params.get("stock_to_leave", 0.0)), where)
-    stock = rest_stock(lo, hi, getattr(inputs, "previous_toolpaths", []) or [], resolution_for(toolpath.tool),
-                       threads=threads, cancel=cancel)
+    stock = rest_stock(lo, hi, getattr(inputs, "previous_toolpaths", []) or [],
+                       layer_resolution(toolpath.tool, max_depth), threads=threads, cancel=cancel)
     return layer_toolpath(toolpath, stock, max_depth, tolerance=float(params.get("tolerance", 0.01)),
                           threads=threads, progress=progress, cancel=cancel)

@@ -41,10 +41,10 @@ import numpy as np
 import intaglio_native as ig
 
 from .cutters import engine_cutter
-from .layers import layer_toolpath, max_depth_of
+from .layers import layer_resolution, layer_toolpath, max_depth_of
 from .params import number
 from .raster import raster_finish
-from .rest_stock import check_stock, resolution_for, rest_stock
+from .rest_stock import check_stock, rest_stock
 from .toolpath import Pass, Toolpath
 from .tools import Tool
 
@@ -111,7 +111,7 @@ def rest_operation(inputs: Any, tool: Tool, params: dict[str, Any],
     leave = number(where, "stock_to_leave", params.get("stock_to_leave", 0.0))
     lo, hi = check_stock(inputs, tool, leave, where)
     max_depth = max_depth_of(params, tool, where)
-    stock = rest_stock(lo, hi, previous, resolution_for(tool), cancel=cancel)
+    stock = rest_stock(lo, hi, previous, layer_resolution(tool, max_depth), cancel=cancel)
     limit = bool(params.get("limit_depth", False))
     return rest_finish(
         (inputs.vertices, inputs.triangles), tool, stock,

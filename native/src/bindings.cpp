@@ -1103,8 +1103,8 @@ PYBIND11_MODULE(intaglio_native, m) {
                 "A cancelled cut leaves the map partly cut. Same bits at any thread count.")
             .def(
                 "drop",
-                [token_of, xy_of](const HeightMap& hm, const CutterShape& cutter, const py::object& xy_in, int threads,
-                                  const py::object& progress_cb, const py::object& cancel) {
+                [token_of, xy_of](const HeightMap& hm, const CutterShape& cutter, const py::object& xy_in, bool spread,
+                                  int threads, const py::object& progress_cb, const py::object& cancel) {
                     DoubleArray xy = xy_of(xy_in, "drop");
                     std::size_t n = std::size_t(xy.shape(0));
                     py::array_t<double> out(static_cast<py::ssize_t>(n));
@@ -1112,16 +1112,18 @@ PYBIND11_MODULE(intaglio_native, m) {
                     const double* p = xy.data();
                     Progress progress;
                     run_with_progress(progress, progress_cb, token_of(cancel), [&]() {
-                        hm.drop(cutter, p, n, o, threads, &progress);
+                        hm.drop(cutter, p, n, o, threads, &progress, spread);
                         return 0;
                     });
                     return out;
                 },
-                py::arg("cutter"), py::arg("xy"), py::arg("threads") = 0, py::arg("progress") = py::none(),
-                py::arg("cancel") = py::none(),
+                py::arg("cutter"), py::arg("xy"), py::arg("spread") = false, py::arg("threads") = 0,
+                py::arg("progress") = py::none(), py::arg("cancel") = py::none(),
                 "(K,) lowest tip heights at which the cutter at each (x, y) of xy (K, 2) touches no column:\n"
                 "max over the columns within its radius of top - profile_height(distance); -inf where no\n"
-                "column is within the radius. A tip at z there cuts drop - z deep into the map's material.")
+                "column is within the radius. A tip at z there cuts drop - z deep into the map's material.\n"
+                "spread=True takes each column's material to reach one spacing around it (in x and y), a\n"
+                "safe bound where a wall may stand anywhere between two columns.")
             .def(
                 "sample",
                 [xy_of](const HeightMap& hm, const py::object& xy_in) {

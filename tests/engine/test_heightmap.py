@@ -168,6 +168,15 @@ def test_drop_is_the_brute_force_max(cutter):
         want = (H - profile(cutter, np.minimum(rho, cutter.radius)))[inside].max() if inside.any() else -np.inf
         assert z == pytest.approx(want, abs=1e-12)
     assert np.array_equal(got, hm.drop(cutter, xy, threads=1))
+    # spread: every column's material reaches one spacing around it (a box of half-size dx, dy)
+    spread = hm.drop(cutter, xy, spread=True)
+    dx, dy = hm.x[1] - hm.x[0], hm.y[1] - hm.y[0]
+    for q, z in zip(xy[:50], spread[:50]):
+        rho = np.hypot(np.maximum(np.abs(X - q[0]) - dx, 0), np.maximum(np.abs(Y - q[1]) - dy, 0))
+        inside = rho <= cutter.radius
+        want = (H - profile(cutter, np.minimum(rho, cutter.radius)))[inside].max() if inside.any() else -np.inf
+        assert z == pytest.approx(want, abs=1e-12)
+    assert np.all(spread >= got)
 
 
 def test_sample_and_bottom():

@@ -323,7 +323,7 @@ void HeightMap::cut(const CutterShape& cutter, const std::vector<Path>& paths, i
 }
 
 void HeightMap::drop(const CutterShape& cutter, const double* xy, std::size_t n, double* out, int threads,
-                     Progress* progress) const {
+                     Progress* progress, bool spread) const {
     const double R = cutter.radius;
     if (!(R > 0) || !std::isfinite(R)) throw InputError("height map drop: the cutter radius must be positive");
     for (std::size_t k = 0; k < 2 * n; ++k)
@@ -333,16 +333,19 @@ void HeightMap::drop(const CutterShape& cutter, const double* xy, std::size_t n,
         for (std::size_t q = begin; q < end; ++q) {
             double qx = xy[2 * q], qy = xy[2 * q + 1];
             double best = -INFINITY;
-            int j0 = std::max(0, int(std::ceil((qy - R - ymin_) / dy_ - 1e-9)));
-            int j1 = std::min(ny_ - 1, int(std::floor((qy + R - ymin_) / dy_ + 1e-9)));
+            // spread: a column's material may reach up to its neighbours (a wall between
+            // two columns can be anywhere between them), so distances shrink by a spacing
+            const double sx = spread ? dx_ : 0.0, sy = spread ? dy_ : 0.0;
+            int j0 = std::max(0, int(std::ceil((qy - R - sy - ymin_) / dy_ - 1e-9)));
+            int j1 = std::min(ny_ - 1, int(std::floor((qy + R + sy - ymin_) / dy_ + 1e-9)));
             for (int j = j0; j <= j1; ++j) {
-                double py = y(j) - qy;
-                double half = std::sqrt(std::fmax(0.0, R * R - py * py));
+                double py = std::fmax(0.0, std::fabs(y(j) - qy) - sy);
+                double half = std::sqrt(std::fmax(0.0, R * R - py * py)) + sx;
                 int i0 = std::max(0, int(std::ceil((qx - half - xmin_) / dx_ - 1e-9)));
                 int i1 = std::min(nx_ - 1, int(std::floor((qx + half - xmin_) / dx_ + 1e-9)));
                 const double* row = h_.data() + std::size_t(j) * std::size_t(nx_);
                 for (int i = i0; i <= i1; ++i) {
-                    double px = x(i) - qx;
+                    double px = std::fmax(0.0, std::fabs(x(i) - qx) - sx);
                     double rho = std::sqrt(px * px + py * py);
                     if (rho > R) continue;
                     double z = row[i] - cutter.profile_height(rho);

@@ -39,7 +39,8 @@
 // Queries. drop(): the lowest tip height at which a cutter at (x, y) touches
 // no column (max over the columns within R of top - profile_height(rho); -inf
 // where no column is within R): the height map's own drop-cutter, from which
-// the depth a tip at z would cut is drop - z. sample(): bilinear column
+// the depth a tip at z would cut is drop - z; with `spread`, a safe bound of
+// it that allows for walls between columns. sample(): bilinear column
 // heights (clamped to the rectangle).
 //
 // Limits: the material between columns is not represented (features narrower
@@ -68,8 +69,13 @@ public:
     void cut(const CutterShape& cutter, const std::vector<Path>& paths, int threads, Progress* progress);
 
     // Tip heights (n) at which the cutter at each (x, y) rests on the columns.
+    // spread: each column's material is taken to reach one spacing around it
+    // (in x and y), so a wall between two columns is seen where it may be at
+    // the latest: never below the drop onto any material consistent with the
+    // columns (a safe bound for depths of cut), above the plain drop by the
+    // profile's rise over one spacing.
     void drop(const CutterShape& cutter, const double* xy, std::size_t n, double* out, int threads,
-              Progress* progress) const;
+              Progress* progress, bool spread = false) const;
     // Bilinear column height at each (x, y) (outside the rectangle: its nearest edge).
     void sample(const double* xy, std::size_t n, double* out) const;
 

@@ -1,0 +1,230 @@
+"""Depth-safe finishing (cam.layers) and rest finishing (cam.rest), checked by a
+replay written here: a numpy height map of the stock (columns every 0.25 mm)
+cut by stamping each cutter densely along every pass (independent of the
+engine's HeightMap). For every pass the replay measures how much of the
+material left by the earlier moves it removes at any column (its depth of
+cut); it must not exceed the operation's max depth of cut + its tolerance
+(plus 0.02 mm for the two grids' sampling). No gouge: no cut point below the
+engine's drop-cutter height of the model.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import intaglio_native as ig
+from intaglio.cam import operations
+from intaglio.cam.cutters import engine_cutter
+from intaglio.cam.operations import OperationInputs
+from intaglio.cam.toolpath import Pass, Toolpath
+from intaglio.cam.tools import Tool
+
+BALL3 = Tool(name="Ball 3", kind="BALL", diameter=3.0, corner_radius=1.5, flute_length=20.0)
+BALL1 = Tool(name="Ball 1", kind="BALL", diameter=1.0, corner_radius=0.5, flute_length=20.0)
+FLAT6 = Tool(name="Flat 6", kind="FLAT", diameter=6.0, flute_length=30.0)
+LO, HI = np.array([0.0, 0.0, -10.0]), np.array([30.0, 24.0, 0.0])
+GRID = 0.25
+SLACK = 0.02  # the replay's and the engine's columns are on different grids
+
+
+def relief():
+    """A basin with a dome in it and a groove: lowest -8 mm, top at -1 (a height field, mm)."""
+    x, y = np.arange(0, 30.01, 0.5), np.arange(0, 24.01, 0.5)
+    X, Y = np.meshgrid(x, y)
+    Z = -1.0 - 7.0 * np.exp(-(((X - 15) / 8) ** 2 + ((Y - 12) / 6) ** 2))
+    Z += 5.0 * np.exp(-(((X - 15) / 2.5) ** 2 + ((Y - 12) / 2.5) ** 2))
+    Z -= 1.5 * np.exp(-((X - 8) / 0.8) ** 2) * (np.abs(Y - 12) < 8)
+    ny, nx = Z.shape
+    V = np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
+    idx = np.arange(nx * ny).reshape(ny, nx)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, 1:].ravel(), idx[1:, :-1].ravel()
+    T = np.concatenate([np.column_stack([a, b, c]), np.column_stack([a, c, d])]).astype(np.int32)
+    return V, T
+
+
+def profile(tool, d):
+    if tool.kind == "FLAT":
+        return np.zeros_like(d)
+    r = tool.radius if tool.kind == "BALL" else tool.corner_radius
+    u = np.maximum(d - (tool.radius - r), 0.0)
+    return r - np.sqrt(np.maximum(r * r - u * u, 0.0))
+
+
+class Replay:
+    """The stock as a numpy height map, cut pass by pass; records each pass's depth of cut."""
+
+    def __init__(self, lo=LO, hi=HI, step=GRID):
+        self.x = np.arange(lo[0], hi[0] + 1e-9, step)
+        self.y = np.arange(lo[1], hi[1] + 1e-9, step)
+        self.H = np.full((len(self.y), len(self.x)), hi[2])
+        self.bottom, self.step = lo[2], step
+
+    def stamp_path(self, tool, pts):
+        """Cut the tool along the polyline (stamped every 0.04 mm); returns the depth it removed."""
+        seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+        dense = [pts[:1]]
+        for p, q, L in zip(pts[:-1], pts[1:], seg):
+            n = max(1, math.ceil(L / 0.04))
+            dense.append(p + (q - p) * (np.arange(1, n + 1) / n)[:, None])
+        P = np.concatenate(dense)
+        R, s = tool.radius, self.step
+        k = int(math.ceil(R / s)) + 1
+        off = np.arange(-k, k + 1)
+        ny, nx = self.H.shape
+        i = np.rint((P[:, 0] - self.x[0]) / s).astype(int)[:, None, None] + off[None, None, :]
+        j = np.rint((P[:, 1] - self.y[0]) / s).astype(int)[:, None, None] + off[None, :, None]
+        i, j = np.broadcast_to(i, (len(P), len(off), len(off))), np.broadcast_to(j, (len(P), len(off), len(off)))
+        inside = (i >= 0) & (i < nx) & (j >= 0) & (j < ny)
+        ic, jc = np.clip(i, 0, nx - 1), np.clip(j, 0, ny - 1)
+        d = np.hypot(self.x[ic] - P[:, 0, None, None], self.y[jc] - P[:, 1, None, None])
+        ok = inside & (d <= R)
+        z = P[:, 2, None, None] + profile(tool, np.minimum(d, R))
+        new = self.H.copy().ravel()
+        np.minimum.at(new, (jc[ok] * nx + ic[ok]), z[ok])
+        new = np.maximum(new.reshape(self.H.shape), self.bottom)
+        depth = float((self.H - new).max())
+        self.H = new
+        return depth
+
+    def cut(self, toolpath):
+        """Replay a toolpath; returns the deepest cut of any of its passes (mm)."""
+        deepest, here = 0.0, None
+        for p in toolpath.passes:
+            pts = np.vstack([here[None, :], p.points]) if (p.linked and here is not None) else p.points
+            deepest = max(deepest, self.stamp_path(toolpath.tool, pts))
+            here = p.points[-1]
+        return deepest
+
+    def drop(self, tool, xy):
+        """Brute-force drop of the tool onto the replay's columns."""
+        R = tool.radius
+        X, Y = np.meshgrid(self.x, self.y)
+        out = np.empty(len(xy))
+        for n, (qx, qy) in enumerate(xy):
+            m = (np.abs(X - qx) <= R) & (np.abs(Y - qy) <= R)
+            d = np.hypot(X[m] - qx, Y[m] - qy)
+            ok = d <= R
+            out[n] = (self.H[m][ok] - profile(tool, d[ok])).max() if ok.any() else -np.inf
+        return out
+
+
+def inputs(previous=()):
+    V, T = relief()
+    return OperationInputs(vertices=V, triangles=T, stock_min=LO, stock_max=HI, previous_toolpaths=list(previous))
+
+
+RASTER = {"stepover": 1.0, "sampling": 0.5, "tolerance": 0.01}
+
+
+def assert_no_gouge(tp, where):
+    V, T = relief()
+    pts = np.concatenate([p.points for p in tp.passes])
+    h = ig.drop_cutter(ig.Surface(V, T), engine_cutter(tp.tool), pts[:, :2])
+    assert np.all(pts[:, 2] >= h - 1e-6), f"{where} gouges the model by {float((h - pts[:, 2]).max()):.3g} mm"
+
+
+def roughing_like():
+    """A flat 6 mm clearing levels 2 mm apart over the whole stock, 0.5 mm above the model."""
+    V, T = relief()
+    s, c = ig.Surface(V, T), ig.FlatCutter(6.0, 30.0)
+    passes = []
+    for level in (-2.0, -4.0, -6.0, -8.0):
+        for k, y in enumerate(np.arange(0.0, 24.01, 3.0)):
+            x = np.arange(0.0, 30.01, 0.5)
+            xy = np.column_stack([x, np.full_like(x, y)])
+            z = np.maximum(level, ig.drop_cutter(s, c, xy, floor=-10.0) + 0.5)
+            pts = np.column_stack([xy, z])
+            passes.append(Pass(points=pts if k % 2 == 0 else pts[::-1]))
+    return Toolpath(name="rough", tool=FLAT6, passes=passes, kind="RASTER")
+
+
+@pytest.mark.parametrize("max_depth", [None, 1.5])
+def test_raster_layers_from_the_stock_box(max_depth):
+    params = dict(RASTER, max_depth_of_cut=max_depth)
+    tp = operations.compute("RASTER", inputs(), BALL3, params)
+    limit = BALL3.diameter if max_depth is None else max_depth
+    assert Replay().cut(tp) <= limit + 0.01 + SLACK
+    assert_no_gouge(tp, "raster")
+    # the last layers finish it: the replay ends where a single-layer finish (no depth limit) ends
+    one = operations.compute("RASTER", inputs(), BALL3, dict(RASTER, max_depth_of_cut=100.0))
+    a, b = Replay(), Replay()
+    a.cut(tp)
+    b.cut(one)
+    assert np.abs(a.H - b.H).max() <= 0.02
+    assert tp.cutting_length() > 1.1 * one.cutting_length()  # it did need layers (the basin, 8 mm deep)
+    again = operations.compute("RASTER", inputs(), BALL3, params)
+    assert all(np.array_equal(p.points, q.points) for p, q in zip(tp.passes, again.passes))
+
+
+def test_raster_after_a_roughing_is_one_layer_where_little_is_left():
+    rough = roughing_like()
+    replay = Replay()
+    replay.cut(rough)
+    tp = operations.compute("RASTER", inputs([rough]), BALL3, dict(RASTER, max_depth_of_cut=1.5))
+    assert replay.cut(tp) <= 1.5 + 0.01 + SLACK
+    assert_no_gouge(tp, "raster")
+    one = operations.compute("RASTER", inputs([rough]), BALL3, dict(RASTER, max_depth_of_cut=100.0))
+    # layers only where the roughing left more than 1.5 mm (its 2 mm terraces' corners)
+    assert tp.cutting_length() <= 1.35 * one.cutting_length()
+
+
+@pytest.mark.parametrize("kind", ["WATERLINE", "STEEP_SHALLOW"])
+def test_waterline_and_steep_shallow_depth(kind):
+    params = {"stepdown": 1.0, "stepover": 1.5, "sampling": 0.5, "tolerance": 0.01, "max_depth_of_cut": 2.0}
+    for previous in ([], [roughing_like()]):
+        replay = Replay()
+        for tp in previous:
+            replay.cut(tp)
+        tp = operations.compute(kind, inputs(previous), BALL3, params)
+        assert replay.cut(tp) <= 2.0 + 0.01 + SLACK, f"{kind} after {len(previous)} operation(s)"
+        assert_no_gouge(tp, kind)
+
+
+def test_rest_machines_only_what_was_left():
+    big = operations.compute("RASTER", inputs(), BALL3, dict(RASTER, max_depth_of_cut=100.0))
+    replay = Replay()
+    replay.cut(big)
+    threshold = 0.1
+    rest = operations.compute("REST", inputs([big]), BALL1, dict(RASTER, stepover=0.4, sampling=0.3,
+                                                                   rest_threshold=threshold))
+    assert rest.kind == "REST" and rest.passes
+    assert_no_gouge(rest, "rest")
+    # what the small tool reaches: its single-layer raster finish over the same region
+    full = operations.compute("RASTER", inputs(), BALL1, dict(RASTER, stepover=0.4, sampling=0.3,
+                                                             max_depth_of_cut=100.0))
+    pts = np.concatenate([p.points for p in full.passes])
+    left = replay.drop(BALL1, pts[:, :2]) - pts[:, 2]
+    above = pts[left > threshold]
+    assert len(above) > 20, "the big ball must leave something in the groove"
+    assert len(above) < 0.5 * len(pts)
+    # rest points lie within the tool's radius (plus a sample) of where more than the threshold was left
+    rp = np.concatenate([p.points for p in rest.passes])
+    near = np.min(np.hypot(rp[:, None, 0] - above[None, :, 0], rp[:, None, 1] - above[None, :, 1]), axis=1)
+    assert near.max() <= BALL1.radius + 0.3 + 1e-6
+    assert replay.cut(rest) <= BALL1.diameter + 0.01 + SLACK
+    after = replay.drop(BALL1, above[:, :2]) - above[:, 2]
+    assert after.max() <= threshold + 0.01 + SLACK, "after the rest pass it is within the threshold"
+
+
+@pytest.mark.parametrize("kind", ["RASTER", "WATERLINE", "STEEP_SHALLOW", "REST"])
+def test_bad_input(kind):
+    prev = [roughing_like()]
+    base = {"stepdown": 1.0, "stepover": 1.5, "sampling": 0.5, "tolerance": 0.01}
+    with pytest.raises(ValueError, match="max_depth_of_cut must be positive"):
+        operations.compute(kind, inputs(prev), BALL3, dict(base, max_depth_of_cut=0.0))
+    wide = Tool(name="Huge", kind="BALL", diameter=40.0, corner_radius=20.0, flute_length=50.0)
+    with pytest.raises(ValueError, match="wider than the stock"):
+        operations.compute(kind, inputs(prev), wide, base)
+    thin = inputs(prev)
+    thin.stock_min = np.array([0.0, 0.0, -1.0])
+    with pytest.raises(ValueError, match="not more than the stock to leave"):
+        operations.compute(kind, thin, BALL3, dict(base, stock_to_leave=1.5))
+    if kind != "REST":
+        key = "stepdown" if kind == "WATERLINE" else "stepover"
+        with pytest.raises(ValueError, match=f"{key} must be positive"):
+            operations.compute(kind, inputs(prev), BALL3, dict(base, **{key: 0.0}))
+    else:
+        with pytest.raises(ValueError, match="no operation above it"):
+            operations.compute(kind, inputs(), BALL1, base)
