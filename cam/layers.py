@@ -228,18 +228,28 @@ def layer_toolpath(toolpath: Toolpath, stock: ig.HeightMap, max_depth: float, *,
     return result
 
 
-def depth_safe(toolpath: Toolpath, inputs: Any, params: dict[str, Any], where: str, threads: int = 0,
-               progress: Callable[[float], Any] | None = None, cancel: Any = None) -> Toolpath:
-    max_depth = max_depth_of(params, toolpath.tool, where)
+def checked_inputs(inputs: Any, tool, params: dict[str, Any], where: str) -> Any:
+    """inputs with a stock box, after the shared checks (cam.rest_stock.check_stock) and the
+    max depth of cut's; the strategies' adapters call it first so bad input fails before any work.
+    Without a stock box (a bare OperationInputs) the stock is the model's bounds grown by the
+    tool's radius in XY."""
     lo = np.asarray(inputs.stock_min, dtype=np.float64)
     hi = np.asarray(inputs.stock_max, dtype=np.float64)
     if not (hi > lo).any() and len(inputs.vertices):
-        # no stock box given (a bare OperationInputs): the model's bounds, grown by the tool in XY
         v = np.asarray(inputs.vertices, dtype=np.float64)
-        r = toolpath.tool.radius
+        r = tool.radius
         inputs = type(inputs)(**{**vars(inputs), "stock_min": v.min(axis=0) - [r, r, 0.0],
                                  "stock_max": v.max(axis=0) + [r, r, 0.0]})
-    lo, hi = check_stock(inputs, toolpath.tool, float(params.get("stock_to_leave", 0.0)), where)
+    check_stock(inputs, tool, number(where, "stock_to_leave", params.get("stock_to_leave", 0.0)), where)
+    max_depth_of(params, tool, where)
+    return inputs
+
+
+def depth_safe(toolpath: Toolpath, inputs: Any, params: dict[str, Any], where: str, threads: int = 0,
+               progress: Callable[[float], Any] | None = None, cancel: Any = None) -> Toolpath:
+    max_depth = max_depth_of(params, toolpath.tool, where)
+    inputs = checked_inputs(inputs, toolpath.tool, params, where)
+    lo, hi = np.asarray(inputs.stock_min, dtype=np.float64), np.asarray(inputs.stock_max, dtype=np.float64)
     stock = rest_stock(lo, hi, getattr(inputs, "previous_toolpaths", []) or [],
                        layer_resolution(toolpath.tool, max_depth), threads=threads, cancel=cancel)
     return layer_toolpath(toolpath, stock, max_depth, tolerance=float(params.get("tolerance", 0.01)),

@@ -61,7 +61,7 @@ import numpy as np
 import intaglio_native as ig
 
 from .cutters import offset_cutter
-from .layers import depth_safe
+from .layers import checked_inputs, depth_safe
 from .params import number
 from .toolpath import Pass, Toolpath
 from .tools import Tool
@@ -477,6 +477,7 @@ def raster_operation(inputs: Any, tool: Tool, params: dict[str, Any],
     max_depth_of_cut (mm, default the tool's diameter): the finish is cut in layers against the
     stock the earlier operations left (inputs.previous_toolpaths), see cam.layers.
     """
+    checked_inputs(inputs, tool, params, "raster")  # bad stock or depth fails before any work
     lo = np.asarray(inputs.stock_min, dtype=np.float64)
     hi = np.asarray(inputs.stock_max, dtype=np.float64)
     stock = (lo[0], lo[1], hi[0], hi[1]) if (hi[0] > lo[0] and hi[1] > lo[1]) else None

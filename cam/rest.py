@@ -2,7 +2,7 @@
 
 Entry points
 ------------
-rest_finish(surface, tool, stock, *, threshold=0.1, max_depth_of_cut=None, raster options...)
+rest_finish(surface, tool, stock_map, *, threshold=0.1, max_depth_of_cut=None, raster options...)
     -> Toolpath
 rest_operation(inputs, tool, params, progress=None, cancel=None) -> Toolpath
     The cam.operations.compute() adapter of the REST kind (params: rest_threshold plus the
@@ -78,10 +78,10 @@ def confine(toolpath: Toolpath, stock: ig.HeightMap, threshold: float, threads: 
     return pieces
 
 
-def rest_finish(surface: Any, tool: Tool, stock: ig.HeightMap, *, threshold: float = 0.1,
+def rest_finish(surface: Any, tool: Tool, stock_map: ig.HeightMap, *, threshold: float = 0.1,
                 max_depth_of_cut: float | None = None, tolerance: float = 0.01, threads: int = 0,
                 progress: Callable[[float], Any] | None = None, cancel: Any = None, **raster_options) -> Toolpath:
-    """Rest-finish `surface` with `tool` where `stock` (a HeightMap, cut here) has more than
+    """Rest-finish `surface` with `tool` where `stock_map` (a HeightMap, cut here) has more than
     `threshold` mm above what the tool reaches; raster_options go to cam.raster.raster_finish."""
     where = "rest finish"
     threshold = number(where, "rest_threshold", threshold, positive=True)
@@ -89,12 +89,12 @@ def rest_finish(surface: Any, tool: Tool, stock: ig.HeightMap, *, threshold: flo
                                                                       positive=True)
     full = raster_finish(surface, tool, tolerance=tolerance, threads=threads, cancel=cancel,
                          progress=None if progress is None else (lambda f: progress(0.6 * f)), **raster_options)
-    pieces = confine(full, stock, threshold, threads, cancel)
+    pieces = confine(full, stock_map, threshold, threads, cancel)
     confined = Toolpath(name=raster_options.get("name", "Rest finish"), tool=tool, passes=pieces,
                         safe_z=full.safe_z, kind="REST")
     if not pieces:
         return confined  # nothing left above the threshold: an empty toolpath (the operator warns)
-    out = layer_toolpath(confined, stock, max_depth, tolerance=tolerance, threads=threads, cancel=cancel,
+    out = layer_toolpath(confined, stock_map, max_depth, tolerance=tolerance, threads=threads, cancel=cancel,
                          progress=None if progress is None else (lambda f: progress(0.6 + 0.4 * f)))
     out.kind = "REST"
     return out

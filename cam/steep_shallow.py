@@ -45,7 +45,7 @@ import intaglio_native as ig
 
 from . import raster as raster_mod
 from .cutters import offset_cutter
-from .layers import depth_safe
+from .layers import checked_inputs, depth_safe
 from .toolpath import Pass, Toolpath
 from .tools import Tool
 from .waterline import (DIRECTIONS, StagedProgress, as_loops, as_surface, clip_polyline, depth_range, level_heights,
@@ -213,6 +213,7 @@ def steep_shallow_operation(inputs: Any, tool: Tool, params: dict[str, Any],
     part's choice where the model has no surface, see cam.raster) and max_depth_of_cut (mm, default
     the tool's diameter; layers against the earlier operations' stock, see cam.layers).
     """
+    checked_inputs(inputs, tool, params, "steep and shallow")  # bad stock or depth fails before any work
     surface = as_surface((inputs.vertices, inputs.triangles), "steep and shallow")
     top, bottom = depth_range(inputs, params, surface)
     lo = np.asarray(inputs.stock_min, dtype=np.float64)

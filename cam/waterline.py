@@ -44,7 +44,7 @@ import numpy as np
 import intaglio_native as ig
 
 from .cutters import offset_cutter
-from .layers import depth_safe
+from .layers import checked_inputs, depth_safe
 from .params import number as _number
 from .toolpath import Pass, Toolpath
 from .tools import Tool
@@ -359,6 +359,7 @@ def waterline_operation(inputs: Any, tool: Tool, params: dict[str, Any],
     cam.layers. Where the model has no surface a waterline cuts nothing (it only follows the
     model's outline at each level), so it needs no off-model choice.
     """
+    checked_inputs(inputs, tool, params, "waterline")  # bad stock or depth fails before any work
     surface = as_surface((inputs.vertices, inputs.triangles), "waterline")
     top, bottom = depth_range(inputs, params, surface)
     toolpath = waterline_finish(

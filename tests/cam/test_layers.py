@@ -41,7 +41,14 @@ def relief():
     idx = np.arange(nx * ny).reshape(ny, nx)
     a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, 1:].ravel(), idx[1:, :-1].ravel()
     T = np.concatenate([np.column_stack([a, b, c]), np.column_stack([a, c, d])]).astype(np.int32)
-    return V, T
+    # a skirt down to the stock bottom round the border, so the model is a solid (a waterline
+    # round an open mesh's border edge grazes it: not what these tests are about)
+    ring = np.concatenate([idx[0, :], idx[1:, -1], idx[-1, -2::-1], idx[-2:0:-1, 0]])
+    low = len(V) + np.arange(len(ring))
+    V = np.vstack([V, np.column_stack([V[ring, :2], np.full(len(ring), -10.0)])])
+    nxt = np.roll(np.arange(len(ring)), -1)
+    skirt = np.concatenate([np.column_stack([ring, low, low[nxt]]), np.column_stack([ring, low[nxt], ring[nxt]])])
+    return V, np.concatenate([T, skirt]).astype(np.int32)
 
 
 def profile(tool, d):
