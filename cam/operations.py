@@ -44,19 +44,14 @@ KINDS: dict[str, OperationKind] = {
                       ("VoronoiDiagram", "offset"), "pocket", "pocket_operation"),
         OperationKind("VCARVE", "V-carve", "Medial-axis V-bit carving of outlines and lettering", "CURVE",
                       ("VoronoiDiagram", "vcarve"), "vcarve", "vcarve_operation"),
-        # ---- depth-safe finishing and rest machining (issue 13, sections 2-3); appended, so the
-        # enum numbers of the kinds saved in .blend files stay ----
+        # New kinds are appended: the enum numbers of the kinds saved in .blend files stay.
+        OperationKind("ROUGHING", "3D roughing",
+                      "Clear the stock down to the model plus stock to leave in Z levels (flat or bull end mill)",
+                      "MESH", ("waterline", "drop_cutter", "OutlineRegion"), "roughing", "roughing_operation"),
         OperationKind("REST", "Rest finish", "A smaller tool finishes only where the operations above left "
                       "more than a threshold", "MESH", ("drop_cutter", "HeightMap"), "rest", "rest_operation"),
-        # ---- end of rest machining ----
     )
 }
-
-# ---- 3D roughing: a block of its own (other kinds join KINDS the same way) ----
-KINDS["ROUGHING"] = OperationKind(
-    "ROUGHING", "3D roughing",
-    "Clear the stock down to the model plus stock to leave in Z levels (flat or bull end mill)", "MESH",
-    ("waterline", "drop_cutter", "OutlineRegion"), "roughing", "roughing_operation")
 
 
 @dataclass
