@@ -4,6 +4,7 @@
 #               folder, run every available operation, write out/demo.{blend,ngc,png}
 #   make test   the test suite (engine, cam, add-on), as CI runs it
 #   make dist   dist/intaglio-<version>.zip with cp311 and cp313 engine wheels
+#               (manylinux_2_28, built with zig) and the manifold3d wheels
 
 SHELL := /bin/bash
 VERSION := 0.1.0
@@ -17,53 +18,93 @@ PY311 ?= $(call find_python,3.11)
 PY313 ?= $(call find_python,3.13)
 PYTEST_ARGS ?= -m "not slow"
 
-ENGINE_SOURCES := $(shell find native -path native/build -prune -o -type f \( -name '*.cpp' -o -name '*.hpp' -o -name 'CMakeLists.txt' -o -name 'pyproject.toml' \) -print)
-WHEEL311 := wheels/intaglio_native-$(VERSION)-cp311-cp311-linux_x86_64.whl
-WHEEL313 := wheels/intaglio_native-$(VERSION)-cp313-cp313-linux_x86_64.whl
+ENGINE_SOURCES := $(shell find native -path native/build -prune -o -type f \( -name '*.cpp' -o -name '*.hpp' -o -name 'CMakeLists.txt' -o -name 'pyproject.toml' -o -path 'native/toolchain/*' \) -print)
+# The engine wheels load on every Linux with glibc 2.28 or later (RHEL/Rocky 8+,
+# Debian 10+, Ubuntu 18.10+): zig's clang from PyPI targets glibc 2.28 and links
+# libc++ statically (native/toolchain/), auditwheel checks the symbols and tags them.
+MANYLINUX := manylinux_2_28_x86_64
+ZIG = $(abspath $(VENV))/lib/python3.11/site-packages/ziglang/zig
+ENGINE_WHEEL_CONFIG = -C cmake.define.CMAKE_TOOLCHAIN_FILE=$(CURDIR)/native/toolchain/zig-manylinux.cmake \
+                      -C build-dir=build/zig-{wheel_tag}
+WHEEL311 := wheels/intaglio_native-$(VERSION)-cp311-cp311-$(MANYLINUX).whl
+WHEEL313 := wheels/intaglio_native-$(VERSION)-cp313-cp313-$(MANYLINUX).whl
+# manifold3d (the Exact simulation's booleans) is bundled too; keep it equal to
+# requirements-dev.txt's pin and blender_manifest.toml's wheel names.
+MANIFOLD3D_VERSION := 4.0.0
+manifold3d_wheel = wheels/manifold3d-$(MANIFOLD3D_VERSION)-cp$(1)-cp$(1)-manylinux_2_27_x86_64.manylinux_2_28_x86_64.whl
+M3D311 := $(call manifold3d_wheel,311)
+M3D313 := $(call manifold3d_wheel,313)
 ZIP := dist/intaglio-$(VERSION).zip
 BLENDER_EXT = $(PY) $(shell ls -d $(VENV)/lib/python3.11/site-packages/bpy/*/scripts/addons_core/bl_pkg/cli/blender_ext.py 2>/dev/null | head -1)
 
-.PHONY: demo test dist venv engine debian-packages bench clean
+.PHONY: demo test dist venv engine debian-packages bench clean clean-envs
 
+# bpy wheels (350-430 MB each) are kept in a wheelhouse outside the checkout, shared
+# by fresh clones and the clean-environment tier (pip's own cache may not keep them).
+WHEELHOUSE := $${XDG_CACHE_HOME:-$$HOME/.cache}/intaglio/wheelhouse
 venv: $(VENV)/.stamp
 $(VENV)/.stamp: requirements-dev.txt
 	@test -n "$(PY311)" || { echo "error: Python 3.11 not found (install it or set PY311=/path/to/python3.11)"; exit 1; }
 	$(PY311) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -r requirements-dev.txt
+	$(PY) -m pip download --quiet --no-deps -d $(WHEELHOUSE) $$(grep -E '^bpy==' requirements-dev.txt)
+	$(PY) -m pip install --quiet --find-links $(WHEELHOUSE) -r requirements-dev.txt
 	touch $@
 
 # Debian packages the tests use: LinuxCNC's rs274 interpreter checks our G-code.
+# rs274 needs only linuxcnc-uspace's Depends; its Recommends (a real-time kernel,
+# firmware, Qt and GUI modules, docs) are for running a machine.
 debian-packages:
 	@if ! command -v rs274 >/dev/null 2>&1; then \
-	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq linuxcnc-uspace; \
+	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends linuxcnc-uspace; \
 	  else echo "note: rs274 missing; run 'sudo apt-get install linuxcnc-uspace' for the G-code tests"; fi; \
 	fi
+
+# An engine wheel with the given Python ($(1)) and ABI tag ($(2)): built with zig
+# (incrementally, in native/build/zig-<tag>), then `auditwheel repair --only-plat`
+# fails unless its symbols allow $(MANYLINUX), and writes it to wheels/ so tagged.
+define engine_wheel
+	mkdir -p wheels build/rawwheels
+	rm -f build/rawwheels/intaglio_native-$(VERSION)-$(2)-*.whl
+	ZIG=$(ZIG) $(1) -m pip wheel --quiet --no-build-isolation --no-deps -w build/rawwheels $(ENGINE_WHEEL_CONFIG) ./native
+	PATH=$(abspath $(VENV))/bin:$$PATH $(PY) -m auditwheel repair --plat $(MANYLINUX) --only-plat -w wheels \
+	  build/rawwheels/intaglio_native-$(VERSION)-$(2)-linux_x86_64.whl
+	touch $@
+endef
 
 # The cp311 engine wheel, built incrementally, installed into build/pyengine for the
 # tests (kept out of the venv so the demo can prove the zip's own wheel is used).
 engine: $(WHEEL311)
 $(WHEEL311): $(VENV)/.stamp $(ENGINE_SOURCES)
-	mkdir -p wheels build
-	$(PY) -m pip wheel --quiet --no-build-isolation --no-deps -w wheels ./native
+	$(call engine_wheel,$(PY),cp311-cp311)
 	rm -rf build/pyengine
 	$(PY) -m pip install --quiet --no-deps --target build/pyengine $@
-	touch $@
 
-$(WHEEL313): $(ENGINE_SOURCES)
+$(WHEEL313): $(VENV)/.stamp $(ENGINE_SOURCES)
 	@test -n "$(PY313)" || { echo "error: Python 3.13 not found (set PY313=/path/to/python3.13)"; exit 1; }
 	test -x build/venv313/bin/python || $(PY313) -m venv build/venv313
 	build/venv313/bin/python -m pip install --quiet scikit-build-core pybind11 numpy
-	build/venv313/bin/python -m pip wheel --quiet --no-build-isolation --no-deps -w wheels ./native
-	touch $@
+	$(call engine_wheel,build/venv313/bin/python,cp313-cp313)
 
+# manifold3d's own manylinux wheels from PyPI, one per Python ABI.
+$(M3D311): M3D_PYTHON := 3.11
+$(M3D313): M3D_PYTHON := 3.13
+$(M3D311) $(M3D313): | $(VENV)/.stamp
+	$(PY) -m pip download --quiet --only-binary=:all: --no-deps --platform manylinux_2_28_x86_64 \
+	  --python-version $(M3D_PYTHON) -d wheels manifold3d==$(MANIFOLD3D_VERSION)
+	@test -f $@ || { echo "error: PyPI's manifold3d $(MANIFOLD3D_VERSION) wheel for $(M3D_PYTHON) is not $@"; exit 1; }
+
+# The suite includes the clean-environment tier (tests/clean_env): the zip in bpy
+# 4.2 LTS, 5.0 and the newest bpy, in venvs cached under $(CLEAN_ENVS) (the first
+# run downloads bpy; `make clean-envs` removes the venvs and the wheelhouse).
+CLEAN_ENVS := $${XDG_CACHE_HOME:-$$HOME/.cache}/intaglio/envs
 test: venv engine dist debian-packages
-	$(PY) -m pytest $(PYTEST_ARGS)
+	INTAGLIO_PYTHON3_11="$(PY311)" INTAGLIO_PYTHON3_13="$(PY313)" $(PY) -m pytest $(PYTEST_ARGS)
 
 dist: $(ZIP)
-$(ZIP): $(WHEEL311) $(WHEEL313) blender_manifest.toml $(shell git ls-files '*.py' 2>/dev/null)
+$(ZIP): $(WHEEL311) $(WHEEL313) $(M3D311) $(M3D313) blender_manifest.toml $(shell git ls-files '*.py' 2>/dev/null)
 	mkdir -p dist
-	rm -f $@
+	rm -f $@ $(filter-out $(WHEEL311) $(WHEEL313) $(M3D311) $(M3D313),$(wildcard wheels/*.whl))
 	$(BLENDER_EXT) build --source-dir . --output-filepath $@
 	$(BLENDER_EXT) validate $@
 	@echo "built $@"
@@ -77,3 +118,6 @@ bench: venv engine
 
 clean:
 	rm -rf build dist wheels out native/build
+
+clean-envs:
+	rm -rf $(CLEAN_ENVS) $(WHEELHOUSE)

@@ -1,7 +1,8 @@
 """The extension zip (made by `make dist`, which `make test` runs first):
-Blender's own validator accepts it, it carries both engine wheels, and
-installed into an empty Blender user folder it enables, registers its
-operators and panels, and loads the engine from its bundled wheel."""
+Blender's own validator accepts it, it carries the engine and manifold3d
+wheels for both Python ABIs, and installed into an empty Blender user folder
+it enables, registers its operators and panels, and loads the engine from its
+bundled wheel."""
 import json
 import subprocess
 import sys
@@ -43,8 +44,9 @@ def test_validator_accepts_zip(zip_path):
 
 def test_zip_contents(zip_path):
     names = zipfile.ZipFile(zip_path).namelist()
-    wheels = sorted(n for n in names if n.startswith("wheels/"))
-    assert [w.split("-")[2] for w in wheels] == ["cp311", "cp313"]
+    for dist in ("intaglio_native", "manifold3d"):  # tests/test_wheels.py checks them against the manifest
+        wheels = sorted(n for n in names if n.startswith(f"wheels/{dist}-"))
+        assert [w.split("-")[2] for w in wheels] == ["cp311", "cp313"], dist
     for required in ("blender_manifest.toml", "__init__.py", "properties.py", "operators/__init__.py",
                      "panels/__init__.py", "scene/mesh.py", "cam/operations.py"):
         assert required in names, required
