@@ -134,11 +134,61 @@ def render(bpy, out_png: Path):
     bpy.ops.render.render(write_still=True)
 
 
+def simulate(bpy, method: str, stock_out: Path | None, kinds: set[str] | None = None):
+    """Simulate the job's operations (those of `kinds` only, if given) with `method` (FAST or
+    EXACT); prints a summary line and, with stock_out, saves the stock mesh as it is in Blender."""
+    import time
+
+    import numpy as np
+
+    job = bpy.context.scene.intaglio
+    job.sim_method, job.sim_resolution, job.sim_simplify, job.sim_scope = method, 0.25, 1e-3, "ALL"
+    left_out = [op for op in job.operations if op.enabled and kinds is not None and op.kind not in kinds]
+    for op in left_out:
+        op.enabled = False
+    start = time.perf_counter()
+    try:
+        result = bpy.ops.intaglio.simulate()
+    finally:
+        for op in left_out:
+            op.enabled = True
+    if result != {"FINISHED"}:
+        sys.exit(f"demo: Simulate ({method}) failed ({result})")
+    stock = bpy.data.objects["Stock (simulated)"]
+    stock.hide_render = True  # the render shows the toolpaths
+    mesh = stock.data
+    kinds_done = sorted({op.kind for op in job.operations if op.enabled and op not in left_out})
+    print(f"demo: simulation {method} of {','.join(kinds_done)} took {time.perf_counter() - start:.1f} s: "
+          f"{len(mesh.vertices)} vertices, {len(mesh.polygons)} faces")
+    if stock_out is not None:
+        stock_out.mkdir(parents=True, exist_ok=True)
+        arrays = {"vertices": np.empty(3 * len(mesh.vertices), dtype=np.float64),
+                  "loop_start": np.empty(len(mesh.polygons), dtype=np.int32),
+                  "loop_total": np.empty(len(mesh.polygons), dtype=np.int32),
+                  "loop_vertex": np.empty(len(mesh.loops), dtype=np.int32)}
+        mesh.vertices.foreach_get("co", arrays["vertices"])
+        mesh.polygons.foreach_get("loop_start", arrays["loop_start"])
+        mesh.polygons.foreach_get("loop_total", arrays["loop_total"])
+        mesh.loops.foreach_get("vertex_index", arrays["loop_vertex"])
+        arrays["vertices"] = arrays["vertices"].reshape(-1, 3)  # 1 Blender unit = 1 mm in the demo scene
+        np.savez(stock_out / f"stock-{method.lower()}.npz", **arrays)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--zip", required=True, type=Path, help="the extension zip from `make dist`")
     parser.add_argument("--out", default=Path("out"), type=Path, help="folder for demo.blend/.ngc/.png")
+    parser.add_argument("--simulate", default="fast", help="simulation methods to run in turn, comma-separated: "
+                        "fast, exact (default: fast; 'none' for no simulation)")
+    parser.add_argument("--stock-out", type=Path, help="folder to save each simulated stock mesh in, as "
+                        "stock-<method>.npz (vertices, faces as loop_start/loop_total/loop_vertex)")
+    parser.add_argument("--exact-kinds", help="operation kinds the Exact simulation covers, comma-separated, e.g. "
+                        "POCKET,PROFILE,VCARVE (default: all; its booleans take ~0.1 s a move, and the relief "
+                        "finishes have ~100,000 moves)")
     args = parser.parse_args(argv)
+    methods = [m.strip().upper() for m in args.simulate.split(",") if m.strip().lower() != "none"]
+    if not set(methods) <= {"FAST", "EXACT"}:
+        parser.error(f"--simulate takes fast and/or exact, not {args.simulate!r}")
     args.out.mkdir(parents=True, exist_ok=True)
 
     sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -158,13 +208,9 @@ def main(argv=None):
         result = bpy.ops.intaglio.compute_all()
         if result != {"FINISHED"}:
             sys.exit(f"demo: Compute All failed ({result})")
-    if planned:  # the stock as the toolpaths leave it, coloured by deviation from the relief
-        job = bpy.context.scene.intaglio
-        job.sim_method, job.sim_resolution, job.sim_simplify = "FAST", 0.25, 1e-3
-        result = bpy.ops.intaglio.simulate()
-        if result != {"FINISHED"}:
-            sys.exit(f"demo: Simulate failed ({result})")
-        bpy.data.objects["Stock (simulated)"].hide_render = True  # the render shows the toolpaths
+    exact_kinds = {k.strip().upper() for k in args.exact_kinds.split(",")} if args.exact_kinds else None
+    for method in (methods if planned else []):  # the stock as the toolpaths leave it, coloured by deviation
+        simulate(bpy, method, args.stock_out, exact_kinds if method == "EXACT" else None)
     ngc = args.out / "demo.ngc"
     if hasattr(bpy.ops.intaglio, "export_gcode") and planned:
         bpy.context.scene.intaglio.post = "linuxcnc"
@@ -178,6 +224,10 @@ def main(argv=None):
     blend = (args.out / "demo.blend").resolve()
     blend.unlink(missing_ok=True)  # no demo.blend1 backup of an earlier run
     bpy.ops.wm.save_as_mainfile(filepath=str(blend))
+    for name in ("intaglio_native", "manifold3d"):  # where the bundled wheels were imported from
+        if name in sys.modules:
+            print(f"demo: module {name} {getattr(sys.modules[name], '__version__', '?')} "
+                  f"from {sys.modules[name].__file__}")
     print(f"demo: operations {planned}; wrote {', '.join(sorted(p.name for p in args.out.iterdir()))}")
 
 

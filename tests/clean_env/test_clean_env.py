@@ -1,0 +1,145 @@
+"""The extension zip in every Blender it claims, as a new user would run it.
+
+For each Blender (bpy 4.2 LTS and 5.0 on Python 3.11, the newest bpy on
+Python 3.13) a clean environment (see conftest.py: bpy and numpy only) runs
+the demo job (examples/demo.py) with the zip installed into a fresh Blender
+user folder, simulating with both methods (Exact on the lettering's
+operations, see EXACT_KINDS). The test asserts that the engine
+and manifold3d were imported from the extension's own site-packages (the
+wheels bundled in the zip, of the environment's Python ABI), that both
+simulated stock meshes are closed, oriented manifolds of positive volume as
+Blender holds them, and that G-code was written.
+
+The bpy versions are pinned so the cached environments stay valid; move them
+on when a newer bpy 4.2.x or a newer bpy comes out.
+"""
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+pytestmark = pytest.mark.clean_env
+
+ENVIRONMENTS = [
+    pytest.param("4.2.23", "3.11", id="bpy4.2.23-py3.11"),  # Blender 4.2 LTS, the oldest the manifest allows
+    pytest.param("5.0.1", "3.11", id="bpy5.0.1-py3.11"),
+    pytest.param("5.3.1", "3.13", id="bpy5.3.1-py3.13"),  # the newest bpy on PyPI: the cp313 wheels
+]
+
+# The Exact simulation covers the lettering's operations only: manifold3d's hull
+# and boolean per move (~0.1 s) would take hours on the relief finishes' ~100,000
+# moves; these three (~2,200 moves) take about a minute. Fast covers the whole job.
+EXACT_KINDS = "POCKET,PROFILE,VCARVE"
+
+PROBE = ("import importlib.util as u, json\n"
+         "print(json.dumps({n: u.find_spec(n) is not None for n in ('bpy', 'numpy', 'intaglio_native', 'manifold3d')}))")
+
+
+def manifold_problems(vertices: np.ndarray, loop_start: np.ndarray, loop_total: np.ndarray,
+                      loop_vertex: np.ndarray) -> list[str]:
+    """What keeps a polygon mesh from being a closed, consistently oriented
+    2-manifold of positive volume (empty when it is one)."""
+    problems = []
+    if len(loop_start) == 0:
+        return ["no faces"]
+    face = np.repeat(np.arange(len(loop_start)), loop_total)
+    pos = np.arange(len(loop_vertex)) - loop_start[face]
+    a = loop_vertex[loop_start[face] + pos]
+    b = loop_vertex[loop_start[face] + (pos + 1) % loop_total[face]]
+    n = np.int64(len(vertices))
+    if np.any(a == b):
+        problems.append(f"{int(np.sum(a == b))} degenerate edges (a face repeats a vertex)")
+    directed = a.astype(np.int64) * n + b
+    twin = b.astype(np.int64) * n + a
+    if len(np.unique(directed)) != len(directed):
+        problems.append("a directed edge is used twice (inconsistent orientation, or more than two faces)")
+    undirected = np.unique(np.minimum(a, b).astype(np.int64) * n + np.maximum(a, b), return_counts=True)[1]
+    if np.any(undirected != 2):
+        problems.append(f"{int(np.sum(undirected == 1))} boundary edges and {int(np.sum(undirected > 2))} edges "
+                        f"in more than two faces (each edge must be in exactly two)")
+    elif not np.isin(twin, directed).all():
+        problems.append("an edge's two faces run it the same way (inconsistent orientation)")
+    # signed volume: fan triangles of every face against the origin
+    first = loop_vertex[loop_start[face]]
+    keep = (pos >= 1) & (pos < loop_total[face] - 1)
+    p0, p1, p2 = vertices[first[keep]], vertices[a[keep]], vertices[b[keep]]
+    volume = float(np.einsum("ij,ij->i", p0, np.cross(p1, p2)).sum() / 6.0)
+    if not volume > 0.0:
+        problems.append(f"volume {volume:g} is not positive (inside out?)")
+    return problems
+
+
+def test_manifold_check_finds_holes_flips_and_inversions():
+    # a unit cube as 6 quads, counter-clockwise seen from outside
+    v = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], float)
+    quads = np.array([[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]])
+
+    def check(q):
+        return manifold_problems(v, np.arange(0, 4 * len(q), 4), np.full(len(q), 4), q.ravel())
+
+    assert check(quads) == []
+    assert any("boundary" in p for p in check(quads[1:]))
+    flipped = quads.copy()
+    flipped[0] = flipped[0][::-1]
+    assert any("orientation" in p for p in check(flipped))
+    assert any("not positive" in p for p in check(quads[:, ::-1]))
+
+
+def _bundled(zip_path: Path, name: str, python: str) -> str:
+    """The zip's wheel of distribution `name` for Python `python` (its file name)."""
+    tag = "cp" + python.replace(".", "")
+    wheels = [n for n in zipfile.ZipFile(zip_path).namelist()
+              if n.startswith(f"wheels/{name}-") and f"-{tag}-" in n]
+    assert len(wheels) == 1, f"the zip should bundle one {name} wheel for {tag}, has {wheels}"
+    return Path(wheels[0]).name
+
+
+@pytest.mark.parametrize("bpy_version, python", ENVIRONMENTS)
+def test_demo_job_in_clean_environment(bpy_version, python, make_clean_env, zip_path, tmp_path):
+    env_python = make_clean_env(bpy_version, python)
+    clean = {"PATH": "/usr/bin:/bin", "HOME": str(tmp_path), "TMPDIR": str(tmp_path)}
+    probe = subprocess.run([str(env_python), "-c", PROBE], capture_output=True, text=True, env=clean, check=True)
+    assert json.loads(probe.stdout) == {"bpy": True, "numpy": True, "intaglio_native": False,
+                                        "manifold3d": False}, "the environment is not clean"
+
+    out_dir, stock_dir = tmp_path / "out", tmp_path / "stock"
+    run = subprocess.run([str(env_python), str(ROOT / "examples" / "demo.py"), "--zip", str(zip_path),
+                          "--out", str(out_dir), "--simulate", "fast,exact", "--exact-kinds", EXACT_KINDS,
+                          "--stock-out", str(stock_dir)],
+                         capture_output=True, text=True, env=clean, timeout=1800)
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    print(run.stdout)  # the demo's summary (simulation times) in pytest's captured output
+
+    # the engine and manifold3d from the zip's wheels, installed into the fresh user folder's extensions
+    site = (tmp_path.resolve(), f"/extensions/.local/lib/python{python}/site-packages/")
+    expected_version = {"intaglio_native": _bundled(zip_path, "intaglio_native", python).split("-")[1],
+                        "manifold3d": _bundled(zip_path, "manifold3d", python).split("-")[1]}
+    for name, version in expected_version.items():
+        found = re.search(rf"^demo: module {name} (\S+) from (.+)$", run.stdout, re.M)
+        assert found, f"{name} was not imported by the demo"
+        origin = Path(found[2]).resolve()
+        assert origin.is_relative_to(site[0]) and site[1] in str(origin), f"{name} imported from {origin}"
+        assert found[1] == version, f"{name} {found[1]} imported, the zip bundles {version}"
+    engine_file = re.search(r"^demo: module intaglio_native \S+ from (.+)$", run.stdout, re.M)[1]
+    assert f"cpython-{python.replace('.', '')}" in Path(engine_file).name, engine_file
+
+    for method, kinds in (("fast", None), ("exact", EXACT_KINDS)):
+        done = re.search(rf"^demo: simulation {method.upper()} of (\S+) took", run.stdout, re.M)
+        assert done, f"no {method} simulation in the demo's output"
+        if kinds:
+            assert done[1] == ",".join(sorted(kinds.split(","))), done[1]
+        mesh = np.load(stock_dir / f"stock-{method}.npz")
+        problems = manifold_problems(mesh["vertices"], mesh["loop_start"], mesh["loop_total"], mesh["loop_vertex"])
+        assert problems == [], f"{method} stock: {problems}"
+
+    ngc = (out_dir / "demo.ngc").read_text()
+    assert ngc.startswith("%") and "G21" in ngc and ngc.rstrip().endswith("%")
+    assert len(re.findall(r"^G1 ", ngc, re.M)) > 100, "the G-code has hardly any feed moves"
