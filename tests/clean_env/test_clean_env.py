@@ -123,11 +123,11 @@ def test_demo_job_in_clean_environment(bpy_version, python, make_clean_env, zip_
     expected_version = {"intaglio_native": _bundled(zip_path, "intaglio_native", python).split("-")[1],
                         "manifold3d": _bundled(zip_path, "manifold3d", python).split("-")[1]}
     for name, version in expected_version.items():
-        found = re.search(rf"^demo: module {name} (\S+) from (.+)$", run.stdout, re.M)
+        found = re.search(rf"^demo: module {name} \S+ from (.+)$", run.stdout, re.M)
         assert found, f"{name} was not imported by the demo"
-        origin = Path(found[2]).resolve()
+        origin = Path(found[1]).resolve()
         assert origin.is_relative_to(site[0]) and site[1] in str(origin), f"{name} imported from {origin}"
-        assert found[1] == version, f"{name} {found[1]} imported, the zip bundles {version}"
+        assert (origin.parent / f"{name}-{version}.dist-info").is_dir(), f"{name} {version} is not what {origin} is"
     engine_file = re.search(r"^demo: module intaglio_native \S+ from (.+)$", run.stdout, re.M)[1]
     assert f"cpython-{python.replace('.', '')}" in Path(engine_file).name, engine_file
 
