@@ -73,7 +73,7 @@ def main():
     both = machining([rough, finish], args.rapid)
     alone = machining([only], args.rapid)
     print(f"demo relief 100 x 80 x 8 mm from a 12 mm slab; rapids at {args.rapid:g} mm/min")
-    print(f"{'job':<28}{'compute s':>10}{'feed m':>9}{'feed min':>10}{'rapid min':>10}{'total':>14}")
+    print(f"{'job':<34}{'compute s':>10}{'feed m':>9}{'feed min':>10}{'rapid min':>10}{'total':>14}")
     for label, info, secs in (("rough + finish (6 flat, 3 ball)", both, t_rough + t_finish),
                               ("raster only, layered (3 ball)", alone, t_only)):
         print(f"{label:<34}{secs:>10.1f}{info.feed_length / 1000:>9.1f}{info.feed_time:>10.1f}"
