@@ -148,7 +148,10 @@ def setup_job(bpy, relief, lettering, plaque):
 
 def machining_times(bpy):
     """Estimated minutes (feeds plus rapids at the job's rapid rate) of the relief's
-    operations alone and of the whole job, from the G-code the export would write."""
+    operations alone and of the whole job, from the G-code the export would write
+    without its arc fitting (which changes no length by more than the arc tolerance
+    and takes far longer than the estimate)."""
+    import dataclasses
     from importlib import import_module
 
     from batch_job import addon_module
@@ -162,7 +165,8 @@ def machining_times(bpy):
                        ("job", [op for op in job.operations if op.enabled])):
         if ops:
             toolpaths, stock = gather.scene_toolpaths(bpy.context, ops, require_feeds=True)
-            times[label] = gcode.build_program(toolpaths, export.job_settings(job, stock))[1].machining_time
+            settings = dataclasses.replace(export.job_settings(job, stock), use_arcs=False)
+            times[label] = gcode.build_program(toolpaths, settings)[1].machining_time
     return times, gcode.format_minutes
 
 
