@@ -126,9 +126,13 @@ RASTER = {"stepover": 1.0, "sampling": 0.5, "tolerance": 0.01}
 
 
 def assert_no_gouge(tp, where):
+    """No point below the drop height of the tool shrunk by the tolerance (0.01 mm): a waterline
+    runs at contact distance from the skirt's vertical walls, within its chord tolerance, and
+    there the full tool's drop height jumps to the wall's top."""
     V, T = relief()
     pts = np.concatenate([p.points for p in tp.passes])
-    h = ig.drop_cutter(ig.Surface(V, T), engine_cutter(tp.tool), pts[:, :2])
+    shrunk = ig.BallCutter(tp.tool.diameter - 0.02, tp.tool.flute_length)
+    h = ig.drop_cutter(ig.Surface(V, T), shrunk, pts[:, :2]) - 0.01
     assert np.all(pts[:, 2] >= h - 1e-6), f"{where} gouges the model by {float((h - pts[:, 2]).max()):.3g} mm"
 
 
@@ -191,7 +195,7 @@ def test_waterline_and_steep_shallow_depth(kind):
 
 def test_rest_machines_only_what_was_left():
     big = operations.compute("RASTER", inputs(), BALL3, dict(RASTER, max_depth_of_cut=100.0))
-    replay = Replay()
+    replay = Replay(step=0.1)  # fine enough for the groove a 1 mm ball reaches into
     replay.cut(big)
     threshold = 0.1
     rest = operations.compute("REST", inputs([big]), BALL1, dict(RASTER, stepover=0.4, sampling=0.3,
