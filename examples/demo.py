@@ -149,8 +149,8 @@ def setup_job(bpy, relief, lettering, plaque):
 def machining_times(bpy):
     """Estimated minutes (feeds plus rapids at the job's rapid rate) of the relief's
     operations alone and of the whole job, from the G-code the export would write
-    without its arc fitting (which changes no length by more than the arc tolerance
-    and takes far longer than the estimate)."""
+    without its arc fitting and line merging (which change no length by more than
+    the arc tolerance and take far longer than the estimate)."""
     import dataclasses
     from importlib import import_module
 
@@ -165,7 +165,7 @@ def machining_times(bpy):
                        ("job", [op for op in job.operations if op.enabled])):
         if ops:
             toolpaths, stock = gather.scene_toolpaths(bpy.context, ops, require_feeds=True)
-            settings = dataclasses.replace(export.job_settings(job, stock), use_arcs=False)
+            settings = dataclasses.replace(export.job_settings(job, stock), use_arcs=False, merge_lines=False)
             times[label] = gcode.build_program(toolpaths, settings)[1].machining_time
     return times, gcode.format_minutes
 
