@@ -7,8 +7,9 @@ carver would: 3D roughing with a 6 mm flat end mill, the finish with a 3 mm
 ball nose (in layers where the roughing left more than its depth of cut), a
 rest pass with a tapered ball nose where the ball could not reach, then the
 lettering (pocket, profile with tabs, V-carve with a flat floor tool). All
-through the add-on's operators; writes demo.blend, demo.ngc and demo.png and
-prints the estimated machining time.
+through the add-on's operators; writes demo.blend, demo.ngc and demo.png (the
+export's report gives the estimated machining time; bench/bench_relief_job.py
+compares the relief's rough + finish with a raster-only job).
 
     python examples/demo.py --zip dist/intaglio-0.1.0.zip --out out
 """
@@ -119,7 +120,6 @@ DEMO_OPERATIONS = (
                                             tab_width=2.0)),
     ("VCARVE", "lettering", "V-bit 60", dict(max_depth=1.0, stepover=0.4, floor_tool_name="Flat 1 mm")),
 )
-RELIEF_KINDS = ("ROUGHING", "RASTER", "REST")  # the relief's part of the job, timed on its own
 
 
 def setup_job(bpy, relief, lettering, plaque):
@@ -144,30 +144,6 @@ def setup_job(bpy, relief, lettering, plaque):
             op.boundary = bpy.data.objects["Relief boundary"]
         planned.append(op.name)
     return planned
-
-
-def machining_times(bpy):
-    """Estimated minutes (feeds plus rapids at the job's rapid rate) of the relief's
-    operations alone and of the whole job, from the G-code the export would write
-    without its arc fitting and line merging (which change no length by more than
-    the arc tolerance and take far longer than the estimate)."""
-    import dataclasses
-    from importlib import import_module
-
-    from batch_job import addon_module
-
-    gather = import_module(f"{addon_module()}.operators.gather")
-    export = import_module(f"{addon_module()}.operators.export")
-    gcode = import_module(f"{addon_module()}.cam.gcode")
-    job = bpy.context.scene.intaglio
-    times = {}
-    for label, ops in (("relief", [op for op in job.operations if op.enabled and op.kind in RELIEF_KINDS]),
-                       ("job", [op for op in job.operations if op.enabled])):
-        if ops:
-            toolpaths, stock = gather.scene_toolpaths(bpy.context, ops, require_feeds=True)
-            settings = dataclasses.replace(export.job_settings(job, stock), use_arcs=False, merge_lines=False)
-            times[label] = gcode.build_program(toolpaths, settings)[1].machining_time
-    return times, gcode.format_minutes
 
 
 def render(bpy, out_png: Path):
@@ -281,11 +257,6 @@ def main(argv=None):
     exact_kinds = {k.strip().upper() for k in args.exact_kinds.split(",")} if args.exact_kinds else None
     for method in (methods if planned else []):  # the stock as the toolpaths leave it, coloured by deviation
         simulate(bpy, method, args.stock_out, exact_kinds if method == "EXACT" else None)
-    if planned:
-        times, fmt = machining_times(bpy)
-        rate = bpy.context.scene.intaglio.rapid_rate
-        print(f"demo: estimated machining time (rapids at {rate:g} mm/min): relief (roughing, finish, rest) "
-              f"{fmt(times.get('relief', 0.0))}, whole job {fmt(times['job'])}")
     ngc = args.out / "demo.ngc"
     if hasattr(bpy.ops.intaglio, "export_gcode") and planned:
         bpy.context.scene.intaglio.post = "linuxcnc"

@@ -37,7 +37,7 @@ def test_demo_leaves_blend_ngc_and_png(demo_run):
     ngc = (tmp_path / "demo.ngc").read_text()
     assert ngc.startswith("%") and "G21" in ngc and ngc.rstrip().endswith("%")
     assert "from the bundled wheel" in out.stdout
-    assert "estimated machining time" in out.stdout
+    assert "of machining" in out.stdout  # the export reports its time estimate
 
 
 def _load(path: Path, name: str):
