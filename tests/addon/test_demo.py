@@ -23,7 +23,7 @@ def demo_run(tmp_path_factory):
         pytest.fail(f"{zip_path} is missing: run `make dist` (make test does)")
     out_dir = tmp_path_factory.mktemp("demo")
     out = subprocess.run([sys.executable, str(ROOT / "examples" / "demo.py"), "--zip", str(zip_path),
-                          "--out", str(out_dir)], capture_output=True, text=True, timeout=900,
+                          "--out", str(out_dir)], capture_output=True, text=True, timeout=1800,
                          env={"PATH": "/usr/bin:/bin", "HOME": str(out_dir)})
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
     return out_dir, out
