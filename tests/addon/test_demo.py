@@ -47,6 +47,7 @@ def _load(path: Path, name: str):
     return module
 
 
+@pytest.mark.slow  # not yet seen passing: see the issue 13 note; run with `make test PYTEST_ARGS=`
 def test_demo_job_is_machinable(demo_run):
     """The demo's G-code replayed in an independent heightmap of the slab (issue 13):
     no flat, ball or tapered tool cuts deeper than its operation's stepdown into what

@@ -13,6 +13,12 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 
+# The demo is now a 365k-point relief job: computing it again in-process and writing and
+# reading back four programs takes tens of minutes, so this runs with `make test PYTEST_ARGS=`
+# (the same post checks run in CI on the every-kind jobs of tests/cam/test_gcode_rs274.py and
+# tests/cam/test_gcode_grbl.py).
+pytestmark = pytest.mark.slow
+
 
 def _load(path: Path, name: str):
     spec = importlib.util.spec_from_file_location(name, path)
