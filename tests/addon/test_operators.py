@@ -165,6 +165,7 @@ def test_tapered_tool_computes_a_raster_finish(scene, run_op):
     run_op("operation_add", kind="RASTER")
     op = scene.intaglio.operations[0]
     op.stepover, op.sampling = 1.5, 0.5
+    op.max_depth_of_cut = 1000.0  # one layer: this checks the cutter's geometry, cam/layers.py its own tests
     result, message = run_op("compute")
     assert result == {"FINISHED"}, message
     objs = list(bpy.data.collections["Toolpaths"].objects)
