@@ -226,6 +226,31 @@ def format_number(value: float, decimals: int) -> str:
     return s
 
 
+def _quantize(values, decimals: int):
+    """Values rounded to `decimals` decimals (half to even on the scaled value): the
+    numbers the program writes, for scalars and arrays alike."""
+    scale = 10.0 ** decimals
+    return np.rint(np.asarray(values, dtype=np.float64) * scale) / scale
+
+
+_FRACTIONS: dict[int, list[str]] = {}
+
+
+def _format_fixed(values: np.ndarray, decimals: int) -> list[str]:
+    """format_number of every value of an array already rounded to `decimals` (from
+    _quantize), through the scaled integers: the same text, at array speed."""
+    fractions = _FRACTIONS.get(decimals)
+    if fractions is None:  # ".5", ".25", ... for every fraction, trailing zeros dropped
+        fractions = [""] + [("." + f"{f:0{decimals}d}").rstrip("0") for f in range(1, 10 ** decimals)]
+        _FRACTIONS[decimals] = fractions
+    if not np.isfinite(values).all():
+        raise ValueError(f"cannot write the non-finite number {values[~np.isfinite(values)][0]!r} to G-code")
+    q = np.rint(values * 10.0 ** decimals).astype(np.int64)
+    whole, frac = np.divmod(np.abs(q), 10 ** decimals)
+    sign = np.where(q < 0, "-", "")
+    return [s + str(w) + fractions[f] for s, w, f in zip(sign.tolist(), whole.tolist(), frac.tolist())]
+
+
 def _norm_units(units) -> str:
     u = str(units).strip().upper()
     if u in ("MM", "MILLIMETER", "MILLIMETERS", "MILLIMETRE", "MILLIMETRES", "METRIC", "G21"):
@@ -356,7 +381,11 @@ class _Writer:
         return format_number(v, self.dec)
 
     def conv(self, axis: int, world: float) -> float:
-        return round((world - self.zero[axis]) * self.k, self.dec)
+        return float(_quantize(np.float64(world - self.zero[axis]) * self.k, self.dec))
+
+    def conv_points(self, world: np.ndarray) -> np.ndarray:
+        """(N, 3) world points as the rounded output coordinates (the same numbers as conv)."""
+        return _quantize((world - self.zero) * self.k, self.dec)
 
     def forget_position(self) -> None:
         self.pos = [None, None, None]
@@ -467,13 +496,44 @@ class _Writer:
         )
         P = fitted.points
         starts = fitted.starts()
-        for k in range(fitted.element_count):
-            e = P[fitted.ends[k]]
-            if fitted.is_arc[k]:
-                self.arc(e, tuple(fitted.centers[k]), bool(fitted.ccw[k]), float(fitted.sweeps[k]), P[starts[k]],
-                         feed_mm)
-            else:
-                self.move("G1", e[0], e[1], e[2], feed_mm)
+        first_line = 0  # the runs of lines between arcs are written at once
+        for k in np.flatnonzero(fitted.is_arc):
+            self.line_run(P[fitted.ends[first_line:k]], feed_mm)
+            self.arc(P[fitted.ends[k]], tuple(fitted.centers[k]), bool(fitted.ccw[k]), float(fitted.sweeps[k]),
+                     P[starts[k]], feed_mm)
+            first_line = k + 1
+        self.line_run(P[fitted.ends[first_line:]], feed_mm)
+
+    def line_run(self, ends: np.ndarray, feed_mm: float) -> None:
+        """G1 to each row of `ends` (world mm) in turn: the same lines, position, lengths and
+        feed time as move("G1", *row, feed_mm) row by row, built with array operations (a
+        relief finish has hundreds of thousands of them)."""
+        if not len(ends):
+            return
+        out = self.conv_points(ends)
+        known = np.array([math.nan if p is None else p for p in self.pos])
+        changed = out != np.vstack([known[None], out[:-1]])  # NaN (an unknown axis) differs from all
+        moved = changed.any(axis=1)  # a move that writes no word is no move (as in move())
+        if not moved.any():
+            return
+        out, ends, changed = out[moved], ends[moved], changed[moved]
+        counted = self.world is not None and None not in self.pos
+        path = np.vstack([self.world[None], ends]) if counted else ends
+        length = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+        self.info.feed_length += length
+        if feed_mm:
+            self.info.feed_time += length / float(feed_mm)
+        words = [[f" {letter}{text}" if c else "" for text, c in zip(_format_fixed(out[:, a], self.dec), changed[:, a])]
+                 for a, letter in enumerate("XYZ")]
+        text = [(x + y + z)[1:] for x, y, z in zip(*words)]
+        if self.motion != "G1":
+            text[0] = "G1 " + text[0]
+        text[0] += self._feed_word(feed_mm)
+        self.lines.extend(text)
+        self.motion = "G1"
+        self.pos = out[-1].tolist()
+        self.world = ends[-1].copy()
+        self.info.line_moves += len(text)
 
 
 def _ramp_points(pts: np.ndarray, z_top: float, angle_deg: float) -> np.ndarray | None:
@@ -502,21 +562,14 @@ def _ramp_points(pts: np.ndarray, z_top: float, angle_deg: float) -> np.ndarray 
     else:
         portion = pts[: m + 1]
         ps = s[: m + 1]
-    out_leg = portion
-    back_leg = portion[::-1]
-    out_s = ps
-    back_s = leg - ps[::-1]
-    chunks = [np.array([[pts[0, 0], pts[0, 1], z_top]])]
-    total_w = 2.0 * trips * leg
-    w0 = 0.0
-    for _ in range(trips):
-        for legpts, legs in ((out_leg, out_s), (back_leg, back_s)):
-            w = w0 + legs[1:]
-            zl = z_top - drop * (w / total_w)
-            z = np.maximum(zl, legpts[1:, 2])
-            chunks.append(np.column_stack([legpts[1:, :2], z]))
-            w0 += leg
-    ramp = np.concatenate(chunks)
+    # one trip: out along the portion and back, its vertices after the first, and the
+    # distance travelled to each; every trip repeats it, a trip's length further on
+    trip = np.vstack([portion[1:], portion[::-1][1:]])
+    trip_s = np.concatenate([ps[1:], leg + (leg - ps[::-1][1:])])
+    w = (np.arange(trips)[:, None] * (2.0 * leg) + trip_s[None, :]).ravel()
+    under = np.tile(trip, (trips, 1))
+    z = np.maximum(z_top - drop * (w / (2.0 * trips * leg)), under[:, 2])
+    ramp = np.vstack([[pts[0, 0], pts[0, 1], z_top], np.column_stack([under[:, :2], z])])
     ramp[-1] = pts[0]
     return ramp
 

@@ -417,3 +417,35 @@ def test_format_minutes():
     assert gcode.format_minutes(0.7) == "42 s"
     assert gcode.format_minutes(7 + 5 / 60) == "7 min 05 s"
     assert gcode.format_minutes(123.2) == "2 h 03 min"
+
+
+@pytest.mark.parametrize("units, zero", [("MM", (0.0, 0.0, 0.0)), ("INCH", (1.25, -3.0, 0.5))])
+@pytest.mark.parametrize("seed", range(6))
+def test_line_runs_write_what_single_moves_write(units, zero, seed):
+    """A run of G1 ends written at once (_Writer.line_run) gives the very lines, position,
+    lengths and feed time that one move() per end gives: repeated points, points one digit
+    apart, an axis still unknown after a tool change, -0 and x.xxxx5 ties included."""
+    rng = np.random.default_rng(seed)
+    steps = rng.choice([0.0, 1e-5, 5e-5, 0.3, -2.0], size=(60, 3)) * rng.integers(0, 2, size=(60, 3))
+    ends = np.cumsum(steps, axis=0) + rng.choice([0.0, -0.00004, 12.34565], size=3)
+    settings = JobSettings(units=units, program_zero=zero)
+    one_by_one, at_once = (gcode._Writer(settings, get_post("linuxcnc")) for _ in range(2))
+    for w in (one_by_one, at_once):
+        w.move("G0", 1.0, 2.0)  # z unknown, as after a tool change
+        w.motion = "G0" if seed % 2 else None
+    for e in ends:
+        one_by_one.move("G1", e[0], e[1], e[2], 750.0)
+    at_once.line_run(ends, 750.0)
+    assert at_once.lines == one_by_one.lines
+    assert at_once.pos == one_by_one.pos and np.array_equal(at_once.world, one_by_one.world)
+    a, b = at_once.info, one_by_one.info
+    assert a.line_moves == b.line_moves
+    assert a.feed_length == pytest.approx(b.feed_length, rel=1e-12)
+    assert a.feed_time == pytest.approx(b.feed_time, rel=1e-12)
+
+
+def test_quantized_numbers_format_as_format_number():
+    values = gcode._quantize(np.array([0.0, -0.0, -0.00004, 0.00005, 1.23456, -12.5, 1e6 + 0.1, 2.675, -3.00001]), 4)
+    assert gcode._format_fixed(values, 4) == [format_number(v, 4) for v in values]
+    with pytest.raises(ValueError, match="non-finite"):
+        gcode._format_fixed(np.array([1.0, np.nan]), 4)
