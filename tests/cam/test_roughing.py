@@ -52,11 +52,18 @@ FLAT6 = Tool(name="Flat 6 mm", kind="FLAT", diameter=6.0)
 BULL6 = Tool(name="Bull 6 mm", kind="BULL", diameter=6.0, corner_radius=1.0)
 
 
-def demo_relief(**kw):
-    spec = importlib.util.spec_from_file_location("intaglio_demo", ROOT / "examples" / "demo.py")
+def _load(name: str, path: Path):
+    spec = importlib.util.spec_from_file_location(name, path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    return mod.relief_arrays(**kw)
+    return mod
+
+
+ocl_batch_drop = _load("ocl_peer", ROOT / "tests" / "fixtures" / "ocl_peer.py").ocl_batch_drop
+
+
+def demo_relief(**kw):
+    return _load("intaglio_demo", ROOT / "examples" / "demo.py").relief_arrays(**kw)
 
 
 def terrain(seed: int, size=(60.0, 50.0), step=1.0, depth=9.0, margin=6.0):
@@ -199,20 +206,6 @@ def ocl_cutter(tool: Tool, leave: float):
     return ocl.BullCutter(d, tool.corner_radius + leave, 30.0)
 
 
-def ocl_heights(V, T, cutter, xy, floor):
-    stl = ocl.STLSurf()
-    for a, b, c in T:
-        stl.addTriangle(ocl.Triangle(ocl.Point(*V[a]), ocl.Point(*V[b]), ocl.Point(*V[c])))
-    bdc = ocl.BatchDropCutter()
-    bdc.setThreads(2)
-    bdc.setSTL(stl)
-    bdc.setCutter(cutter)
-    for x, y in xy:
-        bdc.appendPoint(ocl.CLPoint(float(x), float(y), floor))
-    bdc.run()
-    return np.array([p.z for p in bdc.getCLPoints()])
-
-
 def path_samples(toolpath, step=0.25):
     pts = []
     for p in toolpath.passes:
@@ -249,7 +242,7 @@ def check_roughing(V, T, tool, lo, hi, stepdown, stepover, leave, **kw):
     assert margin.min() >= -1e-4, f"the tool comes {-margin.min():.5f} mm closer to the model than stock to leave"
     rng = np.random.default_rng(0)
     pick = np.unique(np.concatenate([np.argsort(margin)[:OCL_POINTS], rng.choice(len(S), OCL_POINTS)]))
-    theirs = ocl_heights(V, T, ocl_cutter(tool, leave), S[pick, :2], floor) + lift
+    theirs = ocl_batch_drop(ocl_cutter(tool, leave), V, T, S[pick, :2], floor) + lift
     touched = theirs > floor + 1
     assert np.all(np.isfinite(ours[pick]) == touched)
     assert np.allclose(theirs[touched], ours[pick][touched], atol=1e-6)
@@ -401,7 +394,7 @@ def _even_odd_area(loops):
 
 @pytest.mark.parametrize("seed", range(6))
 def test_region_difference_matches_shapely(seed):
-    from shapely.geometry import Point, Polygon
+    from shapely.geometry import Polygon
 
     from intaglio.cam import outlines
 

@@ -63,6 +63,7 @@ def _load(name: str):
 
 
 ref = _load("dropcutter_reference")
+ocl_batch_drop = _load("ocl_peer").ocl_batch_drop
 TOL = 1e-6
 
 
@@ -88,20 +89,6 @@ def ocl_triangle_drop(cutter, tri: np.ndarray, xy: np.ndarray, floor: float) -> 
         cutter.dropCutter(cl, t)
         out[i] = cl.z
     return out
-
-
-def ocl_batch_drop(cutter, V: np.ndarray, T: np.ndarray, xy: np.ndarray, floor: float) -> np.ndarray:
-    stl = ocl.STLSurf()
-    for a, b, c in T:
-        stl.addTriangle(ocl.Triangle(ocl.Point(*V[a]), ocl.Point(*V[b]), ocl.Point(*V[c])))
-    bdc = ocl.BatchDropCutter()
-    bdc.setThreads(2)
-    bdc.setSTL(stl)
-    bdc.setCutter(cutter)
-    for x, y in xy:
-        bdc.appendPoint(ocl.CLPoint(float(x), float(y), floor))
-    bdc.run()
-    return np.array([p.z for p in bdc.getCLPoints()])
 
 
 coord = st.floats(-5.0, 5.0, allow_nan=False, allow_infinity=False)

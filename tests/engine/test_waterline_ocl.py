@@ -50,6 +50,7 @@ SAMPLING = 0.5
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fixtures"))
 from meshes import torus_mesh  # noqa: E402
 from dropcutter_reference import on_mesh  # noqa: E402
+from ocl_peer import stl_of  # noqa: E402
 
 
 def suzanne_mesh(scale: float = 20.0):
@@ -73,13 +74,6 @@ def suzanne():
 def tilted_torus():
     V, T = torus_mesh(nu=64, nv=32, tilt=0.5)
     return V, T, ig.Surface(V, T), stl_of(V, T)
-
-
-def stl_of(V, T):
-    stl = ocl.STLSurf()
-    for a, b, c in T:
-        stl.addTriangle(ocl.Triangle(ocl.Point(*V[a]), ocl.Point(*V[b]), ocl.Point(*V[c])))
-    return stl
 
 
 def pair(kind: str, ocl_length: float = 500.0):
