@@ -18,9 +18,9 @@ def computed_job(scene, run_op):
 
 @pytest.mark.parametrize("method", ["FAST", "EXACT"])
 def test_simulate_makes_a_coloured_stock_mesh(computed_job, run_op, method):
-    if method == "EXACT":  # booleans are slow: a coarse raster is enough to check the plumbing
+    if method == "EXACT":  # booleans are slow: a coarse raster in one layer is enough to check the plumbing
         op = computed_job.operations[0]
-        op.stepover, op.sampling = 6.0, 3.0
+        op.stepover, op.sampling, op.max_depth_of_cut = 6.0, 3.0, 100.0
         assert run_op("compute")[0] == {"FINISHED"}
     computed_job.sim_method = method
     computed_job.sim_resolution = 0.5
