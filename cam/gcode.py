@@ -574,21 +574,12 @@ def _ramp_points(pts: np.ndarray, z_top: float, angle_deg: float) -> np.ndarray 
     return ramp
 
 
-def build_program(toolpaths: Sequence[Toolpath], settings: JobSettings | None = None) -> tuple[str, ProgramInfo]:
-    """The program text and its summary (see the module doc)."""
-    settings = settings if settings is not None else JobSettings()
-    post = settings.validate()
-    tps = _check_job(toolpaths, settings, post)
-    w = _Writer(settings, post)
-    units = w.units
-    clear = float(settings.clearance_z)
-    entry = str(settings.entry).upper()
-    lim = post.max_line_length
-
+def _write_header(w: _Writer, tps: list, settings: JobSettings, post: Post) -> None:
+    """The program's opening: name, post, units, program zero and tool comments, modal set-up."""
     if post.percent_delimiters:
         w.out("%")
     w.comment(f"{settings.program_name}")
-    w.comment(f"Intaglio G-code for {post.label}, units {units.lower()}")
+    w.comment(f"Intaglio G-code for {post.label}, units {w.units.lower()}")
     z0 = settings.program_zero
     w.comment(f"program zero at world X{format_number(z0[0], 4)} Y{format_number(z0[1], 4)} "
               f"Z{format_number(z0[2], 4)} mm")
@@ -598,7 +589,7 @@ def build_program(toolpaths: Sequence[Toolpath], settings: JobSettings | None = 
             seen.append(tp.tool)
     for tool in seen:
         w.comment(_tool_summary(tool))
-    unit_g = "G21" if units == "MM" else "G20"
+    unit_g = "G21" if w.units == "MM" else "G20"
     if post.name == "grbl":
         w.out(f"{unit_g} G90 G17 G94 G91.1")
         w.out("G40 G49")
@@ -610,6 +601,83 @@ def build_program(toolpaths: Sequence[Toolpath], settings: JobSettings | None = 
         else:
             w.out(f"G64 P{w.num(float(settings.blend_tolerance) * w.k)}")
 
+
+def _change_tool(w: _Writer, tool: Tool, current: Tool | None, spindle_on: bool, settings: JobSettings,
+                 post: Post) -> bool:
+    """Load `tool` at clearance height (the spindle stopped, a tool change or a pause for the
+    operator) and start the spindle; returns whether the spindle runs."""
+    first = current is None
+    if spindle_on:
+        w.out("M5")
+        spindle_on = False
+    if post.tool_changer:
+        w.out(f"T{tool.number} M6")
+        if post.tool_length_offset:
+            w.out(f"G43 H{tool.number}")
+        w.forget_position()
+    else:
+        w.comment(("load " if first else "tool change: load ") + _tool_summary(tool))
+        if not first and settings.tool_change_pause:
+            w.comment("zero Z on the new tool, then cycle start")
+            w.out("M0")
+            w.forget_position()
+    if tool.spindle_rpm > 0:
+        w.out(f"S{int(round(tool.spindle_rpm))} M3")
+        spindle_on = True
+        if settings.spindle_dwell > 0:
+            w.out(f"G4 P{format_number(settings.spindle_dwell, 2)}")
+    w.info.tool_changes += 0 if first else 1
+    w.move("G0", z=float(settings.clearance_z))
+    return spindle_on
+
+
+def _enter_pass(w: _Writer, pts: np.ndarray, tool: Tool, safe: float, settings: JobSettings, first: bool) -> None:
+    """From safe height (after a retract unless `first`) to the pass start: across at safe
+    height, then down by the job's entry (a ramp along the pass, or a plunge)."""
+    start = pts[0]
+    if not first:
+        w.move("G0", z=safe)
+    w.move("G0", start[0], start[1])
+    w.move("G0", z=safe)
+    ramp = None
+    if str(settings.entry).upper() == RAMP and safe - float(start[2]) > 2 * _quantum_mm(w.units):
+        z_top = safe
+        if settings.ramp_height is not None:
+            z_top = min(safe, float(start[2]) + float(settings.ramp_height))
+        ramp = _ramp_points(pts, z_top, float(settings.ramp_angle))
+        if ramp is None:
+            w.info.ramp_fallbacks += 1
+        elif z_top < safe:
+            w.move("G1", z=z_top, feed_mm=tool.plunge_feed)
+    if ramp is not None:
+        w.feed_path(ramp, tool.plunge_feed)
+    w.move("G1", start[0], start[1], start[2], tool.plunge_feed)
+
+
+def _write_toolpath(w: _Writer, tp: Toolpath) -> None:
+    """Every pass of tp: linked passes by a feed move from the previous end, the others
+    entered from safe height; the cut with fitted lines and arcs."""
+    tool, safe = tp.tool, float(tp.safe_z)
+    prev_end: np.ndarray | None = None
+    for ps in tp.passes:
+        pts = np.asarray(ps.points, dtype=np.float64)
+        w.info.input_points += len(pts)
+        if ps.linked and prev_end is not None:
+            w.move("G1", pts[0, 0], pts[0, 1], pts[0, 2], tool.feed)
+        else:
+            _enter_pass(w, pts, tool, safe, w.s, first=prev_end is None)
+        w.feed_path(pts, tool.feed)
+        prev_end = pts[-1]
+
+
+def build_program(toolpaths: Sequence[Toolpath], settings: JobSettings | None = None) -> tuple[str, ProgramInfo]:
+    """The program text and its summary (see the module doc)."""
+    settings = settings if settings is not None else JobSettings()
+    post = settings.validate()
+    tps = _check_job(toolpaths, settings, post)
+    w = _Writer(settings, post)
+    clear = float(settings.clearance_z)
+    _write_header(w, tps, settings, post)
     current: Tool | None = None
     spindle_on = False
     for tp in tps:
@@ -618,63 +686,13 @@ def build_program(toolpaths: Sequence[Toolpath], settings: JobSettings | None = 
             w.info.skipped_toolpaths.append(tp.name)
             w.comment(f"toolpath '{tp.name}' is empty: skipped")
             continue
-        tool = tp.tool
         w.move("G0", z=clear)
         w.comment(f"toolpath '{tp.name}'" + (f" ({tp.kind})" if tp.kind else ""))
-        if tool != current:
-            first = current is None
-            if spindle_on:
-                w.out("M5")
-                spindle_on = False
-            if post.tool_changer:
-                w.out(f"T{tool.number} M6")
-                if post.tool_length_offset:
-                    w.out(f"G43 H{tool.number}")
-                w.forget_position()
-            else:
-                w.comment(("load " if first else "tool change: load ") + _tool_summary(tool))
-                if not first and settings.tool_change_pause:
-                    w.comment("zero Z on the new tool, then cycle start")
-                    w.out("M0")
-                    w.forget_position()
-            if tool.spindle_rpm > 0:
-                w.out(f"S{int(round(tool.spindle_rpm))} M3")
-                spindle_on = True
-                if settings.spindle_dwell > 0:
-                    w.out(f"G4 P{format_number(settings.spindle_dwell, 2)}")
-            w.info.tool_changes += 0 if first else 1
-            current = tool
-            w.move("G0", z=clear)
-        safe = float(tp.safe_z)
-        prev_end: np.ndarray | None = None
-        for p_i, ps in enumerate(tp.passes):
-            pts = np.asarray(ps.points, dtype=np.float64)
-            w.info.input_points += len(pts)
-            start = pts[0]
-            if ps.linked and prev_end is not None:
-                w.move("G1", start[0], start[1], start[2], tool.feed)
-            else:
-                if prev_end is not None:
-                    w.move("G0", z=safe)
-                w.move("G0", start[0], start[1])
-                w.move("G0", z=safe)
-                ramp = None
-                if entry == RAMP and safe - float(start[2]) > 2 * _quantum_mm(units):
-                    z_top = safe
-                    if settings.ramp_height is not None:
-                        z_top = min(safe, float(start[2]) + float(settings.ramp_height))
-                    ramp = _ramp_points(pts, z_top, float(settings.ramp_angle))
-                    if ramp is None:
-                        w.info.ramp_fallbacks += 1
-                    elif z_top < safe:
-                        w.move("G1", z=z_top, feed_mm=tool.plunge_feed)
-                if ramp is not None:
-                    w.feed_path(ramp, tool.plunge_feed)
-                w.move("G1", start[0], start[1], start[2], tool.plunge_feed)
-            w.feed_path(pts, tool.feed)
-            prev_end = pts[-1]
+        if tp.tool != current:
+            spindle_on = _change_tool(w, tp.tool, current, spindle_on, settings, post)
+            current = tp.tool
+        _write_toolpath(w, tp)
         w.move("G0", z=clear)
-
     w.move("G0", z=clear)
     if spindle_on:
         w.out("M5")
@@ -683,6 +701,7 @@ def build_program(toolpaths: Sequence[Toolpath], settings: JobSettings | None = 
     w.out(post.program_end)
     if post.percent_delimiters:
         w.out("%")
+    lim = post.max_line_length
     if lim is not None:
         for n, line in enumerate(w.lines, 1):
             if len(line) > lim:
