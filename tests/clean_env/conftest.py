@@ -10,6 +10,12 @@ Makefile's venv rule shares.
 The Pythons come from INTAGLIO_PYTHON3_11 / INTAGLIO_PYTHON3_13 (the Makefile
 passes its PY311 / PY313), else the interpreter running the tests if its
 version matches, else pyenv's or PATH's python3.X.
+
+The demo job runs once per environment, in a subprocess started as soon as the
+suite is collected (one at a time, each once its environment is ready), so the
+three runs overlap the rest of the suite on the other core; the tests then check
+what each run printed and wrote (`demo_in_clean_env`). Their folders are removed
+at the end of the session.
 """
 from __future__ import annotations
 
@@ -19,7 +25,10 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
+import threading
 from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -83,36 +92,110 @@ def clean_env(bpy_version: str, minor: str) -> Path:
     return python
 
 
-@pytest.fixture(scope="session")
-def zip_path() -> Path:
+def _zip_path() -> Path:
     import tomllib
 
     version = tomllib.loads((ROOT / "blender_manifest.toml").read_text())["version"]
-    path = ROOT / "dist" / f"intaglio-{version}.zip"
+    return ROOT / "dist" / f"intaglio-{version}.zip"
+
+
+@pytest.fixture(scope="session")
+def zip_path() -> Path:
+    path = _zip_path()
     if not path.exists():
         pytest.fail(f"{path} is missing: run `make dist` (make test does)")
     return path
 
 
+# The Exact simulation covers the lettering's operations only: manifold3d's hull
+# and boolean per move (~0.1 s) would take hours on the relief finishes' ~100,000
+# moves; these three (~2,200 moves) take about a minute. Fast covers the whole job.
+EXACT_KINDS = "POCKET,PROFILE,VCARVE"
+DEMO_TIMEOUT = 1800  # seconds for one demo run
+
+
+@dataclass
+class DemoRun:
+    """One run of examples/demo.py in a clean environment."""
+
+    python: Path  # the environment's interpreter
+    home: Path  # HOME and TMPDIR of the run
+    out: Path  # demo.blend, demo.ngc, demo.png
+    stock: Path  # stock-fast.npz, stock-exact.npz
+    exact_kinds: str  # the operation kinds the Exact simulation covered
+    returncode: int
+    stdout: str
+    stderr: str
+
+
 _PREPARING: dict[tuple[str, str], Future] = {}
+_DEMOS: dict[tuple[str, str], Future] = {}
+_RUNNING: set[subprocess.Popen] = set()
+_LOCK = threading.Lock()
+_DEMO_ROOT: list[Path] = []
+
+
+def run_demo(key: tuple[str, str], root: Path) -> DemoRun:
+    """The demo job in the environment `key` (made or being made), as a user runs it:
+    the zip installed into a fresh Blender user folder, both simulation methods."""
+    python = _PREPARING[key].result()
+    home = root / f"bpy-{key[0]}-py{key[1]}"
+    out, stock = home / "out", home / "stock"
+    home.mkdir(parents=True)
+    cmd = [str(python), str(ROOT / "examples" / "demo.py"), "--zip", str(_zip_path()), "--out", str(out),
+           "--simulate", "fast,exact", "--exact-kinds", EXACT_KINDS, "--stock-out", str(stock)]
+    env = {"PATH": "/usr/bin:/bin", "HOME": str(home), "TMPDIR": str(home)}
+    with _LOCK:
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+        _RUNNING.add(proc)
+    try:
+        stdout, stderr = proc.communicate(timeout=DEMO_TIMEOUT)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        stdout, stderr = proc.communicate()
+        stderr += f"\n(the demo was stopped after {DEMO_TIMEOUT} s)"
+    finally:
+        with _LOCK:
+            _RUNNING.discard(proc)
+    return DemoRun(python, home, out, stock, EXACT_KINDS, proc.returncode, stdout, stderr)
 
 
 @pytest.hookimpl(trylast=True)  # after -m/-k deselection
 def pytest_collection_modifyitems(session, config, items):
-    """Run the clean-environment tests last, and start making their missing
-    environments now, in parallel threads, so the bpy downloads overlap the rest
-    of the suite."""
+    """Run the clean-environment tests last; start making their missing environments
+    now, in parallel threads, so the bpy downloads overlap the rest of the suite, and
+    the demo in each environment (one at a time) as soon as it is ready."""
     ours = [item for item in items if item.get_closest_marker("clean_env")]
     if not ours:
         return
     items[:] = [item for item in items if not item.get_closest_marker("clean_env")] + ours
-    needed = sorted({(item.callspec.params["bpy_version"], item.callspec.params["python"]) for item in ours
-                     if "bpy_version" in getattr(getattr(item, "callspec", None), "params", {})})
-    if needed:
-        pool = ThreadPoolExecutor(max_workers=len(needed), thread_name_prefix="clean-env")
+    # in the order the tests ask for them, so the first test's demo is the first to finish
+    needed = list(dict.fromkeys((item.callspec.params["bpy_version"], item.callspec.params["python"])
+                                for item in ours
+                                if "bpy_version" in getattr(getattr(item, "callspec", None), "params", {})))
+    if not needed:
+        return
+    envs = ThreadPoolExecutor(max_workers=len(needed), thread_name_prefix="clean-env")
+    for key in needed:
+        _PREPARING[key] = envs.submit(clean_env, *key)
+    envs.shutdown(wait=False)
+    if _zip_path().exists():  # else the tests fail, naming `make dist`
+        _DEMO_ROOT.append(Path(tempfile.mkdtemp(prefix="intaglio-clean-env-demos-")))
+        demos = ThreadPoolExecutor(max_workers=1, thread_name_prefix="clean-env-demo")
         for key in needed:
-            _PREPARING[key] = pool.submit(clean_env, *key)
-        pool.shutdown(wait=False)
+            _DEMOS[key] = demos.submit(run_demo, key, _DEMO_ROOT[0])
+        demos.shutdown(wait=False)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """Stop demo runs still going (an interrupted or failed session) and remove their folders."""
+    for future in _DEMOS.values():
+        future.cancel()
+    with _LOCK:
+        for proc in _RUNNING:
+            proc.kill()
+    for root in _DEMO_ROOT:
+        shutil.rmtree(root, ignore_errors=True)
 
 
 @pytest.fixture(scope="session")
@@ -122,5 +205,17 @@ def make_clean_env():
     def get(bpy_version: str, minor: str) -> Path:
         pending = _PREPARING.get((bpy_version, minor))
         return pending.result() if pending is not None else clean_env(bpy_version, minor)
+
+    return get
+
+
+@pytest.fixture(scope="session")
+def demo_in_clean_env(zip_path):
+    """demo_in_clean_env(bpy_version, python_minor) -> its DemoRun (waiting for it)."""
+    def get(bpy_version: str, minor: str) -> DemoRun:
+        pending = _DEMOS.get((bpy_version, minor))
+        if pending is None:
+            pytest.fail(f"no demo run was started for bpy {bpy_version} / Python {minor}")
+        return pending.result()
 
     return get

@@ -2,22 +2,26 @@
 
 For each Blender (bpy 4.2 LTS and 5.0 on Python 3.11, the newest bpy on
 Python 3.13) a clean environment (see conftest.py: bpy and numpy only) runs
-the demo job (examples/demo.py) with the zip installed into a fresh Blender
-user folder, simulating with both methods (Exact on the lettering's
-operations, see EXACT_KINDS). The test asserts that the engine
-and manifold3d were imported from the extension's own site-packages (the
-wheels bundled in the zip, of the environment's Python ABI), that both
+the demo job (examples/demo.py, `make demo`'s job) with the zip installed into
+a fresh Blender user folder, simulating with both methods (Exact on the
+lettering's operations, see conftest.EXACT_KINDS). The tests assert that the
+engine and manifold3d were imported from the extension's own site-packages
+(the wheels bundled in the zip, of the environment's Python ABI), that both
 simulated stock meshes are closed, oriented manifolds of positive volume as
-Blender holds them, and that G-code was written.
+Blender holds them, that demo.blend, demo.ngc and demo.png were written, and
+(issue 13) that the G-code, replayed in an independent heightmap of the slab,
+is machinable and carves the relief.
 
 The bpy versions are pinned so the cached environments stay valid; move them
 on when a newer bpy 4.2.x or a newer bpy comes out.
 """
 from __future__ import annotations
 
+import importlib.util
 import json
 import re
 import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -34,10 +38,10 @@ ENVIRONMENTS = [
     pytest.param("5.3.1", "3.13", id="bpy5.3.1-py3.13"),  # the newest bpy on PyPI: the cp313 wheels
 ]
 
-# The Exact simulation covers the lettering's operations only: manifold3d's hull
-# and boolean per move (~0.1 s) would take hours on the relief finishes' ~100,000
-# moves; these three (~2,200 moves) take about a minute. Fast covers the whole job.
-EXACT_KINDS = "POCKET,PROFILE,VCARVE"
+# the environment whose demo G-code the machinability replay judges: the Blender the
+# development venv pins (requirements-dev.txt). Its test comes first, so its demo runs
+# first and the replay overlaps the other two runs (conftest.py starts them in test order).
+REPLAYED = ("5.0.1", "3.11")
 
 PROBE = ("import importlib.util as u, json\n"
          "print(json.dumps({n: u.find_spec(n) is not None for n in ('bpy', 'numpy', 'intaglio_native', 'manifold3d')}))")
@@ -102,24 +106,68 @@ def _bundled(zip_path: Path, name: str, python: str) -> str:
     return Path(wheels[0]).name
 
 
+def _load(path: Path, name: str):
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # before running it: its dataclasses look their module up
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("bpy_version, python", [REPLAYED])
+def test_demo_job_is_machinable(bpy_version, python, demo_in_clean_env):
+    """The demo's G-code replayed in an independent heightmap of the slab (issue 13):
+    no flat, ball or tapered tool cuts deeper than its operation's stepdown into what
+    earlier moves left, nothing plunges more than 0.5 mm into uncut stock, rapids stay in
+    the air, and the carved surface is within 0.1 mm of the relief on >= 95% of it, with
+    no gouge."""
+    run = demo_in_clean_env(bpy_version, python)
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    demo = _load(ROOT / "examples" / "demo.py", "intaglio_demo_data")
+    replay = _load(ROOT / "tests" / "fixtures" / "gcode_replay.py", "gcode_replay")
+    surface = _load(ROOT / "tests" / "fixtures" / "replay_surface.py", "replay_surface")
+    tools = {number: replay.ToolShape(kind, diameter, **{k: v for k, v in extra.items()
+                                                          if k in ("corner_radius", "angle", "tip_radius",
+                                                                   "taper_angle")})
+             for kind, _, number, diameter, extra in demo.DEMO_TOOLS}
+    # Stepdowns: the roughing's own; every other tool at most its diameter (the default);
+    # the V-bit's depth is its V-carve's, not a layer's.
+    roughing_tool = next(t[2] for t in demo.DEMO_TOOLS if t[1] == demo.DEMO_OPERATIONS[0][2])
+    stepdowns = {roughing_tool: demo.DEMO_OPERATIONS[0][3]["rough_stepdown"]}
+    lo = np.array(demo.STOCK_CORNER)
+    report = replay.check_program((run.out / "demo.ngc").read_text(), tools, lo, lo + demo.STOCK_SIZE, cell=0.25,
+                                  stepdowns=stepdowns)
+    print("\n" + report.summary())
+    v_bit = next(t[2] for t in demo.DEMO_TOOLS if t[0] == "V")
+    deep = [k for k in report.over_stepdown() if report.tool[k] != v_bit]
+    assert not deep, f"{len(deep)} moves cut deeper than their stepdown, first: {report.describe(deep[0])}"
+    plunges = report.plunges(0.5)
+    assert not len(plunges), f"{len(plunges)} plunges into uncut stock, first: {report.describe(plunges[0])}"
+    touches = report.rapid_touches()
+    assert not len(touches), f"{len(touches)} rapids touch material, first: {report.describe(touches[0])}"
+    V, T = demo.relief_arrays()
+    result = surface.compare_surface(report.heightmap, surface.model_heights(V, T, report.heightmap))
+    print(result)
+    assert result.gouges == 0, result
+    assert result.within >= 0.95, result
+
+
 @pytest.mark.parametrize("bpy_version, python", ENVIRONMENTS)
-def test_demo_job_in_clean_environment(bpy_version, python, make_clean_env, zip_path, tmp_path):
+def test_demo_job_in_clean_environment(bpy_version, python, make_clean_env, demo_in_clean_env, zip_path):
     env_python = make_clean_env(bpy_version, python)
-    clean = {"PATH": "/usr/bin:/bin", "HOME": str(tmp_path), "TMPDIR": str(tmp_path)}
+    clean = {"PATH": "/usr/bin:/bin"}
     probe = subprocess.run([str(env_python), "-c", PROBE], capture_output=True, text=True, env=clean, check=True)
     assert json.loads(probe.stdout) == {"bpy": True, "numpy": True, "intaglio_native": False,
                                         "manifold3d": False}, "the environment is not clean"
 
-    out_dir, stock_dir = tmp_path / "out", tmp_path / "stock"
-    run = subprocess.run([str(env_python), str(ROOT / "examples" / "demo.py"), "--zip", str(zip_path),
-                          "--out", str(out_dir), "--simulate", "fast,exact", "--exact-kinds", EXACT_KINDS,
-                          "--stock-out", str(stock_dir)],
-                         capture_output=True, text=True, env=clean, timeout=1800)
+    run = demo_in_clean_env(bpy_version, python)
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
     print(run.stdout)  # the demo's summary (simulation times) in pytest's captured output
 
     # the engine and manifold3d from the zip's wheels, installed into the fresh user folder's extensions
-    site = (tmp_path.resolve(), f"/extensions/.local/lib/python{python}/site-packages/")
+    site = (run.home.resolve(), f"/extensions/.local/lib/python{python}/site-packages/")
     expected_version = {"intaglio_native": _bundled(zip_path, "intaglio_native", python).split("-")[1],
                         "manifold3d": _bundled(zip_path, "manifold3d", python).split("-")[1]}
     for name, version in expected_version.items():
@@ -130,16 +178,21 @@ def test_demo_job_in_clean_environment(bpy_version, python, make_clean_env, zip_
         assert (origin.parent / f"{name}-{version}.dist-info").is_dir(), f"{name} {version} is not what {origin} is"
     engine_file = re.search(r"^demo: module intaglio_native \S+ from (.+)$", run.stdout, re.M)[1]
     assert f"cpython-{python.replace('.', '')}" in Path(engine_file).name, engine_file
+    assert "from the bundled wheel" in run.stdout
 
-    for method, kinds in (("fast", None), ("exact", EXACT_KINDS)):
+    for method, kinds in (("fast", None), ("exact", run.exact_kinds)):
         done = re.search(rf"^demo: simulation {method.upper()} of (\S+) took", run.stdout, re.M)
         assert done, f"no {method} simulation in the demo's output"
         if kinds:
             assert done[1] == ",".join(sorted(kinds.split(","))), done[1]
-        mesh = np.load(stock_dir / f"stock-{method}.npz")
+        mesh = np.load(run.stock / f"stock-{method}.npz")
         problems = manifold_problems(mesh["vertices"], mesh["loop_start"], mesh["loop_total"], mesh["loop_vertex"])
         assert problems == [], f"{method} stock: {problems}"
 
-    ngc = (out_dir / "demo.ngc").read_text()
+    for name in ("demo.blend", "demo.ngc", "demo.png"):
+        assert (run.out / name).stat().st_size > 0, name
+    assert (run.out / "demo.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    ngc = (run.out / "demo.ngc").read_text()
     assert ngc.startswith("%") and "G21" in ngc and ngc.rstrip().endswith("%")
     assert len(re.findall(r"^G1 ", ngc, re.M)) > 100, "the G-code has hardly any feed moves"
+    assert "of machining" in run.stdout  # the export reports its time estimate
