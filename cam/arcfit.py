@@ -28,6 +28,10 @@ Gauss-Newton steps on the geometric distance, vertices and segment midpoints
 both counted), so a polygon cut from a circle at its sagitta is fitted to
 the middle of its band rather than to its corners.
 
+The walk and its tests run in the engine (intaglio_native.fit_polyline;
+the contract and numerical limits are in native/src/toolpath/arcfit.hpp);
+this module holds the fitted path type the G-code writer reads.
+
 Everything here is in millimetres and in the frame of the input points.
 """
 from __future__ import annotations
@@ -35,10 +39,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import intaglio_native as ig
 import numpy as np
 
 DEFAULT_MAX_SWEEP = math.radians(350.0)
-_TINY = 1e-12
 
 
 @dataclass(frozen=True)
@@ -100,162 +104,7 @@ class FittedPath:
 def dedupe(points: np.ndarray, eps: float = 1e-7) -> np.ndarray:
     """Drop vertices closer than eps to the previous kept vertex (keeps the
     last vertex, so closed loops stay closed)."""
-    pts = np.asarray(points, dtype=np.float64)
-    if len(pts) < 2:
-        return pts.copy()
-    keep = [0]
-    last = pts[0]
-    d = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-    if (d > eps).all():
-        return pts.copy()
-    for k in range(1, len(pts)):
-        if np.linalg.norm(pts[k] - last) > eps:
-            keep.append(k)
-            last = pts[k]
-    if keep[-1] != len(pts) - 1:
-        if len(keep) > 1:
-            keep[-1] = len(pts) - 1
-        else:
-            keep.append(len(pts) - 1)
-    out = pts[keep]
-    if len(out) == 2 and np.linalg.norm(out[1] - out[0]) <= eps:
-        return out[:1].copy()
-    return out
-
-
-def _line_ok(P: np.ndarray, i: int, j: int, tol: float) -> bool:
-    if j == i + 1:
-        return True
-    a = P[i]
-    d = P[j] - a
-    l2 = float(d @ d)
-    if l2 < _TINY:
-        return False
-    q = P[i + 1 : j] - a
-    t = (q @ d) / l2
-    tc = np.minimum(np.maximum(t, 0.0), 1.0)  # to the segment, not the infinite line
-    off = q - tc[:, None] * d
-    if float(np.max(np.einsum("ij,ij->i", off, off))) > tol * tol:
-        return False
-    # the vertices advance along the chord (doubling back by at most tol)
-    slack = tol / math.sqrt(l2)
-    if t[0] < -slack or t[-1] > 1.0 + slack:
-        return False
-    return len(t) < 2 or bool(np.min(t[1:] - t[:-1]) >= -slack)
-
-
-def _arc_fit(P, i, j, tol, helical, min_r, max_r, max_sweep):
-    """The arc through P[i] and P[j] replacing P[i..j], or None."""
-    pts = P[i : j + 1]
-    z0 = float(pts[0, 2])
-    z1 = float(pts[-1, 2])
-    if not helical and abs(z1 - z0) > 1e-9:
-        return None
-    a = pts[0, :2]
-    b = pts[-1, :2]
-    chord = b - a
-    length = math.hypot(chord[0], chord[1])
-    if length < 1e-6:
-        return None
-    u = chord / length
-    nrm = np.array([-u[1], u[0]])
-    mid = 0.5 * (a + b)
-    h = 0.5 * length
-    xy = pts[:, :2]
-    # fit set: interior vertices and all segment midpoints
-    q = np.concatenate([xy[1:-1], 0.5 * (xy[:-1] + xy[1:])]) - mid
-    qn = q @ nrm
-    bb = 4.0 * float(qn @ qn)
-    if bb <= _TINY:
-        return None
-    qa = np.einsum("ij,ij->i", q, q) - h * h
-    t = float(2.0 * (qa @ qn) / bb)
-    for _ in range(2):
-        r = math.hypot(h, t)
-        d = q - t * nrm
-        rho = np.sqrt(np.einsum("ij,ij->i", d, d))
-        if (rho < _TINY).any():
-            return None
-        f = rho - r
-        df = -(d @ nrm) / rho - t / r
-        den = float(df @ df)
-        if den <= _TINY:
-            break
-        t -= float(f @ df) / den
-    r = math.hypot(h, t)
-    if not (min_r <= r <= max_r):
-        return None
-    c = mid + t * nrm
-    rel = xy - c
-    cross = rel[:-1, 0] * rel[1:, 1] - rel[:-1, 1] * rel[1:, 0]
-    dot = np.einsum("ij,ij->i", rel[:-1], rel[1:])
-    steps = np.arctan2(cross, dot)
-    sign = 1.0 if steps.sum() > 0 else -1.0
-    ss = steps * sign
-    if (ss <= 1e-12).any() or (ss >= math.pi - 1e-9).any():
-        return None
-    phi = np.concatenate([[0.0], np.cumsum(ss)])
-    sweep = float(phi[-1])
-    if sweep > max_sweep:
-        return None
-    dz = z1 - z0
-    tol2 = tol * tol
-    # vertices
-    rho = np.sqrt(np.einsum("ij,ij->i", rel, rel))
-    zarc = z0 + dz * (phi / sweep)
-    if float(((rho - r) ** 2 + (pts[:, 2] - zarc) ** 2).max()) > tol2:
-        return None
-    # segment interiors: closest approach to the centre, and the midpoint
-    p0 = rel[:-1]
-    e = rel[1:] - p0
-    ee = np.einsum("ij,ij->i", e, e)
-    za = pts[:-1, 2]
-    zb = pts[1:, 2]
-    tau_foot = np.clip(-np.einsum("ij,ij->i", p0, e) / np.maximum(ee, _TINY), 0.0, 1.0)
-    for tau in (tau_foot, np.full_like(ee, 0.5)):
-        fpt = p0 + tau[:, None] * e
-        rf = np.sqrt(np.einsum("ij,ij->i", fpt, fpt))
-        cf = p0[:, 0] * fpt[:, 1] - p0[:, 1] * fpt[:, 0]
-        dfp = np.einsum("ij,ij->i", p0, fpt)
-        phif = phi[:-1] + sign * np.arctan2(cf, dfp)
-        zf = za + tau * (zb - za)
-        zarcf = z0 + dz * (phif / sweep)
-        if float(((rf - r) ** 2 + (zf - zarcf) ** 2).max()) > tol2:
-            return None
-    return (float(c[0]), float(c[1])), sign > 0, sweep
-
-
-def _gallop(ok, lo: int, hi: int, guess: int = 1) -> int:
-    """Largest j in [lo, hi] reached by doubling then bisection, given ok(lo)
-    is True, first trying lo + guess - 1 (the length of the previous run).
-    The predicate need not be monotone; the result satisfies ok."""
-    good = lo
-    step = 1
-    bad = None
-    first = min(lo + guess - 1, hi)
-    if first > lo:
-        if ok(first):
-            good = first
-            step = max(1, guess)
-        else:
-            bad = first
-    while bad is None and good < hi:
-        cand = min(good + step, hi)
-        if ok(cand):
-            good = cand
-            step *= 2
-        else:
-            bad = cand
-            break
-    if bad is None:
-        return good
-    while bad - good > 1:
-        m = (good + bad) // 2
-        if ok(m):
-            good = m
-        else:
-            bad = m
-    return good
+    return ig.dedupe_polyline(np.asarray(points, dtype=np.float64), eps)
 
 
 def fit_polyline(
@@ -272,69 +121,9 @@ def fit_polyline(
     """Replace the (N, 3) polyline `points` by lines and XY arcs within
     `tolerance` mm (see the module doc). arcs=False only merges collinear
     runs; merge_lines=False keeps every original segment that no arc covers;
-    helical=False allows arcs only at constant Z."""
-    pts = np.asarray(points, dtype=np.float64)
-    if pts.ndim != 2 or pts.shape[1] != 3:
-        raise ValueError(f"fit_polyline needs (N, 3) points, got shape {pts.shape}")
-    if not np.isfinite(pts).all():
-        bad = int(np.flatnonzero(~np.isfinite(pts).all(axis=1))[0])
-        raise ValueError(f"polyline point {bad} is not finite")
-    if not (math.isfinite(tolerance) and tolerance > 0):
-        raise ValueError(f"arc fitting tolerance must be a positive number of mm, got {tolerance}")
-    if not (0 < min_radius <= max_radius):
-        raise ValueError(f"arc radius limits must satisfy 0 < min_radius <= max_radius, got {min_radius}, {max_radius}")
-    if not (0 < max_sweep < 2 * math.pi):
-        raise ValueError(f"max_sweep must be between 0 and 2*pi radians, got {max_sweep}")
-    P = dedupe(pts)
-    n = len(P)
-    ends: list[int] = []
-    is_arc: list[bool] = []
-    centers: list[tuple[float, float]] = []
-    ccw: list[bool] = []
-    sweeps: list[float] = []
-    nan2 = (math.nan, math.nan)
-    i = 0
-    guess = 1  # vertices covered by the previous element
-    while i < n - 1:
-        if merge_lines:
-            j_line = _gallop(lambda j: _line_ok(P, i, j, tolerance), i + 1, n - 1, guess)
-        else:
-            j_line = i + 1
-        best = None
-        if arcs and j_line < n - 1:
-            lo = max(i + 2, j_line + 1)
-            cache: dict[int, object] = {}
-
-            def arc_ok(j: int) -> bool:
-                if j not in cache:
-                    cache[j] = _arc_fit(P, i, j, tolerance, helical, min_radius, max_radius, max_sweep)
-                return cache[j] is not None
-
-            if lo <= n - 1 and arc_ok(lo):
-                j_arc = _gallop(arc_ok, lo, n - 1, max(1, guess - (lo - i) + 1))
-                best = (j_arc, cache[j_arc])
-        if best is not None:
-            j, (c, is_ccw, sweep) = best
-            ends.append(j)
-            is_arc.append(True)
-            centers.append(c)
-            ccw.append(is_ccw)
-            sweeps.append(sweep)
-            guess = j - i
-            i = j
-        else:
-            ends.append(j_line)
-            is_arc.append(False)
-            centers.append(nan2)
-            ccw.append(False)
-            sweeps.append(0.0)
-            guess = j_line - i
-            i = j_line
-    return FittedPath(
-        points=P,
-        ends=np.asarray(ends, dtype=np.int64),
-        is_arc=np.asarray(is_arc, dtype=bool),
-        centers=np.asarray(centers, dtype=np.float64).reshape(-1, 2),
-        ccw=np.asarray(ccw, dtype=bool),
-        sweeps=np.asarray(sweeps, dtype=np.float64),
-    )
+    helical=False allows arcs only at constant Z. ValueError names bad input."""
+    P, ends, is_arc, centers, ccw, sweeps = ig.fit_polyline(
+        np.asarray(points, dtype=np.float64), float(tolerance), arcs=bool(arcs), helical=bool(helical),
+        merge_lines=bool(merge_lines), min_radius=float(min_radius), max_radius=float(max_radius),
+        max_sweep=float(max_sweep))
+    return FittedPath(points=P, ends=ends, is_arc=is_arc, centers=centers, ccw=ccw, sweeps=sweeps)

@@ -14,7 +14,7 @@ find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 CONFIG REQUIRED)
 
 # The engine proper: every subsystem's sources, no Python. The bindings live
-# in one file on top of it.
+# on top of it: bindings.cpp (the module) and one file per subsystem moved out of it.
 file(GLOB_RECURSE INTAGLIO_CORE_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/src/*/*.cpp)
 add_library(intaglio_core STATIC ${INTAGLIO_CORE_SOURCES})
@@ -28,7 +28,7 @@ else()
   target_compile_options(intaglio_core PRIVATE -Wall -Wextra -ffp-contract=off)
 endif()
 
-pybind11_add_module(intaglio_native src/bindings.cpp)
+pybind11_add_module(intaglio_native src/bindings.cpp src/bind_toolpath.cpp)
 target_link_libraries(intaglio_native PRIVATE intaglio_core)
 if(DEFINED SKBUILD_PROJECT_VERSION)
   target_compile_definitions(intaglio_native PRIVATE INTAGLIO_VERSION="${SKBUILD_PROJECT_VERSION}")

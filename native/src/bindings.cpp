@@ -115,6 +115,8 @@ struct TaperedBallCutterPy : CutterShape {};
 
 }  // namespace
 
+void bind_toolpath(py::module_& m);  // bind_toolpath.cpp
+
 PYBIND11_MODULE(intaglio_native, m) {
     m.doc() = "Intaglio's CAM engine: millimetres, float64 arrays, GIL released on long calls.";
     m.attr("__version__") = INTAGLIO_VERSION;
@@ -1191,5 +1193,6 @@ PYBIND11_MODULE(intaglio_native, m) {
             });
     }
 
+    bind_toolpath(m);
     (void)&run_with_progress<std::function<int()>>;
 }
