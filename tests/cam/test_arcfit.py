@@ -1,17 +1,24 @@
-"""Arc fitter: property tests (hypothesis) that the fitted lines and arcs stay
-within tolerance of every original point and of the original polyline, both
-ways, and invariants of the fitted elements."""
+"""Arc fitter (intaglio_native.fit_polyline through cam.arcfit): property tests
+(hypothesis) that every fitted path keeps the contract element by element
+(tests/fixtures/arcfit_contract.py, an independent brute-force checker) and
+that the fitted lines and arcs, sampled, stay within tolerance of the original
+polyline both ways."""
 from __future__ import annotations
 
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 import shapely
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 from cam.arcfit import DEFAULT_MAX_SWEEP, FittedPath, dedupe, fit_polyline
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fixtures"))
+from arcfit_contract import check_contract, expected_points  # noqa: E402
 
 MIN_RADIUS = 0.05
 
@@ -20,9 +27,9 @@ def sample_step(tol):
     return max(tol / 3.0, 0.001)
 
 
-def sampling_slack(tol):
+def sampling_slack(tol, min_radius=MIN_RADIUS):
     # chords between arc samples sag inside the arc by at most step^2 / (8 r)
-    return sample_step(tol) ** 2 / (8 * MIN_RADIUS) + 1e-9
+    return sample_step(tol) ** 2 / (8 * min_radius) + 1e-9
 
 
 def to_polyline_distance(q, poly, cap):
@@ -64,28 +71,21 @@ def FittedPath1(fit, k):
                       centers=fit.centers[k:k + 1], ccw=fit.ccw[k:k + 1], sweeps=fit.sweeps[k:k + 1])
 
 
-def check_fit(pts, tol, **kw):
+def check_fit(pts, tol, max_samples=None, **kw):
+    """Fit, check the contract element by element, then sample the fitted
+    path and check both-way distances to the polyline (skipped when that
+    would take more than max_samples samples)."""
     fit = fit_polyline(pts, tol, **kw)
+    check_contract(fit, pts, tol, **kw)
     P = fit.points
     np.testing.assert_array_equal(P, dedupe(pts))
-    # elements chain the vertices in order, first to last
-    if len(P) > 1:
-        assert fit.ends[-1] == len(P) - 1
-        assert (np.diff(np.concatenate([[0], fit.ends])) > 0).all()
     starts = fit.starts()
-    for k in np.flatnonzero(fit.is_arc):
-        s, e = P[starts[k]], P[fit.ends[k]]
-        c = fit.centers[k]
-        r0, r1 = np.hypot(*(s[:2] - c)), np.hypot(*(e[:2] - c))
-        assert abs(r0 - r1) <= 1e-9 * max(1.0, r0)
-        assert MIN_RADIUS <= r0 <= 5000.0
-        assert 0 < fit.sweeps[k] <= DEFAULT_MAX_SWEEP + 1e-12
-        if not kw.get("helical", True):
-            assert abs(s[2] - e[2]) <= 1e-9
-    if not kw.get("arcs", True):
-        assert not fit.is_arc.any()
     step = sample_step(tol)
-    limit = tol + sampling_slack(tol)
+    arc_length = float(np.sum(fit.sweeps * np.hypot(*(P[starts, :2] - np.nan_to_num(fit.centers)).T)))
+    length = float(np.linalg.norm(np.diff(P, axis=0), axis=1).sum()) + arc_length
+    if max_samples is not None and length / step > max_samples:
+        return fit
+    limit = tol + sampling_slack(tol, kw.get("min_radius", MIN_RADIUS))
     # the whole paths both ways, then each arc against the polyline it
     # replaces (stronger than the whole-path distance, where another part of
     # the path could pass nearby)
@@ -183,6 +183,47 @@ def offset_loops(draw):
     return np.column_stack([xy, np.full(len(xy), z)]), tol
 
 
+@st.composite
+def mixed_polylines(draw):
+    """Random polylines of straight runs, planar arcs and helical turns (either
+    way, any radius from below min_radius up), sampled coarsely or finely,
+    with noise up to the tolerance, runs of exact and near duplicates (within
+    1e-7 mm), and jumps; with random fitter settings. Returns (points, tol, kw)."""
+    tol = draw(tolerances)
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    pos = rng.uniform(-50, 50, 3)
+    heading = rng.uniform(-math.pi, math.pi)
+    out = [pos]
+    for _ in range(draw(st.integers(1, 6))):
+        kind = draw(st.sampled_from(["line", "arc", "arc", "helix", "jump", "duplicates"]))
+        n = draw(st.integers(2, 80))
+        if kind == "line":
+            length = draw(st.floats(0.001, 30.0))
+            f = np.linspace(0, 1, n)[1:, None]
+            d = np.array([math.cos(heading), math.sin(heading), draw(st.floats(-0.5, 0.5))])
+            piece = out[-1] + f * length * d
+        elif kind in ("arc", "helix"):
+            r = draw(st.sampled_from([0.02, 0.3, 3.0, 40.0, 6000.0]))
+            sweep = min(draw(st.floats(0.001, 2.5 * math.pi)), 60.0 / r) * draw(st.sampled_from([1.0, -1.0]))
+            a = heading - math.copysign(math.pi / 2, sweep) + np.linspace(0, sweep, n)[1:]
+            c = out[-1][:2] - r * np.array([math.cos(a[0] - sweep / (n - 1)), math.sin(a[0] - sweep / (n - 1))])
+            pitch = draw(st.floats(-2.0, 2.0)) if kind == "helix" else 0.0
+            piece = np.column_stack([c[0] + r * np.cos(a), c[1] + r * np.sin(a),
+                                     out[-1][2] + pitch * np.abs(np.linspace(0, sweep, n)[1:])])
+            heading += sweep
+        elif kind == "jump":
+            piece = out[-1] + rng.normal(size=(1, 3)) * draw(st.sampled_from([tol, 1.0, 20.0]))
+        else:
+            piece = out[-1] + rng.uniform(-1, 1, (n, 3)) * draw(st.sampled_from([0.0, 5e-8, 2e-7]))
+        noise = draw(st.sampled_from([0.0, 0.3, 1.0])) * tol
+        out.extend(piece + rng.uniform(-noise, noise, piece.shape) / math.sqrt(3))
+    kw = dict(helical=draw(st.booleans()), arcs=draw(st.sampled_from([True, True, False])),
+              merge_lines=draw(st.sampled_from([True, True, False])),
+              min_radius=draw(st.sampled_from([0.05, 0.5])), max_radius=draw(st.sampled_from([5000.0, 50.0])),
+              max_sweep=draw(st.sampled_from([DEFAULT_MAX_SWEEP, math.pi / 2, 0.3])))
+    return np.array(out), tol, kw
+
+
 COMMON = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
@@ -257,6 +298,68 @@ def test_clean_arcs_become_few_arcs(r, sweep, tol, pitch):
         assert dev.max() <= 1.5 * tol + 1e-9
 
 
+@settings(max_examples=120, **COMMON)
+@given(mixed_polylines())
+def test_mixed_polylines_keep_the_contract(case):
+    pts, tol, kw = case
+    check_fit(pts, tol, max_samples=40000, **kw)
+
+
+@settings(max_examples=100, **COMMON)
+@given(st.integers(1, 40), st.integers(0, 2**32 - 1), st.sampled_from([0.0, 3e-8, 1e-7, 2e-7, 1.0]))
+def test_dedupe_drops_consecutive_duplicates(n, seed, scale):
+    """Near duplicates (within 1e-7 mm of the last kept vertex) go, the last
+    vertex stays: checked against the rule written as a plain loop."""
+    rng = np.random.default_rng(seed)
+    pts = np.cumsum(rng.uniform(-1, 1, (n, 3)) * scale * (rng.random((n, 1)) < 0.7), axis=0)
+    np.testing.assert_array_equal(dedupe(pts), expected_points(pts))
+    fit = fit_polyline(pts, 0.01)
+    np.testing.assert_array_equal(fit.points, expected_points(pts))
+    check_contract(fit, pts, 0.01)
+
+
+def test_fitting_is_deterministic():
+    pts, tol, kw = np.cumsum(np.random.default_rng(5).normal(size=(3000, 3)) * 0.01, axis=0), 0.005, {}
+    a, b = fit_polyline(pts, tol, **kw), fit_polyline(pts, tol, **kw)
+    for name in ("points", "ends", "is_arc", "centers", "ccw", "sweeps"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+
+
+def test_checker_catches_broken_fits():
+    """The contract checker is not a test that cannot fail: each way of
+    breaking a good fit trips it."""
+    from dataclasses import replace
+
+    a = np.linspace(0, 2.0, 60)
+    arc = np.column_stack([10 * np.cos(a), 10 * np.sin(a), np.full(60, -1.0)])
+    corner = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0], [2, 1, 0], [2, 2, 0]], dtype=float)
+    good_arc, good_corner = fit_polyline(arc, 0.005), fit_polyline(corner, 0.005)
+    check_contract(good_arc, arc, 0.005)
+    check_contract(good_corner, corner, 0.005)
+    assert good_arc.arc_count == 1 and good_corner.element_count == 2
+    c = good_arc.centers[0]
+    mid = 0.5 * (arc[0, :2] + arc[-1, :2])
+    bisector = (mid - c) / np.linalg.norm(mid - c)  # the centre moves along it, equidistant from the ends
+    moved = c + 0.1 * bisector
+    u, v = arc[0, :2] - moved, arc[-1, :2] - moved
+    moved_sweep = math.atan2(u[0] * v[1] - u[1] * v[0], u @ v)  # so that only the distances are wrong
+    broken = [
+        (arc, replace(good_arc, centers=moved[None], sweeps=np.array([moved_sweep]))),
+        (arc, replace(good_arc, sweeps=good_arc.sweeps * 1.01)),
+        (arc, replace(good_arc, ccw=~good_arc.ccw)),
+        (arc, replace(good_arc, points=good_arc.points[::-1].copy())),
+        (corner, replace(good_corner, ends=good_corner.ends[1:], is_arc=good_corner.is_arc[1:],
+                         centers=good_corner.centers[1:], ccw=good_corner.ccw[1:], sweeps=good_corner.sweeps[1:])),
+    ]
+    for pts, fit in broken:
+        with pytest.raises(AssertionError):
+            check_contract(fit, pts, 0.005)
+    with pytest.raises(AssertionError):
+        check_contract(good_arc, arc, 0.005, arcs=False)
+    with pytest.raises(AssertionError):
+        check_contract(good_arc, arc, 0.005, min_radius=11.0)
+
+
 def test_corner_is_not_rounded():
     """Three points on a circle but a sharp corner: the polyline's legs are far
     from that circle, so no arc replaces them."""
@@ -301,3 +404,7 @@ def test_bad_tolerance():
         fit_polyline(np.zeros((2, 3)), 0.0)
     with pytest.raises(ValueError, match="max_sweep"):
         fit_polyline(np.zeros((2, 3)), 0.01, max_sweep=7.0)
+    with pytest.raises(ValueError, match=r"got -1e-05"):
+        fit_polyline(np.zeros((2, 3)), -1e-5)
+    with pytest.raises(ValueError, match=r"0 < min_radius <= max_radius, got 2.0, 1.0"):
+        fit_polyline(np.zeros((2, 3)), 0.01, min_radius=2.0, max_radius=1.0)
