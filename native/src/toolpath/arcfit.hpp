@@ -49,7 +49,11 @@
 //    the build disables fused multiply-add).
 //  * Results match the original numpy fitter (cam/arcfit.py before the
 //    engine port) element for element except where a test lands within
-//    rounding (~1e-15 relative) of its threshold.
+//    rounding (~1e-15 relative) of its threshold; centres agree to ~1e-10 of
+//    the radius (sums run in another order, and a short arc of large radius
+//    amplifies that rounding in its centre: 3 vertices spanning 2 mm of a
+//    136 mm circle moved it by 1e-9 mm), sweeps to ~1e-12 rad (measured on
+//    1571 arcs of the test strategies: 4e-11 of the radius, 2.5e-13 rad).
 #pragma once
 #include <cstddef>
 #include <cstdint>
