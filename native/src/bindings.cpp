@@ -977,26 +977,15 @@ PYBIND11_MODULE(intaglio_native, m) {
             "Marching cubes on the same field and the same exact edge crossings (for comparison).")
         .def(
             "removed_volume",
-            [](const Stock& s, int threads) {
-                SimMesh mesh;
-                {
-                    py::gil_scoped_release release;
-                    mesh = s.mesh_dual(0.0, threads, nullptr);
-                }
-                double vol = 0;
-                const auto& v = mesh.vertices;
-                for (std::size_t t = 0; t < mesh.triangles.size(); t += 3) {
-                    const double* a = &v[3 * std::size_t(mesh.triangles[t])];
-                    const double* b = &v[3 * std::size_t(mesh.triangles[t + 1])];
-                    const double* c = &v[3 * std::size_t(mesh.triangles[t + 2])];
-                    vol += a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
-                           a[2] * (b[0] * c[1] - b[1] * c[0]);
-                }
-                Vec3 d = s.hi() - s.lo();
-                return d.x * d.y * d.z - vol / 6.0;
+            [token_of](const Stock& s, int threads, const py::object& progress_cb, const py::object& cancel) {
+                Progress progress;
+                return run_with_progress(progress, progress_cb, token_of(cancel),
+                                         [&]() { return s.removed_volume(threads, &progress); });
             },
-            py::arg("threads") = 0,
-            "Stock box volume minus the volume enclosed by the dual-contoured mesh (mm^3).")
+            py::arg("threads") = 0, py::arg("progress") = py::none(), py::arg("cancel") = py::none(),
+            "The volume removed from the stock box (mm^3), integrated over its columns from the exact swept\n"
+            "volumes (2 x 2 samples per cell), not from a mesh: the dual-contoured mesh cannot follow grooves\n"
+            "narrower than a cell. Within 1 % of manifold3d at 0.1 mm on shallow V grooves.")
         .def_property_readonly("resolution", &Stock::resolution)
         .def_property_readonly("min_corner", [](const Stock& s) { return py::make_tuple(s.lo().x, s.lo().y, s.lo().z); })
         .def_property_readonly("max_corner", [](const Stock& s) { return py::make_tuple(s.hi().x, s.hi().y, s.hi().z); })

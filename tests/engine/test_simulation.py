@@ -533,9 +533,7 @@ def groove_errors(name, path, resolutions):
 GROOVE_TOLERANCE = {0.1: 0.01, 0.2: 0.04}
 
 
-@pytest.mark.parametrize("h", [0.1, pytest.param(0.2, marks=pytest.mark.xfail(
-    strict=True, reason="issue 12: -7 % at 0.2 mm; two thirds of this groove's volume lies above the "
-                        "top corner layer, where it is narrower than a cell and only a few edge crossings see it"))])
+@pytest.mark.parametrize("h", [0.1, 0.2])
 def test_shallow_v_groove_seed_420(h):
     # The case a fresh clone drew in test_move_order_does_not_matter (8.5 % off at 0.2 mm).
     exact, err = groove_errors("v", random_walk_groove(420), [h])
@@ -620,14 +618,12 @@ def test_cut_relief_volume_matches_manifold(relief_raster):
         assert s.removed_volume() == pytest.approx(exact, rel=0.01)
 
 
-SUBCELL_GROOVE = pytest.mark.xfail(strict=True, reason="issue 12: this V groove (0.11 mm^3) is mostly narrower "
-                                   "than a cell; -2.2 % at 0.1 mm, -5.3 % at 0.2 mm")
-
-
-@pytest.mark.parametrize("name,seed", [pytest.param(n, s, marks=SUBCELL_GROOVE if (n, s) == ("v", 4) else ())
-                                       for n in sorted(CUTTERS) for s in (1, 4, 6, 7, 12)])
+@pytest.mark.parametrize("name,seed", [(n, s) for n in sorted(CUTTERS) for s in (1, 2, 4, 6, 7, 9, 12, 33)])
 def test_shallow_random_walk_grooves_match_manifold(name, seed):
-    # Random walks 0.1 to 0.5 mm deep (removed volumes 0.1 to 1.5 mm^3), at both resolutions.
+    # Random walks 0.1 to 0.5 mm deep (removed volumes 0.1 to 13 mm^3), at both resolutions.
+    # The V grooves are mostly narrower than a 0.2 mm cell (the dual-contoured mesh loses
+    # up to 7.5 % of them) and the tapered ball's tip curves tighter than a cell (the
+    # mesh's tangent planes meet outside it: +4 %); removed_volume integrates the field.
     exact, err = groove_errors(name, random_walk_groove(seed), GROOVE_TOLERANCE)
     print(f"\n{name} seed {seed}: {exact:.4f} mm^3; field " + ", ".join(f"{100 * e:+.2f} % at {h} mm" for h, e in err.items()))
     for h, e in err.items():

@@ -65,6 +65,23 @@ public:
     SimMesh mesh_dual(double simplify, int threads, Progress* progress) const;
     SimMesh mesh_marching_cubes(int threads, Progress* progress) const;
 
+    // The volume the cuts removed from the stock box (mm^3), integrated from the
+    // field's exact primitives, not from a mesh. Every swept solid reaches up
+    // without end, so over each point (x, y) the material is one interval from
+    // the stock's bottom to the lowest underside of the sweeps there; that
+    // height is solved exactly (to 1e-12 mm) on kVolumeSamples^2 points per cell
+    // (midpoint rule, samples clipped to the box footprint: an uncut box is
+    // exact). The sweeps considered at a cell column are the moves that decide
+    // any of its corners short of deep material (-band), so a groove narrower
+    // than a cell still counts wherever a corner lies within the band of it.
+    // The error is the midpoint rule's at h / kVolumeSamples: on the shallow
+    // random-walk grooves of tests/engine/test_simulation.py within 1 % at
+    // h = 0.1 mm and 4 % at 0.2 mm of manifold3d, where the dual-contoured
+    // mesh's own volume is off by up to -7.5 % (sub-cell V grooves, one vertex
+    // per cell) and +4 % (tangent planes of curved grooves meet outside them).
+    static constexpr int kVolumeSamples = 2;
+    double removed_volume(int threads, Progress* progress) const;
+
     Vec3 lo() const { return lo_; }
     Vec3 hi() const { return hi_; }
     double resolution() const { return h_; }
@@ -127,6 +144,10 @@ private:
     void fill_air(Brick& br, int i0, int j0, int k0, int size, std::uint32_t m) const;
     void note_air_2(Brick& br, int i0, int j0, int k0) const;
     bool collapse_if_uniform(std::size_t b);
+    // removed_volume (volume.cpp)
+    void column_moves(int i, int j, std::vector<std::int32_t>& out) const;
+    double column_top(double x, double y, const std::int32_t* moves, std::size_t n) const;
+    double sweep_bottom(const Move& m, double x, double y, double zl, double zu, double dl, double du) const;
 
     Vec3 lo_, hi_, origin_;
     double h_ = 0, band_ = 0;
