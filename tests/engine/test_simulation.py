@@ -290,8 +290,11 @@ def test_removed_volume_matches_manifold_booleans(name):
     V, T = s.mesh()
     assert_valid_manifold(V, T)
     fast_removed = s.removed_volume()
-    print(f"\n{name}: removed {fast_removed:.3f} mm^3 (field) vs {exact_removed:.3f} mm^3 (manifold3d)")
+    mesh_removed = 15 * 11 * 4 - mesh_volume(V, T)
+    print(f"\n{name}: removed {fast_removed:.3f} mm^3 (field), {mesh_removed:.3f} (its mesh) vs "
+          f"{exact_removed:.3f} mm^3 (manifold3d)")
     assert fast_removed == pytest.approx(exact_removed, rel=0.01)
+    assert mesh_removed == pytest.approx(exact_removed, rel=0.01)  # cuts wider than a cell: the mesh too
 
 
 # ---------------------------------------------------------------- random jobs stay manifold
@@ -448,9 +451,10 @@ def test_same_bits_at_any_thread_count():
     for threads in (1, 2, 3):
         s = ig.Stock((0, 0, 0), (12, 12, 3), 0.2)
         s.cut(ig.BullCutter(3.0, 0.5, 8.0), path, threads=threads)
-        out.append(s.mesh(simplify=1e-3, threads=threads))
-    for V, T in out[1:]:
+        out.append((*s.mesh(simplify=1e-3, threads=threads), s.removed_volume(threads=threads)))
+    for V, T, vol in out[1:]:
         assert np.array_equal(V, out[0][0]) and np.array_equal(T, out[0][1])
+        assert vol == out[0][2]
 
 
 def test_long_moves_are_bucketed_along_their_length():
@@ -489,9 +493,7 @@ def test_move_order_does_not_matter(name, seed):
     assert_valid_manifold(Va, Ta)
     # Both agree with manifold3d's exact booleans; a cut wrongly skipped would lose
     # whole cells of volume. (They are not bit-identical: where a corner remembers a
-    # different, equally near move, its edge crossings are solved on other
-    # primitives. A shallow V groove only a few cells wide is the worst case: at
-    # h = 0.2 up to ~2.5 % of its small volume, 0.4 % at h = 0.1.)
+    # different, equally near move, other moves are asked for the column's depth.)
     from cam.simulate import simulate_exact
     from cam.toolpath import Pass, Toolpath
 
@@ -614,8 +616,11 @@ def test_cut_relief_volume_matches_manifold(relief_raster):
     exact = float(np.prod(np.subtract(hi, lo))) - manifold_of(Ve, Te).volume()
     for h in (0.1, 0.25):
         s = simulate_stock(lo, hi, [tp], resolution=h)
-        print(f"\nrelief raster: removed {s.removed_volume():.3f} mm^3 at h={h} vs {exact:.3f} (manifold3d)")
+        mesh_removed = float(np.prod(np.subtract(hi, lo))) - mesh_volume(*s.mesh())
+        print(f"\nrelief raster: removed {s.removed_volume():.3f} mm^3 (field), {mesh_removed:.3f} (its mesh) "
+              f"at h={h} vs {exact:.3f} (manifold3d)")
         assert s.removed_volume() == pytest.approx(exact, rel=0.01)
+        assert mesh_removed == pytest.approx(exact, rel=0.01)
 
 
 @pytest.mark.parametrize("name,seed", [(n, s) for n in sorted(CUTTERS) for s in (1, 2, 4, 6, 7, 9, 12, 33)])
