@@ -984,8 +984,9 @@ PYBIND11_MODULE(intaglio_native, m) {
             },
             py::arg("threads") = 0, py::arg("progress") = py::none(), py::arg("cancel") = py::none(),
             "The volume removed from the stock box (mm^3), integrated over its columns from the exact swept\n"
-            "volumes (2 x 2 samples per cell), not from a mesh: the dual-contoured mesh cannot follow grooves\n"
-            "narrower than a cell. Within 1 % of manifold3d at 0.1 mm on shallow V grooves.")
+            "volumes (4 x 4 samples per cell), not from a mesh: the dual-contoured mesh cannot follow grooves\n"
+            "narrower than a cell. Within 1 % of manifold3d at 0.1 mm on shallow V grooves (see Stock in\n"
+            "native/src/simulation/stock.hpp for the limits).")
         .def_property_readonly("resolution", &Stock::resolution)
         .def_property_readonly("min_corner", [](const Stock& s) { return py::make_tuple(s.lo().x, s.lo().y, s.lo().z); })
         .def_property_readonly("max_corner", [](const Stock& s) { return py::make_tuple(s.hi().x, s.hi().y, s.hi().z); })

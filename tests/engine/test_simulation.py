@@ -543,6 +543,29 @@ def test_shallow_v_groove_seed_420(h):
     assert abs(err[h]) <= GROOVE_TOLERANCE[h]
 
 
+# (start, end) of a level V move at the given depth under the top (z = 3): across the grid,
+# and along y = 6, half way between two corner columns at both resolutions
+STRAIGHT_GROOVES = {"diagonal": ((2.0, 3.3), (10.0, 8.1)), "along x": ((2.0, 6.0), (10.0, 6.0))}
+
+
+@pytest.mark.parametrize("way,depth", [("diagonal", d) for d in (0.05, 0.1, 0.2, 0.3)] + [("along x", 0.15)])
+def test_straight_v_groove_matches_its_closed_form(way, depth):
+    # A level V move removes a prism of cross-section d^2 tan(a) and a cone at its ends
+    # (two halves): closed form. Only 0.07 to 0.4 mm wide at the top, most of these
+    # grooves lie between the corner layers or columns; the mesh misses up to all of them
+    # at 0.2 mm, the field's column integral does not. Along a grid axis the samples
+    # (h / 4 apart across it) alias: there the groove must be wider than a cell.
+    (x0, y0), (x1, y1) = STRAIGHT_GROOVES[way]
+    a, b = (x0, y0, 3.0 - depth), (x1, y1, 3.0 - depth)
+    ta = math.tan(math.radians(35.0))
+    exact = math.dist(a, b) * depth**2 * ta + math.pi * (depth * ta) ** 2 * depth / 3
+    for h, tol in GROOVE_TOLERANCE.items():
+        s = ig.Stock((0, 0, 0), (12, 12, 3), h)
+        s.cut(CUTTERS["v"](), np.array([a, b]))
+        err = s.removed_volume() / exact - 1
+        print(f"\n{way} V groove {depth} mm deep at h={h}: {exact:.5f} mm^3, field {100 * err:+.2f} %")
+        assert abs(err) <= tol
+
 # ---------------------------------------------------------------- no folds over a height field (issue 14)
 
 def terrain(x, y):

@@ -71,15 +71,21 @@ public:
     // the stock's bottom to the lowest underside of the sweeps there; that
     // height is solved exactly (to 1e-12 mm) on kVolumeSamples^2 points per cell
     // (midpoint rule, samples clipped to the box footprint: an uncut box is
-    // exact). The sweeps considered at a cell column are the moves that decide
-    // any of its corners short of deep material (-band), so a groove narrower
-    // than a cell still counts wherever a corner lies within the band of it.
-    // The error is the midpoint rule's at h / kVolumeSamples: on the shallow
-    // random-walk grooves of tests/engine/test_simulation.py within 1 % at
-    // h = 0.1 mm and 4 % at 0.2 mm of manifold3d, where the dual-contoured
-    // mesh's own volume is off by up to -7.5 % (sub-cell V grooves, one vertex
-    // per cell) and +4 % (tangent planes of curved grooves meet outside them).
-    static constexpr int kVolumeSamples = 2;
+    // exact). Every move whose sweep can reach over a cell is asked (those that
+    // decide its corners first, the others only where their lowest possible
+    // underside is below the tops found), so a groove narrower than a cell, or
+    // one that decides no corner at all, still counts.
+    // Limits: the midpoint rule's error at h / kVolumeSamples: a groove running
+    // along a grid axis aliases (-8 % for a V groove 0.14 mm wide at h = 0.2,
+    // all of one narrower than the samples' spacing h / 4); across the grid
+    // the samples average (tests: 0.05 mm deep V grooves within 0.2 %). Measured on the shallow
+    // random-walk grooves of tests/engine/test_simulation.py (every cutter): within
+    // 1.5 % of manifold3d at h = 0.2 mm and 0.5 % at 0.1 mm (mostly its inscribed
+    // polyhedron), where the dual-contoured mesh's own volume is off by up to
+    // -7.5 % (sub-cell V grooves: one vertex a cell) and +4 % (the tangent planes
+    // of a groove curved tighter than a cell meet outside it). Costs about as
+    // much as a mesh_dual (0.75 of it on a 20,000-move ball raster at 0.1 mm).
+    static constexpr int kVolumeSamples = 4;
     double removed_volume(int threads, Progress* progress) const;
 
     Vec3 lo() const { return lo_; }
@@ -145,8 +151,12 @@ private:
     void note_air_2(Brick& br, int i0, int j0, int k0) const;
     bool collapse_if_uniform(std::size_t b);
     // removed_volume (volume.cpp)
-    void column_moves(int i, int j, std::vector<std::int32_t>& out) const;
-    double column_top(double x, double y, const std::int32_t* moves, std::size_t n) const;
+    void column_moves(int i0, int i1, int j0, int j1, std::vector<std::int32_t>& out) const;
+    void moves_by_column(std::vector<std::uint32_t>& start, std::vector<std::int32_t>& list) const;
+    double lowest_over(const Move& m, double cx, double cy, double radius) const;
+    void cut_brick_column(int bi, int bj, const std::int32_t* reach, std::size_t n_reach,
+                          std::vector<std::int32_t>& moves, std::vector<double>& tops) const;
+    double cut_column(const Move& m, double x, double y, double top) const;
     double sweep_bottom(const Move& m, double x, double y, double zl, double zu, double dl, double du) const;
 
     Vec3 lo_, hi_, origin_;

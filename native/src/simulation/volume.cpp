@@ -39,37 +39,64 @@ double Stock::sweep_bottom(const Move& m, double x, double y, double zl, double 
     return 0.5 * (zl + zu);
 }
 
-// The top of the material over (x, y): the stock's top, or lower where one of
-// the candidate moves' sweeps reaches below it (at least the stock's bottom).
-// Every swept solid reaches up without end (the shaft), so the material over
-// a point is one interval from the bottom to the lowest sweep's underside.
-double Stock::column_top(double x, double y, const std::int32_t* moves, std::size_t n) const {
-    double top = hi_.z;
-    for (std::size_t q = 0; q < n; ++q) {
-        const Move& m = moves_[std::size_t(moves[q])];
-        const SweepCutter& c = cutters_[m.cutter];
-        // A sweep reaches at most the cutter radius from its axis segment in xy.
-        double vx = m.b.x - m.a.x, vy = m.b.y - m.a.y, px = x - m.a.x, py = y - m.a.y;
-        double uu = vx * vx + vy * vy;
-        double t = uu > 0 ? std::clamp((px * vx + py * vy) / uu, 0.0, 1.0) : 0.0;
-        double ex = px - t * vx, ey = py - t * vy;
-        if (ex * ex + ey * ey > c.radius() * c.radius()) continue;
-        double du = c.sweep_distance(m.a, m.b, {x, y, top}, 0.0);
-        if (du >= 0) continue;  // its underside is above the material's top found so far
-        double dl = c.sweep_distance(m.a, m.b, {x, y, lo_.z}, INFINITY);
-        if (dl <= 0) return lo_.z;  // cut through to the stock's bottom
-        top = sweep_bottom(m, x, y, lo_.z, top, dl, du);
-    }
-    return top;
+// The top of the material over (x, y) once move m has cut, given the top
+// before it. Every swept solid reaches up without end (the shaft), so the
+// material over a point is one interval from the stock's bottom to the lowest
+// underside of the sweeps there.
+double Stock::cut_column(const Move& m, double x, double y, double top) const {
+    if (top <= lo_.z) return top;
+    const SweepCutter& c = cutters_[m.cutter];
+    // A sweep reaches at most the cutter radius from its axis segment in xy.
+    double vx = m.b.x - m.a.x, vy = m.b.y - m.a.y, px = x - m.a.x, py = y - m.a.y;
+    double uu = vx * vx + vy * vy;
+    double t = uu > 0 ? std::clamp((px * vx + py * vy) / uu, 0.0, 1.0) : 0.0;
+    double ex = px - t * vx, ey = py - t * vy;
+    if (ex * ex + ey * ey > c.radius() * c.radius()) return top;
+    double du = c.sweep_distance(m.a, m.b, {x, y, top}, 0.0);
+    if (du >= 0) return top;  // its underside is above the material's top
+    double dl = c.sweep_distance(m.a, m.b, {x, y, lo_.z}, INFINITY);
+    if (dl <= 0) return lo_.z;  // cut through to the stock's bottom
+    return sweep_bottom(m, x, y, lo_.z, top, dl, du);
 }
 
-// Candidate moves of the cell column (i, j): the moves that decide any
-// stored corner of its four corner columns short of deep material.
-void Stock::column_moves(int i, int j, std::vector<std::int32_t>& out) const {
+// The moves whose sweeps can reach over each brick column (the segment's xy
+// box grown by the cutter radius), in move order: a compressed row per column.
+void Stock::moves_by_column(std::vector<std::uint32_t>& start, std::vector<std::int32_t>& list) const {
+    const std::size_t columns = std::size_t(nb_[0]) * std::size_t(nb_[1]);
+    const double span = kBrick * h_;
+    auto range = [&](const Move& m, int& x0, int& x1, int& y0, int& y1) {
+        double r = cutters_[m.cutter].radius();
+        x0 = std::max(0, int(std::floor((std::min(m.a.x, m.b.x) - r - origin_.x) / span)));
+        x1 = std::min(nb_[0] - 1, int(std::floor((std::max(m.a.x, m.b.x) + r - origin_.x) / span)));
+        y0 = std::max(0, int(std::floor((std::min(m.a.y, m.b.y) - r - origin_.y) / span)));
+        y1 = std::min(nb_[1] - 1, int(std::floor((std::max(m.a.y, m.b.y) + r - origin_.y) / span)));
+    };
+    start.assign(columns + 1, 0);
+    for (int pass = 0; pass < 2; ++pass) {
+        std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+        for (std::size_t q = 0; q < moves_.size(); ++q) {
+            int x0, x1, y0, y1;
+            range(moves_[q], x0, x1, y0, y1);
+            for (int y = y0; y <= y1; ++y)
+                for (int x = x0; x <= x1; ++x) {
+                    std::size_t bc = std::size_t(y) * std::size_t(nb_[0]) + std::size_t(x);
+                    if (pass == 0) ++start[bc + 1];
+                    else list[fill[bc]++] = std::int32_t(q);
+                }
+        }
+        if (pass == 0) {
+            for (std::size_t bc = 0; bc < columns; ++bc) start[bc + 1] += start[bc];
+            list.resize(start.back());
+        }
+    }
+}
+
+// Candidate moves of the corner columns [i0, i1] x [j0, j1]: the moves that
+// decide any of their stored corners short of deep material.
+void Stock::column_moves(int i0, int i1, int j0, int j1, std::vector<std::int32_t>& out) const {
     out.clear();
-    for (int dj = 0; dj < 2; ++dj)
-        for (int di = 0; di < 2; ++di) {
-            int I = i + di, J = j + dj;
+    for (int J = j0; J <= std::min(j1, nc_[1] - 1); ++J)
+        for (int I = i0; I <= std::min(i1, nc_[0] - 1); ++I) {
             for (int bk = 0; bk < nb_[2]; ++bk) {
                 const Brick* br = bricks_[brick_index(I >> 3, J >> 3, bk)].get();
                 if (!br) continue;
@@ -83,54 +110,88 @@ void Stock::column_moves(int i, int j, std::vector<std::int32_t>& out) const {
         }
 }
 
+// The lowest a move's sweep can reach over the xy disc of `radius` around
+// (cx, cy): its lowest tip plus the profile's height at the least distance
+// from its axis (the profile rises outwards); +inf when it cannot reach.
+double Stock::lowest_over(const Move& m, double cx, double cy, double radius) const {
+    const SweepCutter& c = cutters_[m.cutter];
+    double vx = m.b.x - m.a.x, vy = m.b.y - m.a.y, px = cx - m.a.x, py = cy - m.a.y;
+    double uu = vx * vx + vy * vy;
+    double t = uu > 0 ? std::clamp((px * vx + py * vy) / uu, 0.0, 1.0) : 0.0;
+    double rho = std::hypot(px - t * vx, py - t * vy) - radius;
+    if (rho > c.radius()) return INFINITY;
+    return std::min(m.a.z, m.b.z) + c.shape().profile_height(std::clamp(rho, 0.0, c.radius()));
+}
+
+// The material's tops over the samples of one brick column's cells (kBrick^2
+// cells, kVolumeSamples^2 each, hi.z before any cut): first each cell's
+// corner-deciding moves, which usually set the depth, then every other move
+// that can reach the column, skipped (for the column, then per cell) when it
+// can reach no lower than the tops there.
+void Stock::cut_brick_column(int bi, int bj, const std::int32_t* reach, std::size_t n_reach,
+                             std::vector<std::int32_t>& moves, std::vector<double>& tops) const {
+    constexpr int S = kSub * kSub;
+    const double w = h_ / kSub;
+    tops.assign(std::size_t(kBrick * kBrick * S), hi_.z);
+    auto sample = [&](int i, int j, int a, int b) -> double& {
+        return tops[std::size_t((((j - bj * kBrick) * kBrick + (i - bi * kBrick)) * kSub + b) * kSub + a)];
+    };
+    auto each_cell = [&](auto&& body) {
+        for (int j = bj * kBrick; j < (bj + 1) * kBrick && j + 1 < nc_[1]; ++j)
+            for (int i = bi * kBrick; i < (bi + 1) * kBrick && i + 1 < nc_[0]; ++i) body(i, j);
+    };
+    auto cut_cell = [&](const Move& m, int i, int j) {
+        for (int b = 0; b < kSub; ++b)
+            for (int a = 0; a < kSub; ++a) {
+                double& top = sample(i, j, a, b);
+                top = cut_column(m, origin_.x + (i + (a + 0.5) / kSub) * h_, origin_.y + (j + (b + 0.5) / kSub) * h_, top);
+            }
+    };
+    each_cell([&](int i, int j) {
+        column_moves(i, i + 1, j, j + 1, moves);
+        for (std::int32_t q : moves) cut_cell(moves_[std::size_t(q)], i, j);
+    });
+    const double highest = *std::max_element(tops.begin(), tops.end());
+    const double span = kBrick * h_;
+    const double bcx = origin_.x + (bi + 0.5) * span, bcy = origin_.y + (bj + 0.5) * span;
+    const double cell_reach = (h_ - w) * 0.7071067811865476;  // cell centre to its farthest sample
+    for (std::size_t r = 0; r < n_reach; ++r) {
+        const Move& m = moves_[std::size_t(reach[r])];
+        if (lowest_over(m, bcx, bcy, (span - w) * 0.7071067811865476) >= highest) continue;
+        each_cell([&](int i, int j) {
+            double low = lowest_over(m, origin_.x + (i + 0.5) * h_, origin_.y + (j + 0.5) * h_, cell_reach);
+            double& first = sample(i, j, 0, 0);
+            if (low >= *std::max_element(&first, &first + S)) return;
+            cut_cell(m, i, j);  // a corner's own move again finds its underside at the top: no change
+        });
+    }
+}
+
 double Stock::removed_volume(int threads, Progress* progress) const {
     const std::size_t columns = std::size_t(nb_[0]) * std::size_t(nb_[1]);
+    std::vector<std::uint32_t> start;
+    std::vector<std::int32_t> reach;
+    moves_by_column(start, reach);
     std::vector<double> part(columns, 0.0);
     const double w = h_ / kSub;
     if (progress) progress->set_total(columns);
-    // the first and last corners inside the footprint, and the layer half way up
-    int first[2], last[2];
-    for (int a = 0; a < 2; ++a) {
-        double o = a == 0 ? origin_.x : origin_.y, l = a == 0 ? lo_.x : lo_.y, u = a == 0 ? hi_.x : hi_.y;
-        first[a] = int(std::ceil((l - o) / h_));
-        last[a] = std::max(first[a], int(std::floor((u - o) / h_)));
-    }
-    const int kmid = int(std::floor((0.5 * (lo_.z + hi_.z) - origin_.z) / h_));
     parallel_for(columns, 4, threads, progress, [&](std::size_t begin, std::size_t end) {
         std::vector<std::int32_t> moves;
+        std::vector<double> tops;
         for (std::size_t bc = begin; bc < end; ++bc) {
+            if (start[bc + 1] == start[bc]) continue;  // no move reaches over it: uncut
             const int bi = int(bc % std::size_t(nb_[0])), bj = int(bc / std::size_t(nb_[0]));
+            cut_brick_column(bi, bj, reach.data() + start[bc], start[bc + 1] - start[bc], moves, tops);
             double sum = 0;
             for (int j = bj * kBrick; j < (bj + 1) * kBrick && j + 1 < nc_[1]; ++j)
-                for (int i = bi * kBrick; i < (bi + 1) * kBrick && i + 1 < nc_[0]; ++i) {
-                    double wx[kSub], wy[kSub], xs[kSub], ys[kSub];
-                    double area = 0;
-                    for (int a = 0; a < kSub; ++a) {
-                        xs[a] = origin_.x + (i + (a + 0.5) / kSub) * h_;
-                        ys[a] = origin_.y + (j + (a + 0.5) / kSub) * h_;
-                        wx[a] = overlap(xs[a], w, lo_.x, hi_.x);
-                        wy[a] = overlap(ys[a], w, lo_.y, hi_.y);
-                        area += wx[a];
-                    }
-                    if (area == 0 || wy[0] + wy[kSub - 1] == 0) continue;
-                    column_moves(i, j, moves);
-                    if (moves.empty()) {
-                        // No move decides a corner near the surface: the column is uncut, or
-                        // cut through so long ago that its bricks are uniform air. Ask a corner
-                        // inside the footprint, half way up.
-                        int I = std::clamp(i, first[0], last[0]), J = std::clamp(j, first[1], last[1]);
-                        if (value(I, J, kmid) < 0) continue;
-                        for (int b = 0; b < kSub; ++b)
-                            for (int a = 0; a < kSub; ++a) sum += wx[a] * wy[b] * (hi_.z - lo_.z);
-                        continue;
-                    }
+                for (int i = bi * kBrick; i < (bi + 1) * kBrick && i + 1 < nc_[0]; ++i)
                     for (int b = 0; b < kSub; ++b)
                         for (int a = 0; a < kSub; ++a) {
-                            if (wx[a] * wy[b] == 0) continue;
-                            double top = column_top(xs[a], ys[b], moves.data(), moves.size());
-                            sum += wx[a] * wy[b] * (hi_.z - top);
+                            double wx = overlap(origin_.x + (i + (a + 0.5) / kSub) * h_, w, lo_.x, hi_.x);
+                            double wy = overlap(origin_.y + (j + (b + 0.5) / kSub) * h_, w, lo_.y, hi_.y);
+                            int l = (((j - bj * kBrick) * kBrick + (i - bi * kBrick)) * kSub + b) * kSub + a;
+                            sum += wx * wy * (hi_.z - tops[std::size_t(l)]);
                         }
-                }
             part[bc] = sum;
         }
     });
