@@ -78,13 +78,15 @@ public:
     // Limits: the midpoint rule's error at h / kVolumeSamples: a groove running
     // along a grid axis aliases (-8 % for a V groove 0.14 mm wide at h = 0.2,
     // all of one narrower than the samples' spacing h / 4); across the grid
-    // the samples average (tests: 0.05 mm deep V grooves within 0.2 %). Measured on the shallow
-    // random-walk grooves of tests/engine/test_simulation.py (every cutter): within
-    // 1.5 % of manifold3d at h = 0.2 mm and 0.5 % at 0.1 mm (mostly its inscribed
-    // polyhedron), where the dual-contoured mesh's own volume is off by up to
-    // -7.5 % (sub-cell V grooves: one vertex a cell) and +4 % (the tangent planes
-    // of a groove curved tighter than a cell meet outside it). Costs about as
-    // much as a mesh_dual (0.75 of it on a 20,000-move ball raster at 0.1 mm).
+    // the samples average (tests: 0.05 mm deep V grooves within 0.2 %). Measured
+    // on 10 shallow random-walk grooves of tests/engine/test_simulation.py with
+    // every cutter: within 0.5 % of manifold3d at h = 0.1 and 0.2 mm (the ball's
+    // +0.2..0.5 % is manifold3d's inscribed polyhedron: a brute-force height
+    // field agrees with the field), where the dual-contoured mesh's own volume
+    // is off by up to -7.5 % (sub-cell V grooves: one vertex a cell) and +4 %
+    // (the tangent planes of a groove curved tighter than a cell meet outside
+    // it). Costs about as much as a mesh_dual (0.75 of it on a 20,000-move ball
+    // raster at 0.1 mm).
     static constexpr int kVolumeSamples = 4;
     double removed_volume(int threads, Progress* progress) const;
 
