@@ -290,8 +290,11 @@ def test_removed_volume_matches_manifold_booleans(name):
     V, T = s.mesh()
     assert_valid_manifold(V, T)
     fast_removed = s.removed_volume()
-    print(f"\n{name}: removed {fast_removed:.3f} mm^3 (field) vs {exact_removed:.3f} mm^3 (manifold3d)")
+    mesh_removed = 15 * 11 * 4 - mesh_volume(V, T)
+    print(f"\n{name}: removed {fast_removed:.3f} mm^3 (field), {mesh_removed:.3f} (its mesh) vs "
+          f"{exact_removed:.3f} mm^3 (manifold3d)")
     assert fast_removed == pytest.approx(exact_removed, rel=0.01)
+    assert mesh_removed == pytest.approx(exact_removed, rel=0.01)  # cuts wider than a cell: the mesh too
 
 
 # ---------------------------------------------------------------- random jobs stay manifold
@@ -448,9 +451,10 @@ def test_same_bits_at_any_thread_count():
     for threads in (1, 2, 3):
         s = ig.Stock((0, 0, 0), (12, 12, 3), 0.2)
         s.cut(ig.BullCutter(3.0, 0.5, 8.0), path, threads=threads)
-        out.append(s.mesh(simplify=1e-3, threads=threads))
-    for V, T in out[1:]:
+        out.append((*s.mesh(simplify=1e-3, threads=threads), s.removed_volume(threads=threads)))
+    for V, T, vol in out[1:]:
         assert np.array_equal(V, out[0][0]) and np.array_equal(T, out[0][1])
+        assert vol == out[0][2]
 
 
 def test_long_moves_are_bucketed_along_their_length():
@@ -489,9 +493,7 @@ def test_move_order_does_not_matter(name, seed):
     assert_valid_manifold(Va, Ta)
     # Both agree with manifold3d's exact booleans; a cut wrongly skipped would lose
     # whole cells of volume. (They are not bit-identical: where a corner remembers a
-    # different, equally near move, its edge crossings are solved on other
-    # primitives. A shallow V groove only a few cells wide is the worst case: at
-    # h = 0.2 up to ~2.5 % of its small volume, 0.4 % at h = 0.1.)
+    # different, equally near move, other moves are asked for the column's depth.)
     from cam.simulate import simulate_exact
     from cam.toolpath import Pass, Toolpath
 
@@ -533,15 +535,36 @@ def groove_errors(name, path, resolutions):
 GROOVE_TOLERANCE = {0.1: 0.01, 0.2: 0.04}
 
 
-@pytest.mark.parametrize("h", [0.1, pytest.param(0.2, marks=pytest.mark.xfail(
-    strict=True, reason="issue 12: -7 % at 0.2 mm; two thirds of this groove's volume lies above the "
-                        "top corner layer, where it is narrower than a cell and only a few edge crossings see it"))])
+@pytest.mark.parametrize("h", [0.1, 0.2])
 def test_shallow_v_groove_seed_420(h):
     # The case a fresh clone drew in test_move_order_does_not_matter (8.5 % off at 0.2 mm).
     exact, err = groove_errors("v", random_walk_groove(420), [h])
     print(f"\nseed 420 V groove: {exact:.4f} mm^3 removed, field {100 * err[h]:+.2f} % at {h} mm")
     assert abs(err[h]) <= GROOVE_TOLERANCE[h]
 
+
+# (start, end) of a level V move at the given depth under the top (z = 3): across the grid,
+# and along y = 6, half way between two corner columns at both resolutions
+STRAIGHT_GROOVES = {"diagonal": ((2.0, 3.3), (10.0, 8.1)), "along x": ((2.0, 6.0), (10.0, 6.0))}
+
+
+@pytest.mark.parametrize("way,depth", [("diagonal", d) for d in (0.05, 0.1, 0.2, 0.3)] + [("along x", 0.15)])
+def test_straight_v_groove_matches_its_closed_form(way, depth):
+    # A level V move removes a prism of cross-section d^2 tan(a) and a cone at its ends
+    # (two halves): closed form. Only 0.07 to 0.4 mm wide at the top, most of these
+    # grooves lie between the corner layers or columns; the mesh misses up to all of them
+    # at 0.2 mm, the field's column integral does not. Along a grid axis the samples
+    # (h / 4 apart across it) alias: there the groove must be wider than a cell.
+    (x0, y0), (x1, y1) = STRAIGHT_GROOVES[way]
+    a, b = (x0, y0, 3.0 - depth), (x1, y1, 3.0 - depth)
+    ta = math.tan(math.radians(35.0))
+    exact = math.dist(a, b) * depth**2 * ta + math.pi * (depth * ta) ** 2 * depth / 3
+    for h, tol in GROOVE_TOLERANCE.items():
+        s = ig.Stock((0, 0, 0), (12, 12, 3), h)
+        s.cut(CUTTERS["v"](), np.array([a, b]))
+        err = s.removed_volume() / exact - 1
+        print(f"\n{way} V groove {depth} mm deep at h={h}: {exact:.5f} mm^3, field {100 * err:+.2f} %")
+        assert abs(err) <= tol
 
 # ---------------------------------------------------------------- no folds over a height field (issue 14)
 
@@ -616,18 +639,19 @@ def test_cut_relief_volume_matches_manifold(relief_raster):
     exact = float(np.prod(np.subtract(hi, lo))) - manifold_of(Ve, Te).volume()
     for h in (0.1, 0.25):
         s = simulate_stock(lo, hi, [tp], resolution=h)
-        print(f"\nrelief raster: removed {s.removed_volume():.3f} mm^3 at h={h} vs {exact:.3f} (manifold3d)")
+        mesh_removed = float(np.prod(np.subtract(hi, lo))) - mesh_volume(*s.mesh())
+        print(f"\nrelief raster: removed {s.removed_volume():.3f} mm^3 (field), {mesh_removed:.3f} (its mesh) "
+              f"at h={h} vs {exact:.3f} (manifold3d)")
         assert s.removed_volume() == pytest.approx(exact, rel=0.01)
+        assert mesh_removed == pytest.approx(exact, rel=0.01)
 
 
-SUBCELL_GROOVE = pytest.mark.xfail(strict=True, reason="issue 12: this V groove (0.11 mm^3) is mostly narrower "
-                                   "than a cell; -2.2 % at 0.1 mm, -5.3 % at 0.2 mm")
-
-
-@pytest.mark.parametrize("name,seed", [pytest.param(n, s, marks=SUBCELL_GROOVE if (n, s) == ("v", 4) else ())
-                                       for n in sorted(CUTTERS) for s in (1, 4, 6, 7, 12)])
+@pytest.mark.parametrize("name,seed", [(n, s) for n in sorted(CUTTERS) for s in (1, 2, 4, 6, 7, 9, 12, 33)])
 def test_shallow_random_walk_grooves_match_manifold(name, seed):
-    # Random walks 0.1 to 0.5 mm deep (removed volumes 0.1 to 1.5 mm^3), at both resolutions.
+    # Random walks 0.1 to 0.5 mm deep (removed volumes 0.1 to 13 mm^3), at both resolutions.
+    # The V grooves are mostly narrower than a 0.2 mm cell (the dual-contoured mesh loses
+    # up to 7.5 % of them) and the tapered ball's tip curves tighter than a cell (the
+    # mesh's tangent planes meet outside it: +4 %); removed_volume integrates the field.
     exact, err = groove_errors(name, random_walk_groove(seed), GROOVE_TOLERANCE)
     print(f"\n{name} seed {seed}: {exact:.4f} mm^3; field " + ", ".join(f"{100 * e:+.2f} % at {h} mm" for h, e in err.items()))
     for h, e in err.items():
