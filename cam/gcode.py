@@ -43,7 +43,11 @@ forth along the first part of the pass at no more than ramp_angle degrees
 from horizontal, never below the pass itself, at the plunge feed, ending
 exactly at the pass start. A pass with no horizontal extent (a single point
 or a vertical line) is entered by plunging instead (counted in
-ProgramInfo.ramp_fallbacks).
+ProgramInfo.ramp_fallbacks). Where the strategy knew the material's top over
+a pass start (Pass.entry_top: layered finishes and rest passes, from their
+height map of the stock), the ramp starts ENTRY_CLEARANCE (0.5 mm) above that
+top, and a start with no material above it is reached by a straight feed
+down through the air.
 
 Errors (bad settings, an empty job, a tool without feeds, a non-finite
 point, a pass above its safe height, two tools sharing a T number, an
@@ -631,18 +635,28 @@ def _change_tool(w: _Writer, tool: Tool, current: Tool | None, spindle_on: bool,
     return spindle_on
 
 
-def _enter_pass(w: _Writer, pts: np.ndarray, tool: Tool, safe: float, settings: JobSettings, first: bool) -> None:
+# mm above a pass's known material top (Pass.entry_top) where its ramp begins
+ENTRY_CLEARANCE = 0.5
+
+
+def _enter_pass(w: _Writer, pts: np.ndarray, tool: Tool, safe: float, settings: JobSettings, first: bool,
+                entry_top: float | None = None) -> None:
     """From safe height (after a retract unless `first`) to the pass start: across at safe
-    height, then down by the job's entry (a ramp along the pass, or a plunge)."""
+    height, then down by the job's entry (a ramp along the pass, or a plunge); with the
+    material's top known (entry_top), the ramp starts ENTRY_CLEARANCE above it, and a start
+    in the air is reached straight down."""
     start = pts[0]
     if not first:
         w.move("G0", z=safe)
     w.move("G0", start[0], start[1])
     w.move("G0", z=safe)
     ramp = None
-    if str(settings.entry).upper() == RAMP and safe - float(start[2]) > 2 * _quantum_mm(w.units):
+    in_air = entry_top is not None and entry_top <= float(start[2])
+    if str(settings.entry).upper() == RAMP and not in_air and safe - float(start[2]) > 2 * _quantum_mm(w.units):
         z_top = safe
-        if settings.ramp_height is not None:
+        if entry_top is not None:
+            z_top = min(safe, entry_top + ENTRY_CLEARANCE)
+        elif settings.ramp_height is not None:
             z_top = min(safe, float(start[2]) + float(settings.ramp_height))
         ramp = _ramp_points(pts, z_top, float(settings.ramp_angle))
         if ramp is None:
@@ -665,7 +679,7 @@ def _write_toolpath(w: _Writer, tp: Toolpath) -> None:
         if ps.linked and prev_end is not None:
             w.move("G1", pts[0, 0], pts[0, 1], pts[0, 2], tool.feed)
         else:
-            _enter_pass(w, pts, tool, safe, w.s, first=prev_end is None)
+            _enter_pass(w, pts, tool, safe, w.s, first=prev_end is None, entry_top=ps.entry_top)
         w.feed_path(pts, tool.feed)
         prev_end = pts[-1]
 

@@ -131,6 +131,17 @@ def _links_ok(stock, cutter, pairs, limits, threads):
     return out
 
 
+def _set_entry_tops(stock, cutter, passes: list[Pass], threads) -> None:
+    """Pass.entry_top of each pass not linked to the one before: the spread drop onto the stock
+    as its layer begins (material only goes, so it bounds what any pass of the layer meets)."""
+    heads = [p for p in passes if not p.linked]
+    if heads:
+        tops = stock.drop(cutter, np.array([p.points[0, :2] for p in heads]), spread=True, threads=threads)
+        bottom = float(stock.min_corner[2])
+        for p, top in zip(heads, tops):
+            p.entry_top = max(float(top), bottom)
+
+
 def layer_resolution(tool, max_depth: float) -> float:
     """Column spacing for layering with `tool` at `max_depth`: cam.rest_stock.resolution_for(tool),
     or finer where the tool's profile rises more than max_depth / 2 over the diagonal of a spacing
@@ -157,12 +168,27 @@ def stock_spacing(stock: ig.HeightMap) -> float:
     return float(min(x[1] - x[0], y[1] - y[0]))
 
 
+def model_floor(model: Any) -> float | None:
+    """The lowest point of the model (an intaglio_native.Surface, (vertices, triangles) or the
+    vertices; mm), under which a finish has nothing to shape; None without one."""
+    if isinstance(model, ig.Surface):
+        return float(model.bounds[0][2]) if model.triangle_count else None
+    v = np.asarray(model[0] if isinstance(model, tuple) else model, dtype=np.float64).reshape(-1, 3)
+    return float(v[:, 2].min()) if len(v) else None
+
+
 def layer_toolpath(toolpath: Toolpath, stock: ig.HeightMap, max_depth: float, *, tolerance: float = 0.01,
-                   threads: int = 0, progress: Callable[[float], Any] | None = None, cancel: Any = None) -> Toolpath:
+                   floor: float | None = None, threads: int = 0, progress: Callable[[float], Any] | None = None,
+                   cancel: Any = None) -> Toolpath:
     max_depth = number("layers", "max_depth_of_cut", max_depth, positive=True)
     tolerance = number("layers", "tolerance", tolerance, positive=True)
     cutter = engine_cutter(toolpath.tool)
-    finish = [(p.points, p.linked, np.ones(len(p.points), bool), None) for p in toolpath.passes]
+    # nothing below `floor` (the model's lowest point) nor the stock's bottom is cut: a tool
+    # hanging over the model's edge would go on down beside it, a tapered one 15 mm and more,
+    # into the slab around a relief and the machine's bed; raising a point never gouges
+    bottom = max(float(stock.min_corner[2]), -math.inf if floor is None else float(floor))
+    finish = [(np.column_stack([p.points[:, :2], np.maximum(p.points[:, 2], bottom)]), p.linked,
+               np.ones(len(p.points), bool), None) for p in toolpath.passes]
     eps = 0.5 * tolerance
     out: list[Pass] = []
     layer = 0
@@ -217,6 +243,7 @@ def layer_toolpath(toolpath: Toolpath, stock: ig.HeightMap, max_depth: float, *,
                 remaining.append((np.column_stack([xy, zf]), False, above, z))
         if not level:
             break
+        _set_entry_tops(stock, cutter, level, threads)
         stock.cut(cutter, cutting_paths(Toolpath(name="", tool=toolpath.tool, passes=level)), threads=threads,
                   cancel=cancel)
         out.extend(level)
@@ -253,4 +280,4 @@ def depth_safe(toolpath: Toolpath, inputs: Any, params: dict[str, Any], where: s
     stock = rest_stock(lo, hi, getattr(inputs, "previous_toolpaths", []) or [],
                        layer_resolution(toolpath.tool, max_depth), threads=threads, cancel=cancel)
     return layer_toolpath(toolpath, stock, max_depth, tolerance=float(params.get("tolerance", 0.01)),
-                          threads=threads, progress=progress, cancel=cancel)
+                          floor=model_floor(inputs.vertices), threads=threads, progress=progress, cancel=cancel)

@@ -41,7 +41,7 @@ import numpy as np
 import intaglio_native as ig
 
 from .cutters import engine_cutter
-from .layers import layer_resolution, layer_toolpath, max_depth_of
+from .layers import layer_resolution, layer_toolpath, max_depth_of, model_floor
 from .params import number
 from .raster import raster_finish
 from .rest_stock import check_stock, rest_stock
@@ -94,7 +94,8 @@ def rest_finish(surface: Any, tool: Tool, stock_map: ig.HeightMap, *, threshold:
                         safe_z=full.safe_z, kind="REST")
     if not pieces:
         return confined  # nothing left above the threshold: an empty toolpath (the operator warns)
-    out = layer_toolpath(confined, stock_map, max_depth, tolerance=tolerance, threads=threads, cancel=cancel,
+    out = layer_toolpath(confined, stock_map, max_depth, tolerance=tolerance, floor=model_floor(surface),
+                         threads=threads, cancel=cancel,
                          progress=None if progress is None else (lambda f: progress(0.6 + 0.4 * f)))
     out.kind = "REST"
     return out

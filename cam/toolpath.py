@@ -20,6 +20,11 @@ from .tools import Tool
 class Pass:
     points: np.ndarray  # (N, 3) float64, mm
     linked: bool = False  # stay down from the previous pass's end
+    # The lowest tip height at the pass start above which the cutter touches no material, as
+    # the strategy's own stock model knows it (mm; None: unknown). The post ramps down from just
+    # above it instead of from the job's ramp height, and goes straight down where it is no
+    # higher than the start (the start is in the air).
+    entry_top: float | None = None
 
     def __post_init__(self) -> None:
         pts = np.ascontiguousarray(self.points, dtype=np.float64)

@@ -130,11 +130,9 @@ def setup_job(bpy, relief, lettering, plaque):
     job.stock_origin, job.stock_size = STOCK_CORNER, STOCK_SIZE
     job.stock_margin = 3.0
     # Ramp into every pass that does not enter from the air; 3 mm above its start is above
-    # whatever stock the earlier operations left there.
+    # whatever stock the earlier operations left there (layered finishes and rest passes
+    # know that stock, and ramp from just above it instead).
     job.entry, job.ramp_angle, job.ramp_height = "RAMP", 5.0, 3.0
-    # Straight lines only: arc fitting (cam/arcfit.py, Python) of this 365k-point job takes
-    # many minutes; the lettering's arcs are fitted in the batch example and the post tests.
-    job.use_arcs = False
     for kind, name, number, diameter, extra in DEMO_TOOLS:
         add_tool(bpy, kind, name, number, diameter, **extra)
     sources = {"relief": relief, "lettering": lettering, "plaque": plaque}

@@ -29,7 +29,7 @@ class _ComputeBase(BackgroundOperator):
             if toolpath.is_empty():
                 self.report({"WARNING"}, f"operation '{prepared.name}' produced no toolpath")
             writers.write_toolpath(context.scene, prepared.name, [p.points for p in toolpath.passes],
-                                   [p.linked for p in toolpath.passes])
+                                   [p.linked for p in toolpath.passes], [p.entry_top for p in toolpath.passes])
             floor = getattr(toolpath, "floor", None)  # V-carve: the floor for a second, flat tool
             name = gather.floor_name(prepared.name)
             if floor is not None and not floor.is_empty():

@@ -185,4 +185,5 @@ def scene_toolpaths(context, ops, require_feeds: bool = False) -> tuple[list[Too
 
 
 def _scene_passes(scene, obj) -> list[Pass]:
-    return [Pass(points, linked) for points, linked in writers.read_toolpath_passes(scene, obj) if len(points)]
+    return [Pass(points, linked, entry_top) for points, linked, entry_top in writers.read_toolpath_passes(scene, obj)
+            if len(points)]

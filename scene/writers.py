@@ -6,6 +6,8 @@ Points are written with foreach_set (no per-point Python loops).
 """
 from __future__ import annotations
 
+import math
+
 import bpy
 import numpy as np
 
@@ -15,6 +17,8 @@ TOOLPATH_COLLECTION = "Toolpaths"
 SIMULATION_COLLECTION = "Simulation"
 TAG = "intaglio_operation"  # custom property naming the operation an object shows
 LINKED = "intaglio_linked"  # per-spline flags: 1 = reached at feed from the previous spline's end
+ENTRY_TOP = "intaglio_entry_top"  # per-spline Pass.entry_top (mm, NaN: unknown)
+ENTRY_START = "intaglio_entry_start"  # per-spline start point (mm, world) the entry top was found for
 
 
 def _collection(scene, name: str):
@@ -54,12 +58,15 @@ def find_toolpath_object(scene, operation_name: str):
     return None
 
 
-def write_toolpath(scene, operation_name: str, passes: list[np.ndarray], linked: list[bool] | None = None):
+def write_toolpath(scene, operation_name: str, passes: list[np.ndarray], linked: list[bool] | None = None,
+                   entry_tops: list[float | None] | None = None):
     """One curve object with a POLY spline per pass; points in mm -> scene units.
 
     Replaces the object an earlier compute of the same operation made. The
-    passes' `linked` flags are kept on the object so the G-code export can
-    rebuild the Toolpath from what the user sees (edits included).
+    passes' `linked` flags and entry tops (cam.toolpath.Pass.entry_top) are kept
+    on the object so the G-code export can rebuild the Toolpath from what the
+    user sees (edits included: an entry top is dropped once its spline's start
+    moves, see read_toolpath_passes).
     """
     scale = 1.0 / mm_per_blender_unit(scene)
     coll = _collection(scene, TOOLPATH_COLLECTION)
@@ -76,15 +83,22 @@ def write_toolpath(scene, operation_name: str, passes: list[np.ndarray], linked:
     obj = bpy.data.objects.new(f"{operation_name} toolpath", curve)
     obj[TAG] = operation_name
     obj[LINKED] = [int(bool(x)) for x in (linked if linked is not None else [False] * len(passes))]
+    if entry_tops is not None and any(t is not None for t in entry_tops):
+        obj[ENTRY_TOP] = [math.nan if t is None else float(t) for t in entry_tops]
+        obj[ENTRY_START] = [float(v) for pts in passes for v in np.asarray(pts, dtype=np.float64)[0]]
     coll.objects.link(obj)
     return obj
 
 
-def read_toolpath_passes(scene, obj) -> list[tuple[np.ndarray, bool]]:
-    """(points (N, 3) mm, linked) for each spline of a toolpath curve object, in world space."""
+def read_toolpath_passes(scene, obj) -> list[tuple[np.ndarray, bool, float | None]]:
+    """(points (N, 3) mm, linked, entry top mm or None) for each spline of a toolpath curve
+    object, in world space. An entry top is kept only while its spline starts where it did
+    when computed (within 1e-6 mm): a moved object or an edited start drops it."""
     scale = mm_per_blender_unit(scene)
     m = np.array(obj.matrix_world, dtype=np.float64)
     flags = list(obj.get(LINKED, []))
+    tops = list(obj.get(ENTRY_TOP, []))
+    starts = np.array(list(obj.get(ENTRY_START, [])), dtype=np.float64).reshape(-1, 3)
     passes = []
     for i, spline in enumerate(obj.data.splines):
         if spline.type == "POLY":
@@ -96,7 +110,10 @@ def read_toolpath_passes(scene, obj) -> list[tuple[np.ndarray, bool]]:
             spline.bezier_points.foreach_get("co", co)
             pts = co.reshape(-1, 3)
         pts = (pts @ m[:3, :3].T + m[:3, 3]) * scale
-        passes.append((pts, bool(flags[i]) if i < len(flags) else False))
+        top = tops[i] if i < len(tops) and i < len(starts) and len(pts) else math.nan
+        if not (math.isfinite(top) and np.abs(pts[0] - starts[i]).max() <= 1e-6):
+            top = None
+        passes.append((pts, bool(flags[i]) if i < len(flags) else False, top))
     return passes
 
 

@@ -449,3 +449,26 @@ def test_quantized_numbers_format_as_format_number():
     assert gcode._format_fixed(values, 4) == [format_number(v, 4) for v in values]
     with pytest.raises(ValueError, match="non-finite"):
         gcode._format_fixed(np.array([1.0, np.nan]), 4)
+
+
+@pytest.mark.parametrize("entry_top, ramp_from", [(None, 2.0), (-1.5, -1.0), (-2.5, None)])
+def test_ramp_starts_above_the_known_material_top(entry_top, ramp_from):
+    """A pass whose strategy knew the material over its start (Pass.entry_top) ramps from
+    0.5 mm above it (not from the job's ramp height); with no material above its start it
+    goes straight down through the air."""
+    x = np.linspace(0.0, 20.0, 41)
+    tp = Toolpath("rest", T2, [Pass(np.column_stack([x, np.zeros_like(x), np.full_like(x, -2.0)]),
+                                    entry_top=entry_top)], safe_z=5.0)
+    settings = JobSettings(entry=RAMP, ramp_angle=5.0, ramp_height=4.0)
+    lines = program_text([tp], settings).splitlines()
+    above = lines.index("X0 Y0")  # the rapid to above the start; then down to safe height
+    assert lines[above + 1] == "Z5"
+    if ramp_from is None:
+        assert lines[above + 2:above + 4] == ["G1 Z-2 F200", "X20 F900"]  # straight down, then the pass
+    else:
+        assert lines[above + 2] == f"G1 Z{format_number(ramp_from, 4)} F200"
+        drop = ramp_from + 2.0
+        need = drop / math.tan(math.radians(5.0))  # ramp travel at 5 degrees
+        leg = min(20.0, 0.5 * need)  # back and forth along the pass, `trips` times
+        trips = math.ceil(need / (2 * leg) - 1e-9)
+        assert lines[above + 3] == f"X{format_number(leg, 4)} Z{format_number(ramp_from - drop / (2 * trips), 4)}"

@@ -386,3 +386,12 @@ def test_plunge_entry_is_flagged_and_ramps_are_not():
     assert len(ramp.plunges(0.5)) == 0 and len(ramp.rapid_touches()) == 0
     # the ramps reach the same depth: the circle's stock is the same
     assert np.abs(ramp.heightmap.top - plunge.heightmap.top).max() < 2e-3
+
+
+def test_moves_below_the_stock_bottom_are_reported():
+    # the heightmap stops at the bottom, so such a move's depth cannot show it
+    text = "G21 G90\nT1 M6\nG0 X1 Y1 Z5\nG1 Z-3 F100\nG1 X4\nG0 Z5\nM2\n"
+    report = gr.check_program(text, {1: gr.ToolShape("FLAT", 2.0)}, (0, 0, -2), (10, 10, 0), cell=0.5,
+                              default_stepdown=10.0)
+    assert list(report.below_stock()) == [0, 1, 2]  # the plunge, the cut and the retract from it
+    assert "below the stock's bottom: 3" in report.summary()

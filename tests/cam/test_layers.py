@@ -88,6 +88,23 @@ class Replay:
         return out
 
 
+def assert_entries_in_air(tp, replay):
+    """Cut tp pass by pass into the replay: every pass not linked to the one before knows the
+    material's top over its start (Pass.entry_top, where the post's ramp begins) at least as
+    high as it really is then, so its entry from there down never plunges into material."""
+    here = None
+    for k, p in enumerate(tp.passes):
+        if p.linked and here is not None:
+            pts = np.vstack([here[None, :], p.points])
+        else:
+            assert p.entry_top is not None, f"pass {k} has no entry top"
+            real = float(replay.drop(tp.tool, p.points[:1, :2])[0])
+            assert real <= p.entry_top + SLACK, f"pass {k}: material up to {real:.3f}, entry top {p.entry_top:.3f}"
+            pts = p.points
+        gcode_replay.replay_paths(replay.map, tp.tool, [pts])
+        here = p.points[-1]
+
+
 def inputs(previous=()):
     V, T = relief()
     return OperationInputs(vertices=V, triangles=T, stock_min=LO, stock_max=HI, previous_toolpaths=list(previous))
@@ -144,9 +161,12 @@ def test_raster_after_a_roughing_is_one_layer_where_little_is_left():
     rough = roughing_like()
     replay = Replay()
     replay.cut(rough)
+    entries = Replay()
+    entries.cut(rough)
     tp = operations.compute("RASTER", inputs([rough]), BALL3, dict(RASTER, max_depth_of_cut=1.5))
     assert replay.cut(tp) <= 1.5 + 0.01 + SLACK
     assert_no_gouge(tp, "raster")
+    assert_entries_in_air(tp, entries)
     one = operations.compute("RASTER", inputs([rough]), BALL3, dict(RASTER, max_depth_of_cut=100.0))
     # layers only where the roughing left more than 1.5 mm (its 2 mm terraces' corners)
     assert tp.cutting_length() <= 1.35 * one.cutting_length()
@@ -216,3 +236,22 @@ def test_bad_input(kind):
     else:
         with pytest.raises(ValueError, match="no operation above it"):
             operations.compute(kind, inputs(), BALL1, base)
+
+
+def test_finish_never_goes_below_the_model_beside_its_edge():
+    """A tapered ball nose hanging over a relief sheet's edge would drop 10 mm beside it (its
+    steep cone touches the rim): the finish stops at the model's lowest point (and the stock's
+    bottom), which only raises the tool, so the slab around the relief is not trenched."""
+    x, y = np.arange(5.0, 25.01, 1.0), np.arange(4.0, 20.01, 1.0)
+    X, Y = np.meshgrid(x, y)
+    V = np.column_stack([X.ravel(), Y.ravel(), np.full(X.size, -2.0)])
+    idx = np.arange(X.size).reshape(X.shape)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, 1:].ravel(), idx[1:, :-1].ravel()
+    T = np.concatenate([np.column_stack([a, b, c]), np.column_stack([a, c, d])]).astype(np.int32)
+    tapered = Tool(name="Tapered", kind="TAPERED", diameter=3.175, tip_radius=0.25, taper_angle=5.0, flute_length=20.0)
+    sheet = OperationInputs(vertices=V, triangles=T, stock_min=LO, stock_max=HI)
+    tp = operations.compute("RASTER", sheet, tapered, dict(RASTER, max_depth_of_cut=3.0))
+    lowest = min(float(p.points[:, 2].min()) for p in tp.passes)
+    assert lowest >= -2.0 - 1e-9, lowest
+    beside = np.concatenate([p.points for p in tp.passes])
+    assert (beside[:, 0] > 25.5).any()  # it does reach beyond the edge (by what the cutter touches)

@@ -121,7 +121,7 @@ def test_demo_job_is_machinable(bpy_version, python, demo_in_clean_env):
     """The demo's G-code replayed in an independent heightmap of the slab (issue 13):
     no flat, ball or tapered tool cuts deeper than its operation's stepdown into what
     earlier moves left, nothing plunges more than 0.5 mm into uncut stock, rapids stay in
-    the air, and the carved surface is within 0.1 mm of the relief on >= 95% of it, with
+    the air, nothing goes below the slab's bottom, and the carved surface is within 0.1 mm of the relief on >= 95% of it, with
     no gouge."""
     run = demo_in_clean_env(bpy_version, python)
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
@@ -147,6 +147,8 @@ def test_demo_job_is_machinable(bpy_version, python, demo_in_clean_env):
     assert not len(plunges), f"{len(plunges)} plunges into uncut stock, first: {report.describe(plunges[0])}"
     touches = report.rapid_touches()
     assert not len(touches), f"{len(touches)} rapids touch material, first: {report.describe(touches[0])}"
+    low = report.below_stock()
+    assert not len(low), f"{len(low)} moves go below the slab's bottom, first: {report.describe(low[0])}"
     V, T = demo.relief_arrays()
     result = surface.compare_surface(report.heightmap, surface.model_heights(V, T, report.heightmap))
     print(result)
