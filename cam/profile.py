@@ -22,7 +22,11 @@ Tabs (params "tabs" = count per loop, "tab_width" mm measured on the part,
 "tab_height" mm above the final depth): along each loop at equal arc-length
 spacing, the passes that would go below final depth + tab_height are lifted
 to it over tab_width + tool diameter of path length (so the material left is
-tab_width wide), with vertices inserted exactly at the tab ends.
+tab_width wide at its top), with vertices inserted exactly at the tab ends;
+the tool goes straight up at a tab's start and comes back down along the path
+at TAB_RAMP_ANGLE (30 degrees) after its end, never plunging. So does each
+level after the first: it ramps down along the loop from the level above, and
+the last level goes round the ramp's stretch once more to clear its wedge.
 """
 from __future__ import annotations
 
@@ -38,8 +42,15 @@ from .tools import Tool
 SIDES = ("OUTSIDE", "INSIDE", "ON")
 
 
+# The slope (degrees from horizontal) the tool comes back down at after a tab: a vertical
+# drop there would plunge into the layer's uncut material.
+TAB_RAMP_ANGLE = 30.0
+
+
 def _insert_tabs(pts: np.ndarray, z: float, floor_z: float, tabs: int, tab_span: float, tab_top: float) -> np.ndarray:
-    """Closed 2D path (K+1, 2) at height z -> (M, 3) with the tab stretches lifted to tab_top."""
+    """Closed 2D path (K+1, 2) at height z -> (M, 3) with the tab stretches lifted to tab_top:
+    straight up at a tab's start (into what the layers above cleared), then down along the
+    path at TAB_RAMP_ANGLE after its end."""
     if tabs <= 0 or z >= tab_top:
         return ol.with_z(pts, z)
     seg = np.hypot(*np.diff(pts, axis=0).T)
@@ -48,25 +59,49 @@ def _insert_tabs(pts: np.ndarray, z: float, floor_z: float, tabs: int, tab_span:
     if total <= 0 or tab_span * tabs >= total:
         raise ValueError(f"{tabs} tabs of {tab_span:g} mm path length do not fit on a loop of {total:.3g} mm")
     centres = (np.arange(tabs) + 0.5) * total / tabs
-    cuts = np.sort(np.concatenate([centres - tab_span / 2, centres + tab_span / 2]))
+    ends = centres + tab_span / 2
+    ramp = (tab_top - z) / np.tan(np.radians(TAB_RAMP_ANGLE))  # path length of the way down
+    cuts = np.concatenate([centres - tab_span / 2, ends, np.minimum(ends + ramp, total)])
     s_all = np.unique(np.concatenate([s, cuts]))
     x = np.interp(s_all, s, pts[:, 0])
     y = np.interp(s_all, s, pts[:, 1])
-    # Lift the points within a tab (ends included); the path between consecutive
-    # points of different heights ramps straight.
+    # Heights along the path: the tab tops, the ramps down after them, the layer's z elsewhere;
+    # between consecutive points the path goes straight, so the ramps are exact.
     in_tab = np.zeros(len(s_all), dtype=bool)
-    for c in centres:
-        in_tab |= (s_all >= c - tab_span / 2 - 1e-12) & (s_all <= c + tab_span / 2 + 1e-12)
-    zz = np.where(in_tab, tab_top, z)
-    # Vertical steps at the tab ends: duplicate each end point at both heights.
+    zz = np.full(len(s_all), z)
+    for c, e in zip(centres, ends):
+        in_tab |= (s_all >= c - tab_span / 2 - 1e-12) & (s_all <= e + 1e-12)
+        after = (s_all > e) & (s_all <= e + ramp + 1e-12)
+        zz[after] = np.maximum(zz[after], tab_top - (s_all[after] - e) / ramp * (tab_top - z))
+    zz[in_tab] = tab_top
+    # a vertical step up at each tab's start: its point at both heights
     out = []
     for i in range(len(s_all)):
-        if i > 0 and in_tab[i] and not in_tab[i - 1]:
-            out.append((x[i], y[i], z))  # up at the tab's start
-        if i > 0 and in_tab[i - 1] and not in_tab[i]:
-            out.append((x[i - 1], y[i - 1], z))  # down at its end
+        if i > 0 and in_tab[i] and not in_tab[i - 1] and zz[i - 1] < tab_top:
+            out.append((x[i], y[i], zz[i - 1]))
         out.append((x[i], y[i], zz[i]))
     return np.array(out)
+
+
+def _ramp_in(p3: np.ndarray, z_from: float, last: bool) -> np.ndarray:
+    """A closed loop's level (M, 3), reached at its start from the level above (z_from): its
+    first part goes down along the loop at TAB_RAMP_ANGLE instead of dropping straight into
+    the uncut layer; the last level goes round that part once more at its own heights, to cut
+    the wedge the ramp left."""
+    seg = np.hypot(*np.diff(p3[:, :2], axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    drop = z_from - float(p3[0, 2])
+    if drop <= 0 or s[-1] <= 0:
+        return p3
+    length = min(drop / np.tan(np.radians(TAB_RAMP_ANGLE)), float(s[-1]))  # steeper on a loop too short
+    k = int(np.searchsorted(s, length))
+    if abs(s[k] - length) > 1e-9:  # a vertex where the ramp meets the level
+        foot = np.array([np.interp(length, s, p3[:, a]) for a in range(3)])
+        p3, s = np.insert(p3, k, foot, axis=0), np.insert(s, k, length)
+    out = p3.copy()
+    ramp = s <= length + 1e-12
+    out[ramp, 2] = np.maximum(p3[ramp, 2], z_from - s[ramp] / length * drop)
+    return np.vstack([out, p3[1:k + 1]]) if last else out
 
 
 def profile_loops(region, side: str, distance: float, tolerance: float) -> list[np.ndarray]:
@@ -140,6 +175,8 @@ def profile_operation(inputs, tool: Tool, params: dict[str, Any], progress=None,
                     p3 = _insert_tabs(pts, z, floor_z, tabs, tab_width + tool.diameter, tab_top)
                 else:
                     p3 = ol.with_z(pts, z)
+                if k > 0:
+                    p3 = _ramp_in(p3, levels[k - 1], last=k == len(levels) - 1)
                 passes.append(Pass(p3, linked=k > 0))
             pos = pts[-1]
         sequences.append(passes)

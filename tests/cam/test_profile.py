@@ -74,15 +74,18 @@ def test_outside_profile_climbs_and_cuts_holes_before_their_letter(words):
         assert not inside_letter
 
 
-def test_depth_levels_plunge_linked_in_the_slot(words):
+def test_depth_levels_ramp_down_linked_in_the_slot(words):
     loops, _ = words
     tp = run(loops, "OUTSIDE", stepdown=0.6)
-    zs = sorted({float(p.points[0, 2]) for p in tp.passes})
+    zs = sorted({round(float(p.points[:, 2].min()), 9) for p in tp.passes})
     assert zs == pytest.approx([TOP - 1.5, TOP - 1.2, TOP - 0.6])
     for prev, cur in zip(tp.passes[:-1], tp.passes[1:]):
-        if cur.linked:
-            assert np.allclose(prev.points[-1, :2], cur.points[0, :2])
-            assert cur.points[0, 2] < prev.points[-1, 2]
+        if cur.linked:  # from where the level above ended, down along the loop at 30 degrees
+            assert np.allclose(prev.points[-1], cur.points[0])
+            pts = cur.points
+            dz, run_xy = np.diff(pts[:, 2]), np.hypot(*np.diff(pts[:, :2], axis=0).T)
+            assert (dz >= -np.tan(np.radians(30.0)) * run_xy - 1e-9).all()
+            assert pts[:, 2].min() < cur.points[0, 2]
 
 
 def test_tabs_leave_material_of_the_asked_width(words):
@@ -93,12 +96,16 @@ def test_tabs_leave_material_of_the_asked_width(words):
     assert last
     for p in last:
         pts = p.points
-        high = pts[:, 2] > TOP - 1.5 + 1e-9
-        assert np.allclose(pts[high, 2], TOP - 1.0)
-        # path length over the tabs: 3 * (tab width + tool diameter)
+        assert pts[:, 2].max() == pytest.approx(TOP - 1.0)
+        high = np.abs(pts[:, 2] - (TOP - 1.0)) < 1e-9
+        # path length over the tab tops: 3 * (tab width + tool diameter)
         seg = np.hypot(*np.diff(pts[:, :2], axis=0).T)
         both_high = high[:-1] & high[1:]
         assert seg[both_high].sum() == pytest.approx(3 * 3.0, abs=1e-6)
+        # up at a tab's start, back down at 30 degrees after it: no move plunges
+        dz = np.diff(pts[:, 2])
+        assert (dz[dz < 0] >= -np.tan(np.radians(30.0)) * seg[dz < 0] - 1e-9).all()
+        assert (dz > 0).sum() == 3 and (dz < 0).sum() >= 3
     with pytest.raises(ValueError, match="tabs"):
         run(loops, "OUTSIDE", tabs=4, tab_width=5.0, tab_height=0.5)
 

@@ -143,8 +143,12 @@ def test_demo_job_is_machinable(bpy_version, python, demo_in_clean_env):
     v_bit = next(t[2] for t in demo.DEMO_TOOLS if t[0] == "V")
     deep = [k for k in report.over_stepdown() if report.tool[k] != v_bit]
     assert not deep, f"{len(deep)} moves cut deeper than their stepdown, first: {report.describe(deep[0])}"
-    plunges = report.plunges(0.5)
-    assert not len(plunges), f"{len(plunges)} plunges into uncut stock, first: {report.describe(plunges[0])}"
+    # A V-carve follows its letters' medial axis, diving along a corner's bisector as steep as
+    # the bit's own flank (60 degrees from horizontal for this 60-degree bit), its cone cutting
+    # only the groove: for the V-bit only vertical plunges (over 80 degrees) count.
+    steep = np.degrees(np.arctan2(report.start[:, 2] - report.end[:, 2], report.xy_length))
+    plunges = [k for k in report.plunges(0.5) if report.tool[k] != v_bit or steep[k] > 80.0]
+    assert not plunges, f"{len(plunges)} plunges into uncut stock, first: {report.describe(plunges[0])}"
     touches = report.rapid_touches()
     assert not len(touches), f"{len(touches)} rapids touch material, first: {report.describe(touches[0])}"
     low = report.below_stock()
