@@ -8,12 +8,6 @@ namespace intaglio {
 
 namespace {
 
-std::string num(double v) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%g", v);
-    return buf;
-}
-
 void check_common(const char* what, double diameter, double length) {
     if (!std::isfinite(diameter) || diameter <= 0)
         throw InputError(std::string(what) + ": diameter must be a positive number of mm, got " + num(diameter));

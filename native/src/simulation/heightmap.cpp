@@ -13,12 +13,6 @@ namespace intaglio {
 
 namespace {
 
-std::string num(double v) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%g", v);
-    return buf;
-}
-
 constexpr double kHalfPi = 1.5707963267948966;
 constexpr int kBandRows = 16;           // rows per work unit (fixed: results do not depend on threads)
 constexpr double kMaxColumns = 4e8;

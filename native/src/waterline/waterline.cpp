@@ -408,12 +408,6 @@ std::vector<double> filter_requests(std::vector<double> req, const std::vector<d
     return out;
 }
 
-std::string num(double v) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%g", v);
-    return buf;
-}
-
 }  // namespace
 
 std::vector<std::vector<Vec2>> waterline_loops(const Surface& surface, const CutterShape& cutter, double z,
