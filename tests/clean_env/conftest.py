@@ -133,6 +133,7 @@ _DEMOS: dict[tuple[str, str], Future] = {}
 _RUNNING: set[subprocess.Popen] = set()
 _LOCK = threading.Lock()
 _DEMO_ROOT: list[Path] = []
+_STOPPING = threading.Event()  # the session is over: start no more demo runs
 
 
 def run_demo(key: tuple[str, str], root: Path) -> DemoRun:
@@ -146,6 +147,8 @@ def run_demo(key: tuple[str, str], root: Path) -> DemoRun:
            "--simulate", "fast,exact", "--exact-kinds", EXACT_KINDS, "--stock-out", str(stock)]
     env = {"PATH": "/usr/bin:/bin", "HOME": str(home), "TMPDIR": str(home)}
     with _LOCK:
+        if _STOPPING.is_set():
+            raise RuntimeError("the test session ended before this demo run started")
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
         _RUNNING.add(proc)
     try:
@@ -192,6 +195,7 @@ def pytest_sessionfinish(session, exitstatus):
     for future in _DEMOS.values():
         future.cancel()
     with _LOCK:
+        _STOPPING.set()
         for proc in _RUNNING:
             proc.kill()
     for root in _DEMO_ROOT:
