@@ -121,8 +121,8 @@ def test_demo_job_is_machinable(bpy_version, python, demo_in_clean_env):
     """The demo's G-code replayed in an independent heightmap of the slab (issue 13):
     no flat, ball or tapered tool cuts deeper than its operation's stepdown into what
     earlier moves left, nothing plunges more than 0.5 mm into uncut stock, rapids stay in
-    the air, nothing goes below the slab's bottom, and the carved surface is within 0.1 mm of the relief on >= 95% of it, with
-    no gouge."""
+    the air, nothing goes below the slab's bottom, and the carved surface is within
+    0.1 mm of the relief on >= 95% of it, with no gouge."""
     run = demo_in_clean_env(bpy_version, python)
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
     demo = _load(ROOT / "examples" / "demo.py", "intaglio_demo_data")
