@@ -28,7 +28,8 @@ else()
   target_compile_options(intaglio_core PRIVATE -Wall -Wextra -ffp-contract=off)
 endif()
 
-pybind11_add_module(intaglio_native src/bindings.cpp src/bind_toolpath.cpp)
+pybind11_add_module(intaglio_native src/bindings.cpp src/bind_toolpath.cpp src/bind_voronoi.cpp
+                    src/bind_simulation.cpp)
 target_link_libraries(intaglio_native PRIVATE intaglio_core)
 if(DEFINED SKBUILD_PROJECT_VERSION)
   target_compile_definitions(intaglio_native PRIVATE INTAGLIO_VERSION="${SKBUILD_PROJECT_VERSION}")
