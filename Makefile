@@ -62,10 +62,12 @@ debian-packages:
 	fi
 
 # grbl 1.1's own G-code parser (grbl-sim's gvalidate) for tests/cam/test_gcode_grbl.py,
-# built once into a cache outside the checkout (the script skips a finished build).
-GRBL_TOOLS ?= ../shared/tools/grbl
+# built once into a cache outside the checkout (the script skips a finished build). Its
+# sources are in shared/ beside the checkout, or beside the repository it was cloned from.
+ORIGIN := $(shell git config --get remote.origin.url 2>/dev/null)
+GRBL_TOOLS ?= $(firstword $(wildcard ../shared/tools/grbl $(ORIGIN)/../shared/tools/grbl) ../shared/tools/grbl)
 grbl-validator:
-	@test -x $(GRBL_TOOLS)/build-gvalidate || { echo "error: $(GRBL_TOOLS)/build-gvalidate not found (shared/ beside the checkout, or set GRBL_TOOLS)"; exit 1; }
+	@test -x $(GRBL_TOOLS)/build-gvalidate || { echo "error: $(GRBL_TOOLS)/build-gvalidate not found (shared/ beside the checkout or its origin, or set GRBL_TOOLS)"; exit 1; }
 	$(GRBL_TOOLS)/build-gvalidate $${XDG_CACHE_HOME:-$$HOME/.cache}/grbl-gvalidate
 
 # An engine wheel with the given Python ($(1)) and ABI tag ($(2)): built with zig
