@@ -106,7 +106,7 @@ class IntaglioOperation(bpy.types.PropertyGroup):
     overlap: FloatProperty(name="Overlap", default=10.0, min=0.0, max=90.0,
                            description="Angle band around the steep angle cut by both strategies (degrees)")
 
-    # Depth-safe finishing and rest machining (RASTER, WATERLINE, STEEP_SHALLOW, REST).
+    # Depth-safe finishing and rest machining (RASTER, WATERLINE, STEEP_SHALLOW, REST; PENCIL the depth).
     max_depth_of_cut: _mm("Max Depth of Cut", 0.0,
                           "Deepest cut into the stock the operations above leave; deeper stock is finished "
                           "in layers (0: the tool's diameter)", 0.0)
@@ -120,6 +120,12 @@ class IntaglioOperation(bpy.types.PropertyGroup):
     floor_z: _mm("Floor Z", -10.0, "Height of the floor where the model has no surface")
     rest_threshold: _mm("Rest Threshold", 0.1, "Machine only where the operations above left more than this "
                         "above what this tool reaches", 1e-4)
+    # Pencil (PENCIL).
+    pencil_angle: FloatProperty(name="Crease Angle", default=20.0, min=1.0, max=170.0,
+                                description="Trace creases whose two sides' slopes differ by at least this "
+                                            "(degrees); gentler valleys are left to the finish")
+    pencil_spacing: _mm("Grid Spacing", 0.0, "Spacing of the grid the creases are found on (0: a fifth of the "
+                        "tool's tip radius, 0.02 to 0.2 mm)", 0.0)
 
     # 2D operations.
     depth: _mm("Depth", 2.0, "Cut depth below the outline's plane", 0.0)
@@ -159,9 +165,13 @@ class IntaglioOperation(bpy.types.PropertyGroup):
             params.update(stepdown=self.rough_stepdown, stepover=self.rough_stepover,
                           stock_to_leave=self.rough_stock_to_leave, ramp_angle=self.rough_ramp_angle,
                           terrace=self.rough_terrace)
-        if self.kind in {"RASTER", "WATERLINE", "STEEP_SHALLOW", "REST"}:
+        if self.kind in {"RASTER", "WATERLINE", "STEEP_SHALLOW", "REST", "PENCIL"}:
             # 0 in the panel means "the tool's diameter", which cam/ spells None
             params["max_depth_of_cut"] = self.max_depth_of_cut if self.max_depth_of_cut > 0 else None
+        if self.kind == "PENCIL":
+            params["pencil_angle"] = self.pencil_angle
+            params["pencil_spacing"] = self.pencil_spacing if self.pencil_spacing > 0 else None
+        if self.kind in {"RASTER", "WATERLINE", "STEEP_SHALLOW", "REST"}:
             params["off_model"] = self.off_model
             params["floor_z"] = self.floor_z if self.use_floor_z else None
             params["rest_threshold"] = self.rest_threshold

@@ -50,6 +50,8 @@ KINDS: dict[str, OperationKind] = {
                       "MESH", ("waterline", "drop_cutter", "OutlineRegion"), "roughing", "roughing_operation"),
         OperationKind("REST", "Rest finish", "A smaller tool finishes only where the operations above left "
                       "more than a threshold", "MESH", ("drop_cutter", "HeightMap"), "rest", "rest_operation"),
+        OperationKind("PENCIL", "Pencil", "One pass along each concave crease, where the tool touches the "
+                      "model on two sides", "MESH", ("drop_cutter", "HeightMap"), "pencil", "pencil_operation"),
     )
 }
 

@@ -185,6 +185,47 @@ class _Progress:
         return lambda f: cb(base + span * f)
 
 
+def refine_drops(us: list[np.ndarray], zs: list[np.ndarray], flags: list[np.ndarray],
+                 xy_of: Callable[[int, np.ndarray], np.ndarray],
+                 heights: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
+                 tolerance: float, min_spacing: float) -> None:
+    """Step 4, for any pieces sampled along a parameter: us[k] (increasing), zs[k] the tip heights
+    there and flags[k] a per-sample flag (off the model), xy_of(k, u) the XY of piece k at u and
+    heights(xy) -> (z, flag) the drop. Where the drop at a segment's midpoint is more than
+    `tolerance` off the straight line between its ends, the midpoint is inserted and both halves
+    are checked again, down to halves of min_spacing; one engine call per round over all pieces.
+    Updates the three lists in place."""
+    check = [(np.diff(u) * 0.5) >= min_spacing for u in us]  # segments still to check
+    while any(ch.any() for ch in check):
+        mids, owners = [], []
+        for k, (u, ch) in enumerate(zip(us, check)):
+            if ch.any():
+                idx = np.flatnonzero(ch)
+                mids.append(xy_of(k, 0.5 * (u[idx] + u[idx + 1])))
+                owners.append((k, idx))
+        zm_all, om_all = heights(np.concatenate(mids))
+        offs = 0
+        for k, idx in owners:
+            u, z = us[k], zs[k]
+            zm = zm_all[offs:offs + len(idx)]
+            om = om_all[offs:offs + len(idx)]
+            offs += len(idx)
+            off = np.abs(zm - 0.5 * (z[idx] + z[idx + 1])) > tolerance
+            new_check = np.zeros(len(u) - 1, dtype=bool)
+            if off.any():
+                ins = idx[off]
+                us[k] = np.insert(u, ins + 1, 0.5 * (u[ins] + u[ins + 1]))
+                zs[k] = np.insert(z, ins + 1, zm[off])
+                flags[k] = np.insert(flags[k], ins + 1, om[off])
+                # both halves of every split segment are checked next round
+                half_ok = (0.5 * (u[ins + 1] - u[ins]) * 0.5) >= min_spacing
+                new_check = np.zeros(len(us[k]) - 1, dtype=bool)
+                at = ins + np.arange(len(ins))  # index of the left half after insertion
+                new_check[at] = half_ok
+                new_check[at + 1] = half_ok
+            check[k] = new_check
+
+
 def raster_finish(
     surface: ig.Surface | tuple[np.ndarray, np.ndarray],
     tool: Tool,
@@ -397,36 +438,7 @@ def raster_finish(
         outs.append(off_all[offs:offs + len(u)])
         offs += len(u)
 
-    # adaptive refinement, one engine call per round over all pieces
-    check = [(np.diff(u) * 0.5) >= min_spacing for u in us]  # segments still to check
-    while any(ch.any() for ch in check):
-        mids, owners = [], []
-        for k, (u, ch) in enumerate(zip(us, check)):
-            if ch.any():
-                idx = np.flatnonzero(ch)
-                mids.append(xy_of(k, 0.5 * (u[idx] + u[idx + 1])))
-                owners.append((k, idx))
-        zm_all, om_all = heights(np.concatenate(mids))
-        offs = 0
-        for k, idx in owners:
-            u, z = us[k], zs[k]
-            zm = zm_all[offs:offs + len(idx)]
-            om = om_all[offs:offs + len(idx)]
-            offs += len(idx)
-            off = np.abs(zm - 0.5 * (z[idx] + z[idx + 1])) > tolerance
-            new_check = np.zeros(len(u) - 1, dtype=bool)
-            if off.any():
-                ins = idx[off]
-                us[k] = np.insert(u, ins + 1, 0.5 * (u[ins] + u[ins + 1]))
-                zs[k] = np.insert(z, ins + 1, zm[off])
-                outs[k] = np.insert(outs[k], ins + 1, om[off])
-                # both halves of every split segment are checked next round
-                half_ok = (0.5 * (u[ins + 1] - u[ins]) * 0.5) >= min_spacing
-                new_check = np.zeros(len(us[k]) - 1, dtype=bool)
-                at = ins + np.arange(len(ins))  # index of the left half after insertion
-                new_check[at] = half_ok
-                new_check[at + 1] = half_ok
-            check[k] = new_check
+    refine_drops(us, zs, outs, xy_of, heights, tolerance, min_spacing)
 
     out: list[Pass] = []
     for pos, (k, rev) in enumerate(order):

@@ -93,6 +93,7 @@ PARAMS_BY_KIND = {
     # depth-safe finishing and rest machining
     "REST": ("rest_threshold", "stepover", "sampling", "tolerance", "raster_angle", "pattern", "stock_to_leave",
              "boundary"),
+    "PENCIL": ("pencil_angle", "pencil_spacing", "tolerance", "stock_to_leave", "boundary"),
     "PROFILE": ("profile_side", "depth", "stepdown_2d", "direction", "tabs", "tab_width", "tab_height",
                 "stock_to_leave", "tolerance"),
     "POCKET": ("stepover", "offset_count", "depth", "stepdown_2d", "direction", "stock_to_leave", "tolerance"),
@@ -138,9 +139,9 @@ class INTAGLIO_PT_operations(_IntaglioPanel, bpy.types.Panel):
             layout.prop(op, prop)
         if op.kind == "VCARVE":
             layout.prop_search(op, "floor_tool_name", job, "tools", text="Floor Tool")
-        if op.kind in {"RASTER", "WATERLINE", "STEEP_SHALLOW", "REST"}:
+        if op.kind in {"RASTER", "WATERLINE", "STEEP_SHALLOW", "REST", "PENCIL"}:
             layout.prop(op, "max_depth_of_cut")
-            if op.kind != "WATERLINE":  # a waterline only follows the model's outline
+            if op.kind not in {"WATERLINE", "PENCIL"}:  # these only follow the model  # a waterline only follows the model's outline
                 layout.prop(op, "off_model")
                 if op.off_model == "FLOOR":
                     layout.prop(op, "use_floor_z")

@@ -1,4 +1,4 @@
-"""Depth-safe finishing (cam.layers) and rest finishing (cam.rest), checked by an
+"""Depth-safe finishing (cam.layers), rest finishing (cam.rest) and pencil passes (cam.pencil), checked by an
 independent replay: a numpy height map of the stock (columns every 0.25 mm) that each
 move of each pass lowers to the exact lowest height the cutter reaches over it
 (tests/fixtures/gcode_replay.py, no engine code). For every move the replay measures
@@ -18,6 +18,7 @@ import pytest
 import intaglio_native as ig
 from intaglio.cam import operations
 from intaglio.cam.operations import OperationInputs
+from intaglio.cam.pencil import pencil_finish
 from intaglio.cam.toolpath import Pass, Toolpath
 from intaglio.cam.tools import Tool
 
@@ -216,7 +217,32 @@ def test_rest_machines_only_what_was_left():
     assert after.max() <= threshold + 0.01 + SLACK, "after the rest pass it is within the threshold"
 
 
-@pytest.mark.parametrize("kind", ["RASTER", "WATERLINE", "STEEP_SHALLOW", "REST"])
+@pytest.mark.parametrize("max_depth", [None, 0.5])
+def test_pencil_after_a_finish_cleans_the_groove_in_layers(max_depth):
+    """The 3 mm ball bridges the groove (1.5 mm deep, its bottom curved 0.2 mm): a 1 mm ball's
+    pencil passes run along it, cut no deeper than their depth of cut into what the ball left,
+    enter from the air and never gouge."""
+    big = operations.compute("RASTER", inputs(), BALL3, dict(RASTER, max_depth_of_cut=100.0))
+    tp = operations.compute("PENCIL", inputs([big]), BALL1, {"tolerance": 0.01, "max_depth_of_cut": max_depth})
+    assert tp.kind == "PENCIL" and tp.passes
+    replay, entries = Replay(step=0.1), Replay(step=0.1)
+    replay.cut(big), entries.cut(big)
+    limit = BALL1.diameter if max_depth is None else max_depth
+    assert replay.cut(tp) <= limit + 0.01 + SLACK
+    assert_no_gouge(tp, "pencil")
+    assert_entries_in_air(tp, entries)
+    # one pass runs the groove's length (|y - 12| < 8) but where the ball meets its end walls,
+    # beside x = 8 (the basin's slope moves the contact to its lower side)
+    groove = [p.points for p in tp.passes if np.abs(p.points[:, 0] - 8.0).max() <= 0.5]
+    assert min(float(g[:, 1].min()) for g in groove) <= 4.0 + BALL1.diameter
+    assert max(float(g[:, 1].max()) for g in groove) >= 20.0 - BALL1.diameter
+    # the layers go all the way: after them the tool reaches the unlayered passes' heights
+    finish = pencil_finish(relief(), BALL1, stock=(LO[0], LO[1], HI[0], HI[1]))
+    pts = np.concatenate([p.points for p in finish.passes])
+    assert (replay.drop(BALL1, pts[:, :2]) - pts[:, 2]).max() <= 0.01 + SLACK
+
+
+@pytest.mark.parametrize("kind", ["RASTER", "WATERLINE", "STEEP_SHALLOW", "REST", "PENCIL"])
 def test_bad_input(kind):
     prev = [roughing_like()]
     base = {"stepdown": 1.0, "stepover": 1.5, "sampling": 0.5, "tolerance": 0.01}
@@ -229,7 +255,10 @@ def test_bad_input(kind):
     thin.stock_min = np.array([0.0, 0.0, -1.0])
     with pytest.raises(ValueError, match="not more than the stock to leave"):
         operations.compute(kind, thin, BALL3, dict(base, stock_to_leave=1.5))
-    if kind != "REST":
+    if kind == "PENCIL":
+        with pytest.raises(ValueError, match="pencil_angle must be positive"):
+            operations.compute(kind, inputs(prev), BALL3, dict(base, pencil_angle=0.0))
+    elif kind != "REST":
         key = "stepdown" if kind == "WATERLINE" else "stepover"
         with pytest.raises(ValueError, match=f"{key} must be positive"):
             operations.compute(kind, inputs(prev), BALL3, dict(base, **{key: 0.0}))
