@@ -10,7 +10,7 @@ layer_toolpath(toolpath, stock, max_depth, *, tolerance=0.01, threads=0, cancel=
     max_depth (+ tolerance) into the material the earlier moves left.
 
 depth_safe(toolpath, inputs, params, where, threads=0, progress=None, cancel=None) -> Toolpath
-    The adapter the RASTER, WATERLINE, STEEP_SHALLOW and REST kinds share:
+    The adapter the RASTER, WATERLINE, STEEP_SHALLOW, REST and PENCIL kinds share:
     builds the rest stock from inputs.previous_toolpaths (the stock box when
     nothing came before; without a stock box, the model's bounds grown by the
     tool's radius in XY), reads params["max_depth_of_cut"] (mm; missing or
@@ -49,6 +49,12 @@ layers are linked to the previous piece when it is within two tool diameters
 and the straight feed between them stays in cleared stock (it cuts nothing, so
 it cannot touch the model under the stock); otherwise the tool retracts.
 
+No plunges inside a pass: where a move goes down at 40 degrees or steeper into
+the material (a finish following a steep wall into a groove the tool before
+could not enter), its end is held at most 0.3 mm under the material there (the
+plain drop, so each layer gets that much deeper there), and the layers take
+the rest.
+
 Limits: the depth is measured against the height map (columns at its
 resolution); the depth is vertical (a ball entering a wall sideways may take
 a wider bite than its vertical depth suggests).
@@ -68,6 +74,12 @@ from .rest_stock import check_stock, cutting_paths, resolution_for, rest_stock
 from .toolpath import Pass, Toolpath
 
 _MAX_LAYERS = 10_000
+# A move going down at least this steeply (degrees) into material is a plunge, and may go at
+# most _PLUNGE_DEPTH (mm) into it: the post's entries ramp, but a finish following a steep wall
+# down into what a bigger tool left (a narrow groove the roughing could not enter) dives inside
+# its pass. (The replay's limits are 45 degrees and 0.5 mm; the margins are for its own grid.)
+_PLUNGE_ANGLE = 40.0
+_PLUNGE_DEPTH = 0.3
 
 
 def max_depth_of(params: dict[str, Any], tool, where: str) -> float:
@@ -110,6 +122,31 @@ def _refine(stock, cutter, pieces, max_depth, tolerance, threads, cancel):
             again.append(k)
         todo = again
     return pieces
+
+
+def _limit_plunges(stock, cutter, pieces, threads, cancel):
+    """Raise the end of every steep descent (at least _PLUNGE_ANGLE) to at most _PLUNGE_DEPTH under
+    the material there (the plain drop: after this layer is cut it is no higher than the point, so
+    the next layer gets _PLUNGE_DEPTH deeper there). Raising a point can steepen the move after it:
+    repeated until none is left (each point is raised at most once, to its own limit)."""
+    if not pieces:
+        return pieces
+    h_all = stock.drop(cutter, np.concatenate([xy for xy, _, _ in pieces]), threads=threads, cancel=cancel)
+    slope = math.tan(math.radians(_PLUNGE_ANGLE))
+    out, offset = [], 0
+    for xy, zf, z in pieces:
+        lowest = h_all[offset:offset + len(xy)] - _PLUNGE_DEPTH
+        offset += len(xy)
+        run = np.linalg.norm(np.diff(xy, axis=0), axis=1)
+        z = z.copy()
+        while True:
+            dive = np.zeros(len(z), bool)
+            dive[1:] = (z[:-1] - z[1:] >= slope * run) & (z[1:] < lowest[1:])
+            if not dive.any():
+                break
+            z[dive] = lowest[dive]
+        out.append((xy, zf, z))
+    return out
 
 
 def _links_ok(stock, cutter, pairs, limits, threads):
@@ -223,6 +260,7 @@ def layer_toolpath(toolpath: Toolpath, stock: ig.HeightMap, max_depth: float, *,
                 pieces.append((pts[a:b, :2], zf[a:b], np.maximum(zf[a:b], target[a:b])))
                 starts.append(bool(linked and a == 0))
         pieces = _refine(stock, cutter, pieces, max_depth, tolerance, threads, cancel)
+        pieces = _limit_plunges(stock, cutter, pieces, threads, cancel)
         # links: the finish's own may cut as deep as a pass may; a new one (to a piece within two
         # tool diameters) only through cleared stock, so it cannot touch the model under the stock
         pairs, limits, which = [], [], []

@@ -5,7 +5,8 @@ Installs the built extension zip into a fresh, temporary Blender user folder
 generated relief and two text objects on a 12 mm slab, and machines them as a
 carver would: 3D roughing with a 6 mm flat end mill, the finish with a 3 mm
 ball nose (in layers where the roughing left more than its depth of cut), a
-rest pass with a tapered ball nose where the ball could not reach, then the
+pencil pass along the vein's crease and a rest pass where the ball could not
+reach, both with a tapered ball nose, then the
 lettering (pocket, profile with tabs, V-carve with a flat floor tool). All
 through the add-on's operators; writes demo.blend, demo.ngc and demo.png (the
 export's report gives the estimated machining time; bench/bench_relief_job.py
@@ -21,8 +22,9 @@ import sys
 from pathlib import Path
 
 
-def relief_arrays(size_x=100.0, size_y=80.0, step=0.5, depth=8.0):
-    """A smooth relief below z = 0: ripples, a dome and a ridge (mm)."""
+def relief_arrays(size_x=100.0, size_y=80.0, step=0.5, depth=8.0, vein=1.0):
+    """A relief below z = 0: ripples, a dome and a ridge, and a vein: a V-groove `vein` mm deep
+    and 3 mm wide winding across the dome (a crease no ball nose reaches the bottom of) (mm)."""
     import numpy as np
 
     nx, ny = int(size_x / step) + 1, int(size_y / step) + 1
@@ -35,6 +37,10 @@ def relief_arrays(size_x=100.0, size_y=80.0, step=0.5, depth=8.0):
     ripples = 0.15 * np.cos(r / 3.0) * np.exp(-r / (0.4 * size_x))
     ridge = 0.35 * np.exp(-(((X - 0.8 * size_x) / 6.0) ** 2)) * np.sin(math.pi * Y / size_y)
     Z = -depth + depth * np.clip(dome + ripples + ridge, 0.0, 1.0) * 0.9
+    x0, x1 = 0.2 * size_x, 0.7 * size_x
+    course = cy + 0.15 * size_y * np.sin(2.0 * math.pi * (X - x0) / (0.6 * size_x))
+    fade = np.clip(np.minimum(X - x0, x1 - X) / 5.0, 0.0, 1.0)  # the vein runs out over 5 mm
+    Z = np.maximum(Z - vein * fade * np.clip(1.0 - np.abs(Y - course) / 1.5, 0.0, None), -depth)
     verts = np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
     idx = np.arange(nx * ny).reshape(ny, nx)
     a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, 1:].ravel(), idx[1:, :-1].ravel()
@@ -114,6 +120,7 @@ DEMO_OPERATIONS = (
     ("ROUGHING", "relief", "Flat 6 mm", dict(rough_stepdown=2.0, rough_stepover=2.4, rough_stock_to_leave=0.5,
                                              sampling=0.5)),
     ("RASTER", "relief", "Ball 3 mm", dict(stepover=0.6, sampling=0.3)),
+    ("PENCIL", "relief", "Tapered 0.5 mm", dict()),
     ("REST", "relief", "Tapered 0.5 mm", dict(stepover=0.3, sampling=0.25, rest_threshold=0.1)),
     ("POCKET", "plaque", "Flat 1 mm", dict(stepover=0.4, depth=1.0)),
     ("PROFILE", "plaque", "Flat 1 mm", dict(profile_side="OUTSIDE", depth=1.5, stepdown_2d=0.75, tabs=2,

@@ -19,6 +19,7 @@ import intaglio_native as ig
 from intaglio.cam import operations
 from intaglio.cam.operations import OperationInputs
 from intaglio.cam.pencil import pencil_finish
+from intaglio.cam.raster import raster_finish
 from intaglio.cam.toolpath import Pass, Toolpath
 from intaglio.cam.tools import Tool
 
@@ -70,12 +71,18 @@ class Replay:
 
     def cut(self, toolpath):
         """Replay a toolpath (a linked pass from where the one before ended); its deepest move (mm)."""
+        depth, _ = self.moves(toolpath)
+        return float(depth.max()) if len(depth) else 0.0
+
+    def moves(self, toolpath):
+        """Replay a toolpath; each move's depth of cut (mm) and descent (degrees below horizontal)."""
         paths, here = [], None
         for p in toolpath.passes:
             paths.append(np.vstack([here[None, :], p.points]) if (p.linked and here is not None) else p.points)
             here = p.points[-1]
         depth = gcode_replay.replay_paths(self.map, toolpath.tool, paths)
-        return float(depth.max()) if len(depth) else 0.0
+        d = np.concatenate([np.diff(q, axis=0) for q in paths]) if paths else np.zeros((0, 3))
+        return depth, np.degrees(np.arctan2(-d[:, 2], np.hypot(d[:, 0], d[:, 1])))
 
     def drop(self, tool, xy):
         """Brute-force drop of the tool onto the replay's columns."""
@@ -153,7 +160,10 @@ def test_raster_layers_from_the_stock_box(max_depth):
     a.cut(tp)
     b.cut(one)
     assert np.abs(a.H - b.H).max() <= 0.02
-    assert tp.cutting_length() > 1.1 * one.cutting_length()  # it did need layers (the basin, 8 mm deep)
+    # it did need layers (the basin, 8 mm deep): longer than the finish itself
+    V, T = relief()
+    finish = raster_finish((V, T), BALL3, stepover=1.0, sampling=0.5, tolerance=0.01, stock=(0.0, 0.0, 30.0, 24.0))
+    assert tp.cutting_length() > 1.1 * finish.cutting_length()
     again = operations.compute("RASTER", inputs(), BALL3, params)
     assert all(np.array_equal(p.points, q.points) for p, q in zip(tp.passes, again.passes))
 
@@ -171,6 +181,23 @@ def test_raster_after_a_roughing_is_one_layer_where_little_is_left():
     one = operations.compute("RASTER", inputs([rough]), BALL3, dict(RASTER, max_depth_of_cut=100.0))
     # layers only where the roughing left more than 1.5 mm (its 2 mm terraces' corners)
     assert tp.cutting_length() <= 1.35 * one.cutting_length()
+
+
+def test_no_plunge_inside_a_pass():
+    """After the roughing (which cannot enter the groove) the finishes follow the groove's walls
+    down: no move goes down at 45 degrees or steeper more than 0.5 mm into the material (the
+    demo's replay limits), the layers take it 0.3 mm at a time there."""
+    rough = roughing_like()
+    replay = Replay(step=0.1)
+    replay.cut(rough)
+    raster = operations.compute("RASTER", inputs([rough]), BALL3, dict(RASTER, stepover=0.5))
+    pencil = operations.compute("PENCIL", inputs([rough, raster]), BALL1, {"tolerance": 0.01})
+    for tp in (raster, pencil):
+        depth, descent = replay.moves(tp)
+        dives = (descent >= 45.0) & (depth > 0.5)
+        assert not dives.any(), f"{tp.kind}: {int(dives.sum())} moves plunge, deepest {depth[dives].max():.2f} mm"
+        if tp is raster:  # it does go down the walls into material, in steps
+            assert ((descent >= 45.0) & (depth > 0.2)).sum() >= 3
 
 
 # (An earlier replay here measured each pass's removal as a whole on columns that included
