@@ -1,7 +1,7 @@
 """Our grbl programs, read by grbl 1.1's own G-code parser (tests/fixtures/grbl_parser.py).
 
-Every grbl program the tests write passes: every operation kind (raster,
-waterline, steep and shallow, profile with tabs, pocket, V-carve with a
+Every grbl program the tests write passes: every operation kind (3D roughing, raster,
+rest, pencil, waterline, steep and shallow, profile with tabs, pocket, V-carve with a
 floor tool) in one job with tool changes, in mm and inches, with plunge and
 ramp entries, with arc fitting on and off, with and without tool-change
 pauses; the jobs of tests/cam/test_gcode.py and test_gcode_rs274.py; random
@@ -40,7 +40,7 @@ TOP = 1.0
 
 @pytest.fixture(scope="module")
 def every_kind():
-    """One toolpath (or two: V-carve's floor) of each operation kind, with five tools (five changes)."""
+    """One toolpath (or two: V-carve's floor) of each operation kind, with six tools."""
     V, T = dropcutter_reference.relief(21, size=24.0, amplitude=0.6)
     mesh = OperationInputs(vertices=V, triangles=T, stock_min=np.array([0.0, 0.0, -5.0]),
                            stock_max=np.array([24.0, 24.0, 4.0]))
@@ -69,10 +69,18 @@ def every_kind():
     vc = operations.compute("VCARVE", letters, vbit, dict(max_depth=0.25, stepover=0.1, tolerance=0.005,
                                                            floor_tool=floor))
     tps += [vc, vc.floor]
+    # the relief's roughing first, then its rest and pencil passes after the finishes
+    rough = operations.compute("ROUGHING", mesh, bull, dict(surface, stepdown=2.0, stepover=1.6, stock_to_leave=0.3))
+    small = Tool(name="ball 1", kind="BALL", number=6, diameter=1.0, feed=800.0, plunge_feed=200.0)
+    after = OperationInputs(**{**vars(mesh), "previous_toolpaths": [rough, tps[0]]})
+    tps = [rough] + tps[:3] + [
+        operations.compute("REST", after, small, dict(surface, stepover=0.5, rest_threshold=0.05)),
+        operations.compute("PENCIL", after, small, dict(surface)),
+    ] + tps[3:]
     for tp in tps:
         tp.safe_z = 6.0
         assert tp.passes, tp.name
-    assert {tp.kind for tp in tps} >= {"RASTER", "WATERLINE", "STEEP_SHALLOW", "PROFILE", "POCKET", "VCARVE"}
+    assert {tp.kind for tp in tps} - {""} == set(operations.KINDS)  # (the V-carve floor has none)
     return tps
 
 
@@ -83,7 +91,7 @@ def test_every_operation_kind_passes_grbl(every_kind, units, entry, arcs, tmp_pa
     settings_ = JobSettings(post="grbl", units=units, entry=entry, use_arcs=arcs, clearance_z=10.0,
                             ramp_angle=5.0, ramp_height=1.0, program_zero=(0.0, 0.0, TOP), spindle_dwell=1.0, end_position=(0.0, 0.0))
     text, info = build_program(every_kind, settings_)
-    assert info.tool_changes == 5 and text.count("\nM0\n") == 5
+    assert info.tool_changes == 7 and text.count("\nM0\n") == 7
     assert (info.arc_moves > 0) == arcs
     if entry == RAMP:
         assert "G1" in text
