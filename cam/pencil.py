@@ -71,6 +71,7 @@ WHERE = "pencil"
 # up to 0.6 spacings around each chain point.
 _REACH = 2.0
 _MAX_GRID = 25_000_000  # grid points: 200 MB of heights; beyond it, ask for a coarser spacing
+_BAND_POINTS = 1_000_000  # grid points per drop-cutter call
 
 
 def default_spacing(tool: Tool) -> float:
@@ -79,10 +80,10 @@ def default_spacing(tool: Tool) -> float:
     return float(min(0.2, max(0.02, tip / 5.0)))
 
 
-def _kinks_1d(z: np.ndarray, h: float, rise: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Valley kinks along the rows of z (R, C), samples h apart: (row, column position in samples,
-    rise of slope) per kink. A kink in segment i (samples i, i+1) is where the line through
-    segment i - 1 meets the line through segment i + 1."""
+def _kinks_1d(z: np.ndarray, h: float, rise: float) -> tuple[np.ndarray, np.ndarray]:
+    """Valley kinks along the rows of z (R, C), samples h apart, whose slope rises by more than
+    `rise`: (row, column position in samples) per kink. A kink in segment i (samples i, i + 1)
+    is where the line through segment i - 1 meets the line through segment i + 1."""
     with np.errstate(invalid="ignore"):  # -inf where nothing is under the cutter
         s = np.diff(z, axis=1) / h  # slopes of the segments, (R, C - 1)
         jump = np.full(s.shape, -np.inf)
@@ -98,7 +99,7 @@ def _kinks_1d(z: np.ndarray, h: float, rise: float) -> tuple[np.ndarray, np.ndar
     # at seg + t (t in samples): the left line is zi + sl h t, the right one zj + sr h (t - 1)
     t = ((zj - zi) / h - sr) / (sl - sr)
     inside = (t >= -1e-9) & (t <= 1.0 + 1e-9)
-    return rows[inside], seg[inside] + np.clip(t[inside], 0.0, 1.0), (sr - sl)[inside]
+    return rows[inside], seg[inside] + np.clip(t[inside], 0.0, 1.0)
 
 
 def _candidates(grid_z: np.ndarray, x0: float, y0: float, h: float, min_angle: float) -> np.ndarray:
@@ -107,9 +108,9 @@ def _candidates(grid_z: np.ndarray, x0: float, y0: float, h: float, min_angle: f
     # sides slope symmetrically); a scan at angle phi to the perpendicular sees cos(phi) of it, and
     # one of the two scans is within 45 degrees of it; 0.9 for the kink falling between samples
     rise = 0.9 * math.cos(math.pi / 4) * 2.0 * math.tan(math.radians(min_angle) / 2.0)
-    rows, cols, _ = _kinks_1d(grid_z, h, rise)
+    rows, cols = _kinks_1d(grid_z, h, rise)
     along_x = np.column_stack([x0 + cols * h, y0 + rows * h])
-    cols2, rows2, _ = _kinks_1d(grid_z.T, h, rise)
+    cols2, rows2 = _kinks_1d(grid_z.T, h, rise)
     along_y = np.column_stack([x0 + cols2 * h, y0 + rows2 * h])
     return np.concatenate([along_x, along_y])
 
@@ -167,6 +168,15 @@ def _grow(cells: _Cells, start: int, heading: np.ndarray | None, taken: np.ndarr
         here = pts[nxt]
 
 
+def _nearest_of_other(cells: _Cells, member: np.ndarray, k: int, end: np.ndarray, h: float) -> np.ndarray | None:
+    """The nearest point within reach of `end` that belongs to a chain other than k, as (1, 2)."""
+    near = cells.near(end, _REACH * h)
+    near = near[(member[near] >= 0) & (member[near] != k)]
+    if not len(near):
+        return None
+    return cells.pts[near[np.argmin(np.hypot(*(cells.pts[near] - end).T))]][None]
+
+
 def _chains(pts: np.ndarray, h: float) -> list[np.ndarray]:
     """Polylines (K, 2) through the candidates (step 3)."""
     if len(pts) < 2:
@@ -193,16 +203,10 @@ def _chains(pts: np.ndarray, h: float) -> list[np.ndarray]:
     out = []
     for k, chain in enumerate(chains):
         line = pts[chain]
-        ends = [line]
-        # join an end to a point of another chain (or of its own far end) within reach: junctions
-        for at_start in (True, False):
-            end = line[0] if at_start else line[-1]
-            near = cells.near(end, _REACH * h)
-            near = near[(member[near] >= 0) & (member[near] != k)]
-            if len(near):
-                j = near[np.argmin(np.hypot(*(pts[near] - end).T))]
-                ends.insert(0, pts[j][None]) if at_start else ends.append(pts[j][None])
-        line = np.concatenate(ends)
+        # an end within reach of another chain goes on to its nearest point: creases meeting at
+        # a junction (the other chain took the points there)
+        head, tail = (_nearest_of_other(cells, member, k, end, h) for end in (line[0], line[-1]))
+        line = np.concatenate([p for p in (head, line, tail) if p is not None])
         if len(line) > 3 and np.hypot(*(line[0] - line[-1])) <= _REACH * h:
             line = np.vstack([line, line[:1]])  # a closed crease
         out.append(line)
@@ -216,7 +220,7 @@ def _bends(surface: ig.Surface, cutter: ig.Cutter, chains: list[np.ndarray], h: 
         return []
     probes, counts = [], []
     for line in chains:
-        t = np.gradient(line, axis=0) if len(line) > 2 else np.repeat(line[1:] - line[:1], len(line), axis=0)
+        t = np.gradient(line, axis=0)  # chains have two points at least
         t /= np.maximum(np.hypot(t[:, 0], t[:, 1]), 1e-300)[:, None]
         n = np.column_stack([-t[:, 1], t[:, 0]])
         probes.append(np.concatenate([line + k * h * n for k in (-2, -1, 1, 2)]))
@@ -264,6 +268,21 @@ def _region_grid(surface: ig.Surface, tool: Tool, stock, h: float):
     return xmin, ymin, nx, ny
 
 
+def _tip_grid(surface, cutter, x0, y0, nx, ny, h, threads, progress, cancel) -> np.ndarray:
+    """The tip heights (ny, nx) on the grid (step 1), a band of rows per engine call (so the
+    XY arrays stay small beside the heights)."""
+    grid = np.empty((ny, nx))
+    xs = x0 + h * np.arange(nx)
+    band = max(1, _BAND_POINTS // nx)
+    for j in range(0, ny, band):
+        rows = y0 + h * np.arange(j, min(ny, j + band))
+        xy = np.column_stack([np.tile(xs, len(rows)), np.repeat(rows, nx)])
+        part = None if progress is None else (lambda f, j=j: progress((j + f * len(rows)) / ny))
+        grid[j:j + len(rows)] = ig.drop_cutter(surface, cutter, xy, threads=threads, progress=part,
+                                               cancel=cancel).reshape(len(rows), nx)
+    return grid
+
+
 def _sampled(runs: list[np.ndarray], h: float) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """Each run's arc length parameters at most h apart, and the run's own arc lengths."""
     us, arcs = [], []
@@ -294,10 +313,7 @@ def pencil_finish(surface: Any, tool: Tool, *, min_angle: float = 20.0, spacing:
     def stage(a: float, b: float):
         return None if progress is None else (lambda f: progress(a + (b - a) * f))
 
-    gx, gy = np.meshgrid(x0 + h * np.arange(nx), y0 + h * np.arange(ny))
-    grid = ig.drop_cutter(surface, cutter, np.column_stack([gx.ravel(), gy.ravel()]), threads=threads,
-                          progress=stage(0.0, 0.7), cancel=cancel).reshape(ny, nx)
-    del gx, gy
+    grid = _tip_grid(surface, cutter, x0, y0, nx, ny, h, threads, stage(0.0, 0.7), cancel)
     pts = _candidates(grid, x0, y0, h, min_angle)
     if loops and len(pts):
         pts = pts[inside_even_odd(loops, pts)]

@@ -37,7 +37,7 @@ def demo_job(addon):
     bpy.ops.wm.read_homefile(use_empty=True)
     relief, lettering, plaque = demo.build_scene(bpy)
     planned = demo.setup_job(bpy, relief, lettering, plaque)
-    assert len(planned) == 6, planned
+    assert len(planned) == len(demo.DEMO_OPERATIONS), planned
     assert bpy.ops.intaglio.compute_all() == {"FINISHED"}
     gather = importlib.import_module(f"{addon.__name__}.operators.gather")
     export = importlib.import_module(f"{addon.__name__}.operators.export")
