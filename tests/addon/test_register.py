@@ -39,7 +39,8 @@ def test_disable_unregisters_and_enable_restores(addon, scene):
 
 
 def test_panels_draw_without_errors(addon, scene):
-    """Drawing needs a UI; the bpy module has none, so check draw() through a fake layout."""
+    """Drawing needs a UI; the bpy module has none, so check draw() through a fake layout, for every
+    operation kind."""
     job = scene.intaglio
     bpy.ops.intaglio.tool_add(kind="BULL")
     bpy.ops.intaglio.operation_add(kind="RASTER")
@@ -55,14 +56,13 @@ def test_panels_draw_without_errors(addon, scene):
                 return Layout()
             return record
 
-    for panel_name in PANELS:
-        panel_cls = getattr(bpy.types, panel_name)
+    class Ctx:
+        pass
 
-        class Ctx:
-            pass
-
-        ctx = Ctx()
-        ctx.scene = scene
-        fake = type("P", (), {"layout": Layout()})()
-        panel_cls.draw(fake, ctx)
+    ctx = Ctx()
+    ctx.scene = scene
+    for kind in addon.cam.operations.KINDS:  # every kind's own settings are properties
+        job.operations[0].kind = kind
+        for panel_name in PANELS:
+            getattr(bpy.types, panel_name).draw(type("P", (), {"layout": Layout()})(), ctx)
     assert job.operations[0].tool_name == job.tools[0].name
