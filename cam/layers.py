@@ -49,11 +49,12 @@ layers are linked to the previous piece when it is within two tool diameters
 and the straight feed between them stays in cleared stock (it cuts nothing, so
 it cannot touch the model under the stock); otherwise the tool retracts.
 
-No plunges inside a pass: where a move goes down at 40 degrees or steeper into
-the material (a finish following a steep wall into a groove the tool before
-could not enter), its end is held at most 0.3 mm under the material there (the
-plain drop, so each layer gets that much deeper there), and the layers take
-the rest.
+No plunges inside a pass: where a move would go down more steeply than 40
+degrees and end more than 0.3 mm under the material there (a finish following
+a steep wall into a groove the tool before could not enter, or down from a
+plateau into a layer), its end is raised to the lower of a 40-degree ramp from
+the point before and 0.3 mm under the material (the plain drop, so each layer
+gets at least that much deeper there); the layers take the rest.
 
 Limits: the depth is measured against the height map (columns at its
 resolution); the depth is vertical (a ball entering a wall sideways may take
@@ -74,7 +75,7 @@ from .rest_stock import check_stock, cutting_paths, resolution_for, rest_stock
 from .toolpath import Pass, Toolpath
 
 _MAX_LAYERS = 10_000
-# A move going down at least this steeply (degrees) into material is a plunge, and may go at
+# A move going down more steeply than this (degrees) into material is a plunge, and may end at
 # most _PLUNGE_DEPTH (mm) into it: the post's entries ramp, but a finish following a steep wall
 # down into what a bigger tool left (a narrow groove the roughing could not enter) dives inside
 # its pass. (The replay's limits are 45 degrees and 0.5 mm; the margins are for its own grid.)
@@ -125,10 +126,12 @@ def _refine(stock, cutter, pieces, max_depth, tolerance, threads, cancel):
 
 
 def _limit_plunges(stock, cutter, pieces, threads, cancel):
-    """Raise the end of every steep descent (at least _PLUNGE_ANGLE) to at most _PLUNGE_DEPTH under
-    the material there (the plain drop: after this layer is cut it is no higher than the point, so
-    the next layer gets _PLUNGE_DEPTH deeper there). Raising a point can steepen the move after it:
-    repeated until none is left (each point is raised at most once, to its own limit)."""
+    """No steep dive into material: a move going down more steeply than _PLUNGE_ANGLE and ending
+    more than _PLUNGE_DEPTH under the material there (the plain drop) has its end raised to the
+    lower of those two limits: a ramp at the angle from the point before, or that depth under the
+    material (after this layer is cut the material there is no higher than the point, so the next
+    layer gets at least _PLUNGE_DEPTH deeper). Raised points can make the next move a dive: each
+    piece is walked from its first dive on."""
     if not pieces:
         return pieces
     h_all = stock.drop(cutter, np.concatenate([xy for xy, _, _ in pieces]), threads=threads, cancel=cancel)
@@ -137,14 +140,14 @@ def _limit_plunges(stock, cutter, pieces, threads, cancel):
     for xy, zf, z in pieces:
         lowest = h_all[offset:offset + len(xy)] - _PLUNGE_DEPTH
         offset += len(xy)
-        run = np.linalg.norm(np.diff(xy, axis=0), axis=1)
-        z = z.copy()
-        while True:
-            dive = np.zeros(len(z), bool)
-            dive[1:] = (z[:-1] - z[1:] >= slope * run) & (z[1:] < lowest[1:])
-            if not dive.any():
-                break
-            z[dive] = lowest[dive]
+        drop = slope * np.linalg.norm(np.diff(xy, axis=0), axis=1)
+        dives = np.flatnonzero((z[:-1] - z[1:] > drop) & (z[1:] < lowest[1:]))
+        if len(dives):
+            z = z.copy()
+            for i in range(int(dives[0]) + 1, len(z)):
+                ramp = z[i - 1] - drop[i - 1]
+                if z[i] < ramp and z[i] < lowest[i]:
+                    z[i] = min(ramp, lowest[i])
         out.append((xy, zf, z))
     return out
 

@@ -165,12 +165,20 @@ def test_tapered_tool_computes_a_raster_finish(scene, run_op):
     run_op("operation_add", kind="RASTER")
     op = scene.intaglio.operations[0]
     op.stepover, op.sampling = 1.5, 0.5
-    op.max_depth_of_cut = 1000.0  # one layer: this checks the cutter's geometry, cam/layers.py its own tests
+    op.max_depth_of_cut = 1000.0  # this checks the cutter's geometry, cam/layers.py its own tests
     result, message = run_op("compute")
     assert result == {"FINISHED"}, message
     objs = list(bpy.data.collections["Toolpaths"].objects)
     assert len(objs) == 1 and len(objs[0].data.splines) > 5
     pts = np.array([tuple(objs[0].matrix_world @ p.co.xyz) for s in objs[0].data.splines for p in s.points])
+    # down the dome's steep flanks the finish is still layered (no plunge into the slab's
+    # material): where a point is visited more than once, its lowest visit is the finish
+    _, group = np.unique(np.round(pts[:, :2], 4), axis=0, return_inverse=True)
+    group = group.ravel()
+    order = np.lexsort((pts[:, 2], group))
+    first = np.ones(len(order), bool)
+    first[1:] = group[order][1:] != group[order][:-1]
+    pts = pts[order[first]]
     mesh = dome.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh()
     mesh.calc_loop_triangles()
     V = np.array([tuple(dome.matrix_world @ v.co) for v in mesh.vertices])

@@ -186,7 +186,7 @@ def test_raster_after_a_roughing_is_one_layer_where_little_is_left():
 def test_no_plunge_inside_a_pass():
     """After the roughing (which cannot enter the groove) the finishes follow the groove's walls
     down: no move goes down at 45 degrees or steeper more than 0.5 mm into the material (the
-    demo's replay limits), the layers take it 0.3 mm at a time there."""
+    demo's replay limits): it ramps down at 40 degrees or takes 0.3 mm at a time there."""
     rough = roughing_like()
     replay = Replay(step=0.1)
     replay.cut(rough)
@@ -196,8 +196,8 @@ def test_no_plunge_inside_a_pass():
         depth, descent = replay.moves(tp)
         dives = (descent >= 45.0) & (depth > 0.5)
         assert not dives.any(), f"{tp.kind}: {int(dives.sum())} moves plunge, deepest {depth[dives].max():.2f} mm"
-        if tp is raster:  # it does go down the walls into material, in steps
-            assert ((descent >= 45.0) & (depth > 0.2)).sum() >= 3
+        if tp is raster:  # it does go down the walls into material: ramps at 40 degrees
+            assert ((descent >= 35.0) & (depth > 0.5)).sum() >= 3
 
 
 # (An earlier replay here measured each pass's removal as a whole on columns that included
