@@ -42,8 +42,59 @@ def _mm(name, default, description, min_value=None, soft_max=None):
     return FloatProperty(**kw)
 
 
+def unique_name(existing, base: str) -> str:
+    """base, or base 2, base 3, ... whichever no item of `existing` is called."""
+    names = {item.name for item in existing}
+    if base not in names:
+        return base
+    i = 2
+    while f"{base} {i}" in names:
+        i += 1
+    return f"{base} {i}"
+
+
+def _renamed(item, collection, relink) -> None:
+    """A tool or operation was renamed: keep the name unique in its list and call relink(scene,
+    old, new) so what referred to the old name follows (prev_name: the name it had)."""
+    old, new = item.prev_name, item.name
+    if old == new:
+        return
+    if sum(1 for other in collection if other.name == new) > 1:
+        item.name = unique_name([o for o in collection if o.as_pointer() != item.as_pointer()], new)
+        return  # that assignment's own update finishes the rename
+    if old:
+        relink(item.id_data, old, new)
+    item.prev_name = new
+
+
+def _relink_tool(scene, old: str, new: str) -> None:
+    for op in scene.intaglio.operations:
+        if op.tool_name == old:
+            op.tool_name = new
+        if op.floor_tool_name == old:
+            op.floor_tool_name = new
+
+
+def _relink_operation(scene, old: str, new: str) -> None:
+    from .operators.gather import floor_name
+    from .scene import writers
+
+    writers.rename_toolpath(scene, old, new)
+    writers.rename_toolpath(scene, floor_name(old), floor_name(new))
+
+
+def _tool_renamed(self, context):
+    _renamed(self, self.id_data.intaglio.tools, _relink_tool)
+
+
+def _operation_renamed(self, context):
+    _renamed(self, self.id_data.intaglio.operations, _relink_operation)
+
+
 class IntaglioTool(bpy.types.PropertyGroup):
-    name: StringProperty(name="Name", default="Tool")
+    name: StringProperty(name="Name", default="Tool", update=_tool_renamed,
+                         description="Renaming a tool keeps the operations that use it linked")
+    prev_name: StringProperty(options={"HIDDEN"})
     kind: EnumProperty(name="Cutter", items=CUTTER_ITEMS, default="FLAT")
     number: IntProperty(name="Tool Number", default=1, min=0, description="Tool number in the machine's tool table")
     diameter: _mm("Diameter", 6.0, "Cutting diameter")
@@ -74,7 +125,9 @@ class IntaglioSource(bpy.types.PropertyGroup):
 
 
 class IntaglioOperation(bpy.types.PropertyGroup):
-    name: StringProperty(name="Name", default="Operation")
+    name: StringProperty(name="Name", default="Operation", update=_operation_renamed,
+                         description="Renaming an operation keeps its toolpath")
+    prev_name: StringProperty(options={"HIDDEN"})
     kind: EnumProperty(name="Kind", items=KIND_ITEMS)
     enabled: BoolProperty(name="Enabled", default=True, description="Include in Compute All and G-code export")
     sources: CollectionProperty(type=IntaglioSource)

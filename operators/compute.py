@@ -5,7 +5,7 @@ import bpy
 
 from ..cam import operations
 from ..scene import writers
-from . import gather, runner
+from . import gather, provenance, runner
 from .background import BackgroundOperator
 from .lists import has_active, has_enabled_operations
 
@@ -22,6 +22,7 @@ class _ComputeBase(BackgroundOperator):
             raise ValueError("there are no enabled operations to compute")
         stock = gather.job_stock(context, ops)
         prepared = [gather.prepare(context, op, stock) for op in ops]
+        provenance.stamp(context.scene, prepared)
         return (lambda progress, cancel: runner.compute_all(prepared, progress, cancel)), self.emit
 
     def emit(self, context, results):
@@ -29,12 +30,14 @@ class _ComputeBase(BackgroundOperator):
             if toolpath.is_empty():
                 self.report({"WARNING"}, f"operation '{prepared.name}' produced no toolpath")
             writers.write_toolpath(context.scene, prepared.name, [p.points for p in toolpath.passes],
-                                   [p.linked for p in toolpath.passes], [p.entry_top for p in toolpath.passes])
+                                   [p.linked for p in toolpath.passes], [p.entry_top for p in toolpath.passes],
+                                   made_from=prepared.made_from, digest=prepared.digest)
             floor = getattr(toolpath, "floor", None)  # V-carve: the floor for a second, flat tool
             name = gather.floor_name(prepared.name)
             if floor is not None and not floor.is_empty():
                 writers.write_toolpath(context.scene, name, [p.points for p in floor.passes],
-                                       [p.linked for p in floor.passes])
+                                       [p.linked for p in floor.passes], made_from=prepared.made_from,
+                                       digest=prepared.digest)
             else:
                 writers.remove_toolpath(context.scene, name)
         total = sum(t.point_count for _, t in results)

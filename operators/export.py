@@ -7,7 +7,9 @@ import bpy
 from bpy.props import StringProperty
 from bpy_extras.io_utils import ExportHelper
 
-from . import gather
+from ..scene import writers
+
+from . import gather, provenance
 from .lists import has_enabled_operations
 
 
@@ -28,6 +30,19 @@ def job_settings(job, stock):
                              ramp_height=job.ramp_height if job.ramp_height > 0 else None,
                              use_arcs=job.use_arcs, arc_tolerance=job.arc_tolerance, rapid_rate=job.rapid_rate,
                              program_name=bpy.path.display_name(bpy.data.filepath) or "Intaglio job")
+
+
+def check_current(context, ops) -> None:
+    """ValueError naming the first operation (in job order) whose toolpath was computed from
+    another tool, other settings, other objects or another stock above it than the scene's."""
+    stock = gather.job_stock(context, ops)
+    prepared = [gather.prepare(context, op, stock, read_previous=False) for op in ops
+                if writers.find_toolpath_object(context.scene, op.name) is not None]
+    provenance.stamp(context.scene, prepared)
+    for p in prepared:
+        reason = provenance.stale_reason(context.scene, p)
+        if reason:
+            raise ValueError(reason)
 
 
 class INTAGLIO_OT_export_gcode(bpy.types.Operator, ExportHelper):
@@ -70,6 +85,7 @@ class INTAGLIO_OT_export_gcode(bpy.types.Operator, ExportHelper):
             ops = [op for op in job.operations if op.enabled]
             if not ops:
                 raise ValueError("the job has no enabled operations to export")
+            check_current(context, ops)
             toolpaths, stock = gather.scene_toolpaths(context, ops, require_feeds=True)
             info = gcode.write_program(path, toolpaths, job_settings(job, stock))
         except (ValueError, OSError) as exc:

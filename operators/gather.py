@@ -28,6 +28,9 @@ class PreparedOperation:
     # inputs.previous_toolpaths from these and from the ones it computes first.
     previous: list = field(default_factory=list)
     scene_previous: dict = field(default_factory=dict)
+    # What the toolpath is made from (operators/provenance.py: stamp fills them on the main thread).
+    made_from: dict = field(default_factory=dict)
+    digest: str = ""
 
 
 def find_tool(job, name: str):
@@ -42,7 +45,9 @@ def source_objects(op) -> list:
 
 
 def job_stock(context, ops) -> tuple[np.ndarray, np.ndarray]:
-    """Stock box (min, max) in mm: explicit, or the sources' bounds plus the margin."""
+    """Stock box (min, max) in mm: explicit, or the bounds of the objects of the job's enabled
+    operations and of `ops` plus the margin (the job's stock, whichever operations are computed:
+    one operation computed alone starts from the same slab as in Compute All and Export)."""
     job = context.scene.intaglio
     if job.stock_mode == "EXPLICIT":
         lo = np.array(job.stock_origin, dtype=np.float64)
@@ -50,7 +55,7 @@ def job_stock(context, ops) -> tuple[np.ndarray, np.ndarray]:
         if not (size > 0).all():
             raise ValueError(f"the stock size must be positive in X, Y and Z, got {tuple(size)} mm")
         return lo, lo + size
-    objects = {o.name: o for op in ops for o in source_objects(op)}
+    objects = {o.name: o for op in [*(op for op in job.operations if op.enabled), *ops] for o in source_objects(op)}
     if not objects:
         raise ValueError("the stock is taken from the operations' objects, but no operation has any objects")
     bounds = scene_mesh.world_bounds_mm(list(objects.values()), context.evaluated_depsgraph_get(), context.scene)
@@ -66,8 +71,9 @@ def job_stock(context, ops) -> tuple[np.ndarray, np.ndarray]:
     return lo, hi
 
 
-def prepare(context, op, stock: tuple[np.ndarray, np.ndarray]) -> PreparedOperation:
-    """Read one operation's settings and geometry. Raises ValueError naming the problem."""
+def prepare(context, op, stock: tuple[np.ndarray, np.ndarray], read_previous: bool = True) -> PreparedOperation:
+    """Read one operation's settings and geometry (and, with read_previous, the toolpaths above
+    it from the scene; without, only their names). Raises ValueError naming the problem."""
     job = context.scene.intaglio
     label = f"operation '{op.name}'"
     reason = operations.unavailable_reason(op.kind)
@@ -118,31 +124,43 @@ def prepare(context, op, stock: tuple[np.ndarray, np.ndarray]) -> PreparedOperat
     prepared = PreparedOperation(name=op.name, kind=op.kind, inputs=inputs, tool=tool, params=params,
                                  safe_z=float(stock[1][2] + job.safe_z))
     if kind.source == "MESH":  # the depth-aware kinds start from the stock the operations above leave
-        prepared.previous, prepared.scene_previous = previous_toolpaths(context, op, stock)
+        prepared.previous = previous_names(context, op)
+        if read_previous:
+            prepared.scene_previous = previous_toolpaths(context, prepared.previous, stock)
     return prepared
 
 
-def previous_toolpaths(context, op, stock) -> tuple[list[str], dict]:
-    """Names of the enabled operations above `op` (in order, a V-carve's floor before it), and
-    {name: Toolpath} of those whose toolpath objects exist in the scene."""
-    job = context.scene.intaglio
-    names, found = [], {}
-    for other in job.operations:
+def previous_names(context, op) -> list[str]:
+    """The toolpath names of the enabled operations above `op`, in order (a V-carve's floor,
+    when it has one, before the V-carve)."""
+    names = []
+    for other in context.scene.intaglio.operations:
         if other == op:
             break
-        if not other.enabled:
+        if other.enabled:
+            if writers.find_toolpath_object(context.scene, floor_name(other.name)) is not None:
+                names.append(floor_name(other.name))
+            names.append(other.name)
+    return names
+
+
+def previous_toolpaths(context, names: list[str], stock) -> dict:
+    """{name: Toolpath} of those of `names` whose toolpath objects exist in the scene."""
+    job = context.scene.intaglio
+    owners = {}  # toolpath name -> (operation, is its floor)
+    for op in job.operations:
+        owners[op.name], owners[floor_name(op.name)] = (op, False), (op, True)
+    found = {}
+    for name in names:
+        obj = writers.find_toolpath_object(context.scene, name)
+        if obj is None or name not in owners:
             continue
-        tool_item = find_tool(job, other.tool_name)
-        for name, tool_name in ((floor_name(other.name), other.floor_tool_name), (other.name, other.tool_name)):
-            obj = writers.find_toolpath_object(context.scene, name)
-            if name != other.name and obj is None:
-                continue  # no V-carve floor
-            names.append(name)
-            item = find_tool(job, tool_name) or tool_item
-            if obj is not None and item is not None:
-                found[name] = Toolpath(name=name, tool=item.to_tool(), kind=other.kind,
-                                       safe_z=float(stock[1][2] + job.safe_z), passes=_scene_passes(context.scene, obj))
-    return names, found
+        other, floor = owners[name]
+        item = (find_tool(job, other.floor_tool_name) if floor else None) or find_tool(job, other.tool_name)
+        if item is not None:
+            found[name] = Toolpath(name=name, tool=item.to_tool(), kind=other.kind,
+                                   safe_z=float(stock[1][2] + job.safe_z), passes=_scene_passes(context.scene, obj))
+    return found
 
 
 def floor_name(operation_name: str) -> str:

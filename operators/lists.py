@@ -5,7 +5,7 @@ import bpy
 from bpy.props import EnumProperty
 
 from ..cam import operations
-from ..properties import CUTTER_ITEMS, KIND_ITEMS
+from ..properties import CUTTER_ITEMS, KIND_ITEMS, unique_name
 
 
 def has_active(cls, items, index: int, message: str) -> bool:
@@ -24,15 +24,6 @@ def has_enabled_operations(cls, context, message: str) -> bool:
     return False
 
 
-def _unique_name(existing, base: str) -> str:
-    names = {item.name for item in existing}
-    if base not in names:
-        return base
-    i = 2
-    while f"{base} {i}" in names:
-        i += 1
-    return f"{base} {i}"
-
 
 class INTAGLIO_OT_tool_add(bpy.types.Operator):
     """Add a tool to the job's tool library"""
@@ -48,7 +39,7 @@ class INTAGLIO_OT_tool_add(bpy.types.Operator):
         tool = job.tools.add()
         label = dict((k, name) for k, name, _ in CUTTER_ITEMS)[self.kind]
         default_name = {"V": "V-bit 90°", "TAPERED": "Tapered Ball 6 mm r0.25 5°"}.get(self.kind, f"{label} 6 mm")
-        tool.name = _unique_name(job.tools, default_name)
+        tool.name = unique_name(job.tools, default_name)
         tool.kind = self.kind
         tool.number = max((t.number for t in job.tools), default=0) + (1 if len(job.tools) > 1 else 0)
         job.active_tool = len(job.tools) - 1
@@ -93,7 +84,7 @@ class INTAGLIO_OT_operation_add(bpy.types.Operator):
         kind = operations.KINDS[self.kind]
         op = job.operations.add()
         op.kind = self.kind
-        op.name = _unique_name(job.operations, kind.label)
+        op.name = unique_name(job.operations, kind.label)
         wanted = {"MESH"} if kind.source == "MESH" else {"CURVE", "FONT"}
         for obj in context.selected_objects:
             if obj.type in wanted:

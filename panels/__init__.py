@@ -2,6 +2,7 @@
 import bpy
 
 from ..cam import operations
+from ..operators import provenance
 
 
 class INTAGLIO_UL_tools(bpy.types.UIList):
@@ -17,7 +18,10 @@ class INTAGLIO_UL_operations(bpy.types.UIList):
         row.prop(item, "enabled", text="")
         row.prop(item, "name", text="", emboss=False)
         reason = operations.unavailable_reason(item.kind)
-        row.label(text=operations.KINDS[item.kind].label, icon="ERROR" if reason else "NONE")
+        if not reason and provenance.looks_stale(data, item):
+            row.label(text=f"{operations.KINDS[item.kind].label} (out of date)", icon="FILE_REFRESH")
+        else:
+            row.label(text=operations.KINDS[item.kind].label, icon="ERROR" if reason else "NONE")
 
 
 class _IntaglioPanel:

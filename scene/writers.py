@@ -19,6 +19,8 @@ TAG = "intaglio_operation"  # custom property naming the operation an object sho
 LINKED = "intaglio_linked"  # per-spline flags: 1 = reached at feed from the previous spline's end
 ENTRY_TOP = "intaglio_entry_top"  # per-spline Pass.entry_top (mm, NaN: unknown)
 ENTRY_START = "intaglio_entry_start"  # per-spline start point (mm, world) the entry top was found for
+MADE_FROM = "intaglio_made_from"  # {part: digest} of what the toolpath was computed from (operators/provenance.py)
+DIGEST = "intaglio_digest"  # the digest of all of it, which the operations below it start from
 
 
 def _collection(scene, name: str):
@@ -58,15 +60,27 @@ def find_toolpath_object(scene, operation_name: str):
     return None
 
 
+def rename_toolpath(scene, old_name: str, new_name: str) -> None:
+    """The toolpath object of operation `old_name` (if any) becomes operation `new_name`'s."""
+    obj = find_toolpath_object(scene, old_name)
+    if obj is not None:
+        obj[TAG] = new_name
+        obj.name = f"{new_name} toolpath"
+        if obj.data is not None:
+            obj.data.name = f"{new_name} toolpath"
+
+
 def write_toolpath(scene, operation_name: str, passes: list[np.ndarray], linked: list[bool] | None = None,
-                   entry_tops: list[float | None] | None = None):
+                   entry_tops: list[float | None] | None = None, made_from: dict | None = None,
+                   digest: str | None = None):
     """One curve object with a POLY spline per pass; points in mm -> scene units.
 
     Replaces the object an earlier compute of the same operation made. The
     passes' `linked` flags and entry tops (cam.toolpath.Pass.entry_top) are kept
     on the object so the G-code export can rebuild the Toolpath from what the
     user sees (edits included: an entry top is dropped once its spline's start
-    moves, see read_toolpath_passes).
+    moves, see read_toolpath_passes), and so are the digests of what it was
+    computed from (made_from, digest: operators/provenance.py).
     """
     scale = 1.0 / mm_per_blender_unit(scene)
     coll = _collection(scene, TOOLPATH_COLLECTION)
@@ -86,6 +100,9 @@ def write_toolpath(scene, operation_name: str, passes: list[np.ndarray], linked:
     if entry_tops is not None and any(t is not None for t in entry_tops):
         obj[ENTRY_TOP] = [math.nan if t is None else float(t) for t in entry_tops]
         obj[ENTRY_START] = [float(v) for pts in passes for v in np.asarray(pts, dtype=np.float64)[0]]
+    if made_from is not None:
+        obj[MADE_FROM] = {k: str(v) for k, v in made_from.items()}
+        obj[DIGEST] = str(digest or "")
     coll.objects.link(obj)
     return obj
 
