@@ -8,7 +8,6 @@ from bpy.props import StringProperty
 from bpy_extras.io_utils import ExportHelper
 
 from ..scene import writers
-
 from . import gather, provenance
 from .lists import has_enabled_operations
 

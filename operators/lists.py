@@ -24,7 +24,6 @@ def has_enabled_operations(cls, context, message: str) -> bool:
     return False
 
 
-
 class INTAGLIO_OT_tool_add(bpy.types.Operator):
     """Add a tool to the job's tool library"""
 
