@@ -322,7 +322,10 @@ def pencil_finish(surface: Any, tool: Tool, *, min_angle: float = 20.0, spacing:
         raise ig.Cancelled("cancelled")
     runs = [run for line, bend in zip(chains, _bends(surface, cutter, chains, h, threads, cancel))
             for run in _runs(line, bend >= min_angle, min_length)]
-    toolpath = Toolpath(name=name, tool=tool, passes=[], safe_z=5.0, kind="PENCIL")
+    toolpath = Toolpath(name=name, tool=tool, passes=[], safe_z=5.0, kind="PENCIL",
+                        empty_reason=f"no crease in the region bends {min_angle:g} degrees or more over "
+                                     f"{min_length:g} mm for tool '{tool.name}' (a lower crease angle traces "
+                                     "gentler ones)")
     if not runs:
         return toolpath
 
@@ -347,6 +350,7 @@ def pencil_finish(surface: Any, tool: Tool, *, min_angle: float = 20.0, spacing:
         passes.extend(pts3[a:b] for a, b in zip(edges[::2], edges[1::2]) if b - a >= 2)
     if not passes:
         return toolpath
+    toolpath.empty_reason = ""
     starts = np.array([p[0, :2] for p in passes])
     ends = np.array([p[-1, :2] for p in passes])
     order, flipped = order_paths(starts, ends, reversible=True)

@@ -92,8 +92,10 @@ def rest_finish(surface: Any, tool: Tool, stock_map: ig.HeightMap, *, threshold:
     pieces = confine(full, stock_map, threshold, threads, cancel)
     confined = Toolpath(name=raster_options.get("name", "Rest finish"), tool=tool, passes=pieces,
                         safe_z=full.safe_z, kind="REST")
-    if not pieces:
-        return confined  # nothing left above the threshold: an empty toolpath (the operator warns)
+    if not pieces:  # an empty toolpath, and why (the operator warns)
+        confined.empty_reason = (f"the operations above left nowhere more than {threshold:g} mm above what "
+                                 f"tool '{tool.name}' reaches")
+        return confined
     out = layer_toolpath(confined, stock_map, max_depth, tolerance=tolerance, floor=model_floor(surface),
                          threads=threads, cancel=cancel,
                          progress=None if progress is None else (lambda f: progress(0.6 + 0.4 * f)))

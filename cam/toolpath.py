@@ -45,6 +45,7 @@ class Toolpath:
     passes: list[Pass] = field(default_factory=list)
     safe_z: float = 5.0  # mm: height for rapids between passes
     kind: str = ""  # the operation kind that made it
+    empty_reason: str = ""  # why it has no passes, in the user's terms (set by the strategy)
 
     @property
     def point_count(self) -> int:

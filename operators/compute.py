@@ -28,7 +28,8 @@ class _ComputeBase(BackgroundOperator):
     def emit(self, context, results):
         for prepared, toolpath in results:
             if toolpath.is_empty():
-                self.report({"WARNING"}, f"operation '{prepared.name}' produced no toolpath")
+                why = f": {toolpath.empty_reason}" if toolpath.empty_reason else ""
+                self.report({"WARNING"}, f"operation '{prepared.name}' produced no toolpath{why}")
             writers.write_toolpath(context.scene, prepared.name, [p.points for p in toolpath.passes],
                                    [p.linked for p in toolpath.passes], [p.entry_top for p in toolpath.passes],
                                    made_from=prepared.made_from, digest=prepared.digest)

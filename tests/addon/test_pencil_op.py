@@ -52,12 +52,13 @@ def test_pencil_runs_the_crease_after_the_finish(scene, run_op):
     assert pts[:, 1].min() <= -13.0 and pts[:, 1].max() >= 13.0
 
 
-def test_pencil_with_no_crease_that_sharp_warns(scene, run_op):
+def test_pencil_with_no_crease_that_sharp_warns(scene, run_op, capfd):
     job, op = _valley_job(scene, run_op)
     op.pencil_angle = 70.0  # the valley bends 60 degrees
     result, message = run_op("compute_all")
     assert result == {"FINISHED"}, message  # the raster is written; the pencil's is empty (a warning)
     assert not len(_toolpath_points(op.name))
+    assert "'Pencil' produced no toolpath: no crease in the region bends 70 degrees" in capfd.readouterr().out
 
 
 def test_pencil_bad_setting_writes_nothing(scene, run_op):

@@ -189,7 +189,8 @@ def test_threshold_angle_decides_which_creases_are_traced():
     # bend atan(0.2) * 2 = 22.6 degrees
     V, T, *_ = valley(10.0, (5.0, 5.0), 0.2, 0.2, 0.0)
     assert pencil_finish((V, T), BALL1, stock=(0.0, 0.0, W, W), min_angle=20.0).passes
-    assert not pencil_finish((V, T), BALL1, stock=(0.0, 0.0, W, W), min_angle=25.0).passes
+    none = pencil_finish((V, T), BALL1, stock=(0.0, 0.0, W, W), min_angle=25.0)
+    assert not none.passes and "no crease in the region bends 25 degrees" in none.empty_reason
 
 
 def test_stock_to_leave_lifts_the_pass_by_it():
