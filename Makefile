@@ -17,7 +17,7 @@ find_python = $(shell command -v python$(1) 2>/dev/null | grep -v shims || \
                 command -v python$(1))
 PY311 ?= $(call find_python,3.11)
 PY313 ?= $(call find_python,3.13)
-PYTEST_ARGS ?= -m "not slow"
+PYTEST_ARGS ?= -m "not slow" --durations=25
 
 ENGINE_SOURCES := $(shell find native -path native/build -prune -o -type f \( -name '*.cpp' -o -name '*.hpp' -o -name 'CMakeLists.txt' -o -name 'pyproject.toml' -o -path 'native/toolchain/*' \) -print)
 # The engine wheels load on every Linux with glibc 2.28 or later (RHEL/Rocky 8+,
