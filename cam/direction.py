@@ -27,14 +27,19 @@ def material_side(climb: bool = True, spindle_clockwise: bool = True) -> str:
     return RIGHT if bool(climb) == bool(spindle_clockwise) else LEFT
 
 
+def runs_reversed(material_on: str, climb: bool = True, spindle_clockwise: bool = True) -> bool:
+    """Whether a path with the material on `material_on` (LEFT/RIGHT) must run backwards."""
+    if material_on not in (LEFT, RIGHT):
+        raise ValueError(f"material side must be LEFT or RIGHT, got {material_on!r}")
+    return material_on != material_side(climb, spindle_clockwise)
+
+
 def orient(path: np.ndarray, material_on: str, climb: bool = True, spindle_clockwise: bool = True) -> np.ndarray:
     """`path` (K, d) in the direction that puts the material on the wanted side.
 
     material_on: the side (LEFT/RIGHT) the material lies on for `path` as given.
     Returns the path itself or a reversed copy.
     """
-    if material_on not in (LEFT, RIGHT):
-        raise ValueError(f"material side must be LEFT or RIGHT, got {material_on!r}")
-    if material_on == material_side(climb, spindle_clockwise):
+    if not runs_reversed(material_on, climb, spindle_clockwise):
         return path
     return np.ascontiguousarray(path[::-1])

@@ -26,14 +26,15 @@ than r0 from the outline) is then cleared at the depth limit:
   floor tool).
 
 Both floors are nested and linked as in cam.pocket (inside out, one branch at
-a time, tool kept down for moves within the link radius: the floor tool's
+a time, climb or conventional as params["climb"] says (default climb: the
+floor's walls counter-clockwise, around islands clockwise, cam.direction), tool kept down for moves within the link radius: the floor tool's
 radius, or the stepover for the tip, whose moves stay at least r0 from the
 outline so its cone never touches the walls).
 
 The chains are ordered (and reversed where that helps) by the TSP heuristic
 of cam.ordering to shorten the rapids.
 
-Parameters: max_depth, tolerance, stepover (floor), floor_tool (optional
+Parameters: max_depth, tolerance, stepover (floor), climb (floor), floor_tool (optional
 Tool), filter_angle (optional, degrees, default 30: axis branches between
 outline segments turning by less than this are left out).
 """
@@ -91,6 +92,7 @@ def vcarve_toolpaths(inputs, tool: Tool, params: dict[str, Any], progress=None, 
         ftool = floor_tool if floor_tool is not None else tool
         fradius = floor_tool.radius if floor_tool is not None else 0.0
         stepover = ol.number(params, "stepover", max(fradius, tolerance * 10), positive=True)
+        climb = bool(params.get("climb", True))
         first = r0 + fradius if floor_tool is not None else r0 + stepover
         distances = []
         d = first
@@ -110,7 +112,7 @@ def vcarve_toolpaths(inputs, tool: Tool, params: dict[str, Any], progress=None, 
             reach = fradius if floor_tool is not None else 0.5 * stepover
             extra = axis_cleanup(region, distances, loops, level, comp, reach, tolerance)
             link_radius = fradius if floor_tool is not None else stepover * (1 + 1e-6)
-            for branch in order_branches(plan_loops(loops, level, comp, parent, link_radius, climb=True,
+            for branch in order_branches(plan_loops(loops, level, comp, parent, link_radius, climb=climb,
                                                     extra=extra, skip=skip)):
                 for j, (pts, linked) in enumerate(branch):
                     passes.append(Pass(ol.with_z(pts, top - limit), linked=linked and j > 0))

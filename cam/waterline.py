@@ -23,9 +23,9 @@ How it works
    tolerance across are dropped (a tool circling a needle point or a pin-hole).
 3. Boundary: loops are cut by the boundary loops (even-odd); the pieces inside
    are kept as open passes.
-4. Direction: the engine's loops keep the material on their left. Climb
-   milling with a clockwise (M3) spindle keeps the material on the right, so
-   CLIMB reverses them; CONVENTIONAL keeps them.
+4. Direction: the engine's loops keep the material on their left; cam.direction
+   turns them for CLIMB (material on the right with an M3 spindle: reversed)
+   or CONVENTIONAL (kept).
 5. Order and links: levels top to bottom; within a level outer loops before
    the loops they contain (nesting depth), then nearest first; each loop starts
    at its point nearest to where the tool is. A pass is `linked` (the tool
@@ -43,6 +43,7 @@ import numpy as np
 
 import intaglio_native as ig
 
+from . import direction as cut_direction
 from .cutters import offset_cutter
 from .layers import checked_inputs, depth_safe
 from .params import number as _number
@@ -239,6 +240,16 @@ def order_and_link(surface: ig.Surface, cutter: ig.Cutter, lift: float, level_pa
     return out
 
 
+def empty_reason(found: int, zs, tool: Tool) -> str:
+    """Why a waterline has no passes: no loop at any level, or the boundary kept none."""
+    if not zs:
+        return "there is no level between its top and bottom"
+    if found:
+        return f"the boundary leaves out all {found} loops round the model"
+    return (f"tool '{tool.name}' meets the model at none of the {len(zs)} levels from {zs[0]:g} to {zs[-1]:g} mm "
+            "(is the model below the bottom or above the top?)")
+
+
 def level_loops(surface, cutter, z: float, lift: float, sampling: float, tolerance: float, direction: str,
                 threads: int, progress, cancel) -> list[np.ndarray]:
     """The waterline loops of tip height z, oriented for `direction`, loops under 2 tolerances across dropped.
@@ -253,7 +264,7 @@ def level_loops(surface, cutter, z: float, lift: float, sampling: float, toleran
             continue
         pts = loop.copy()
         pts[:, 2] = z
-        out.append(pts[::-1].copy() if direction == "CLIMB" else pts)
+        out.append(cut_direction.orient(pts, cut_direction.LEFT, climb=direction == "CLIMB"))
     return out
 
 
@@ -308,10 +319,12 @@ def waterline_finish(
     staged = StagedProgress(progress, len(zs))
 
     level_passes: list[list[tuple[np.ndarray, bool]]] = []
+    found = 0  # loops before the boundary clips them
     for i, z in enumerate(zs):
         passes: list[tuple[np.ndarray, bool]] = []
         for pts in level_loops(surface, cutter, z, lift, sampling, tolerance, direction, threads,
                                staged.stage(i), cancel):
+            found += 1
             if loops_boundary:
                 passes.extend((piece, False) for piece in clip_polyline(pts, loops_boundary, closed=True))
             else:
@@ -320,6 +333,8 @@ def waterline_finish(
 
     out = order_and_link(surface, cutter, lift, level_passes, max_link, 0.5 * sampling, threads)
     toolpath = Toolpath(name=name, tool=tool, passes=out, safe_z=5.0, kind="WATERLINE")
+    if not out:
+        toolpath.empty_reason = empty_reason(found, zs, tool)
     if out:
         top_cut = max(float(p.points[:, 2].max()) for p in out)
         if safe_z is None:

@@ -90,18 +90,19 @@ class INTAGLIO_PT_tools(_IntaglioPanel, bpy.types.Panel):
 
 
 PARAMS_BY_KIND = {
-    "RASTER": ("stepover", "sampling", "tolerance", "raster_angle", "pattern", "stock_to_leave", "boundary"),
+    "RASTER": ("stepover", "sampling", "tolerance", "raster_angle", "pattern", "direction", "stock_to_leave",
+               "boundary"),
     "WATERLINE": ("stepdown", "sampling", "tolerance", "direction", "stock_to_leave", "boundary"),
     "STEEP_SHALLOW": ("steep_angle", "overlap", "stepover", "stepdown", "raster_angle", "pattern", "sampling",
                       "tolerance", "direction", "stock_to_leave", "boundary"),
     # depth-safe finishing and rest machining
-    "REST": ("rest_threshold", "stepover", "sampling", "tolerance", "raster_angle", "pattern", "stock_to_leave",
-             "boundary"),
+    "REST": ("rest_threshold", "stepover", "sampling", "tolerance", "raster_angle", "pattern", "direction",
+             "stock_to_leave", "boundary"),
     "PENCIL": ("pencil_angle", "pencil_spacing", "tolerance", "stock_to_leave", "boundary"),
     "PROFILE": ("profile_side", "depth", "stepdown_2d", "direction", "tabs", "tab_width", "tab_height",
                 "stock_to_leave", "tolerance"),
     "POCKET": ("stepover", "offset_count", "depth", "stepdown_2d", "direction", "stock_to_leave", "tolerance"),
-    "VCARVE": ("max_depth", "stepover", "tolerance"),
+    "VCARVE": ("max_depth", "stepover", "direction", "tolerance"),
 }
 # 3D roughing: a block of its own.
 PARAMS_BY_KIND["ROUGHING"] = ("rough_stepdown", "rough_stepover", "rough_stock_to_leave", "sampling", "tolerance",
@@ -140,7 +141,10 @@ class INTAGLIO_PT_operations(_IntaglioPanel, bpy.types.Panel):
             box.label(text=s.object.name if s.object else "(deleted)", icon="OBJECT_DATA")
         box.operator("intaglio.sources_from_selection", icon="RESTRICT_SELECT_OFF")
         for prop in PARAMS_BY_KIND.get(op.kind, ()):
-            layout.prop(op, prop)
+            row = layout.row()
+            # zig-zag passes run both ways: only one-way passes have a cut direction
+            row.active = not (prop == "direction" and op.kind in {"RASTER", "REST"} and op.pattern == "ZIGZAG")
+            row.prop(op, prop)
         if op.kind == "VCARVE":
             layout.prop_search(op, "floor_tool_name", job, "tools", text="Floor Tool")
         if op.kind in {"RASTER", "WATERLINE", "STEEP_SHALLOW", "REST", "PENCIL"}:
