@@ -290,9 +290,12 @@ def layer_toolpath(toolpath: Toolpath, stock: ig.HeightMap, max_depth: float, *,
         out.extend(level)
         # the next layer revisits every piece that was held above its finish anywhere
         finish = remaining
-    result = Toolpath(name=toolpath.name, tool=toolpath.tool, passes=out, safe_z=toolpath.safe_z, kind=toolpath.kind)
+    result = Toolpath(name=toolpath.name, tool=toolpath.tool, passes=out, safe_z=toolpath.safe_z, kind=toolpath.kind,
+                      empty_reason=toolpath.empty_reason)
     if out:
         result.safe_z = max(toolpath.safe_z, max(float(p.points[:, 2].max()) for p in out) + 1.0)
+    elif toolpath.passes:
+        result.empty_reason = "the operations above already cut the stock down to all of its passes"
     return result
 
 

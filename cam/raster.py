@@ -2,7 +2,7 @@
 
 Entry points
 ------------
-raster_finish(surface, tool, *, stepover, angle=0.0, pattern="ZIGZAG", sampling=0.2,
+raster_finish(surface, tool, *, stepover, angle=0.0, pattern="ZIGZAG", climb=None, sampling=0.2,
               tolerance=0.01, min_spacing=None, stock=None, boundary=None,
               stock_to_leave=0.0, min_z=None, max_z=None, safe_z=None, link=True,
               name="Raster finish", threads=0, progress=None, cancel=None) -> Toolpath
@@ -10,7 +10,7 @@ raster_finish(surface, tool, *, stepover, angle=0.0, pattern="ZIGZAG", sampling=
 raster_operation(inputs, tool, params, progress=None, cancel=None) -> Toolpath
     The cam.operations.compute() adapter: inputs is an OperationInputs
     (vertices, triangles, boundary loops, stock box), params the operation's
-    settings (stepover, sampling, tolerance, raster_angle, pattern,
+    settings (stepover, sampling, tolerance, raster_angle, pattern, climb,
     stock_to_leave, limit_depth, min_z, max_z).
 
 How a raster is made
@@ -42,8 +42,11 @@ How a raster is made
    locates the model's edge to min_spacing in every mode.
    max_z lowers the tip where the model is higher: use it for a band below a
    height, knowing the model above it is cut flat there.
-6. Order: zig-zag reverses every other line (and the order of its passes);
-   one-way runs all passes along +angle.
+6. Order: zig-zag reverses every other line (and the order of its passes).
+   One-way runs all passes along +angle, or, with `climb` given, the way
+   cam.direction says: the lines follow each other to the left of +angle, so
+   the uncut material (the next lines) is on a pass's left along +angle;
+   climb with an M3 spindle runs them along -angle.
 7. Links (zig-zag, link=True): where a pass ends and the next line's pass
    starts at most 3 stepovers away, and the straight XY segment between them
    stays inside the region, the tool stays down: the segment is sampled,
@@ -60,6 +63,7 @@ import numpy as np
 
 import intaglio_native as ig
 
+from . import direction as cut_direction
 from .cutters import offset_cutter
 from .layers import checked_inputs, depth_safe
 from .params import number
@@ -233,6 +237,7 @@ def raster_finish(
     stepover: float,
     angle: float = 0.0,
     pattern: str = "ZIGZAG",
+    climb: bool | None = None,
     sampling: float = 0.2,
     tolerance: float = 0.01,
     min_spacing: float | None = None,
@@ -256,6 +261,7 @@ def raster_finish(
     surface: an intaglio_native.Surface, or (vertices (N,3), triangles (M,3)) arrays in mm.
     stepover: mm between passes (> 0). angle: pass direction, degrees from +X.
     pattern: "ZIGZAG" (alternate directions) or "ONE_WAY".
+    climb: one-way only: True climb, False conventional milling (M3), None along +angle.
     sampling: largest mm between drop points along a pass (> 0).
     tolerance: mm the straight moves may be off the dropped heights (> 0).
     min_spacing: smallest mm between points refinement inserts (default sampling / 32).
@@ -335,7 +341,8 @@ def raster_finish(
         vlo, vhi = rect[:, 1].min(), rect[:, 1].max()
     scale = max(1.0, float(np.abs(allpts).max()))
 
-    toolpath = Toolpath(name=name, tool=tool, passes=[], safe_z=5.0, kind="RASTER")
+    toolpath = Toolpath(name=name, tool=tool, passes=[], safe_z=5.0, kind="RASTER",
+                        empty_reason="the stock and the boundary leave no room for a pass")
     if not vlo < vhi:
         return toolpath
     n_lines = max(1, math.ceil((vhi - vlo) / stepover - 1e-9))
@@ -367,15 +374,15 @@ def raster_finish(
     n_lines_pieces = len(us)
 
     # cutting order: zig-zag reverses odd lines (and the order of their passes)
+    one_way_back = climb is not None and cut_direction.runs_reversed(cut_direction.LEFT, climb)
     order: list[tuple[int, bool]] = []
     i = 0
     while i < n_lines_pieces:
         j = i
         while j < n_lines_pieces and line_of[j] == line_of[i]:
             j += 1
-        group = [(k, False) for k in range(i, j)]
-        if pattern == "ZIGZAG" and line_of[i] % 2 == 1:
-            group = [(k, True) for k in reversed(range(i, j))]
+        backwards = line_of[i] % 2 == 1 if pattern == "ZIGZAG" else one_way_back
+        group = [(k, True) for k in reversed(range(i, j))] if backwards else [(k, False) for k in range(i, j)]
         order.extend(group)
         i = j
 
@@ -466,7 +473,7 @@ def raster_finish(
     if not out:
         raise ValueError("raster: the model is under none of the passes (the cutter never has a surface "
                          "under it inside the region)")
-    toolpath.passes = out
+    toolpath.passes, toolpath.empty_reason = out, ""
     top = max(float(p.points[:, 2].max()) for p in out)
     if safe_z is None:
         toolpath.safe_z = top + 5.0
@@ -478,13 +485,25 @@ def raster_finish(
     return toolpath
 
 
+def axis_rect(lo: np.ndarray, hi: np.ndarray, tool: Tool) -> tuple[float, float, float, float] | None:
+    """The rectangle the tool's axis may take over the stock box lo..hi: the stock's footprint grown
+    by the tool's radius, since the tool cuts up to its radius beyond its axis (a tool whose axis
+    stayed on the stock could not reach the stock beside a wall). None when the box has no XY extent."""
+    if not (hi[0] > lo[0] and hi[1] > lo[1]):
+        return None
+    r = tool.radius
+    return (float(lo[0]) - r, float(lo[1]) - r, float(hi[0]) + r, float(hi[1]) + r)
+
+
 def raster_operation(inputs: Any, tool: Tool, params: dict[str, Any],
                      progress: Callable[[float], Any] | None = None, cancel: Any = None) -> Toolpath:
     """cam.operations.compute() entry point for the RASTER kind.
 
-    inputs: OperationInputs (vertices, triangles, boundary loops, stock_min/stock_max; a stock box
-    with no XY extent means "the surface's bounds"). params: stepover, sampling, tolerance,
-    raster_angle, pattern, stock_to_leave, limit_depth, min_z, max_z, off_model, floor_z (missing
+    inputs: OperationInputs (vertices, triangles, boundary loops, stock_min/stock_max: the axis
+    stays within the tool's radius of the stock, axis_rect; a stock box with no XY extent means
+    "the surface's bounds"). params: stepover, sampling, tolerance,
+    raster_angle, pattern, climb (one-way passes: default True), stock_to_leave, limit_depth, min_z,
+    max_z, off_model, floor_z (missing
     keys get raster_finish's defaults; min_z/max_z apply only when limit_depth is true), and
     max_depth_of_cut (mm, default the tool's diameter): the finish is cut in layers against the
     stock the earlier operations left (inputs.previous_toolpaths), see cam.layers.
@@ -492,7 +511,7 @@ def raster_operation(inputs: Any, tool: Tool, params: dict[str, Any],
     checked_inputs(inputs, tool, params, "raster")  # bad stock or depth fails before any work
     lo = np.asarray(inputs.stock_min, dtype=np.float64)
     hi = np.asarray(inputs.stock_max, dtype=np.float64)
-    stock = (lo[0], lo[1], hi[0], hi[1]) if (hi[0] > lo[0] and hi[1] > lo[1]) else None
+    stock = axis_rect(lo, hi, tool)
     limit = bool(params.get("limit_depth", False))
     toolpath = raster_finish(
         (inputs.vertices, inputs.triangles),
@@ -500,6 +519,7 @@ def raster_operation(inputs: Any, tool: Tool, params: dict[str, Any],
         stepover=params.get("stepover", 0.5),
         angle=params.get("raster_angle", 0.0),
         pattern=params.get("pattern", "ZIGZAG"),
+        climb=bool(params.get("climb", True)),
         sampling=params.get("sampling", 0.2),
         tolerance=params.get("tolerance", 0.01),
         stock=stock,

@@ -43,7 +43,7 @@ import intaglio_native as ig
 from .cutters import engine_cutter
 from .layers import layer_resolution, layer_toolpath, max_depth_of, model_floor
 from .params import number
-from .raster import raster_finish
+from .raster import axis_rect, raster_finish
 from .rest_stock import check_stock, rest_stock
 from .toolpath import Pass, Toolpath
 from .tools import Tool
@@ -124,8 +124,9 @@ def rest_operation(inputs: Any, tool: Tool, params: dict[str, Any],
         stepover=params.get("stepover", 0.5),
         angle=params.get("raster_angle", 0.0),
         pattern=params.get("pattern", "ZIGZAG"),
+        climb=bool(params.get("climb", True)),
         sampling=params.get("sampling", 0.2),
-        stock=(lo[0], lo[1], hi[0], hi[1]),
+        stock=axis_rect(lo, hi, tool),
         boundary=list(inputs.boundary) or None,
         stock_to_leave=leave,
         min_z=params.get("min_z") if limit else None,

@@ -177,8 +177,9 @@ def steep_shallow_finish(
 
     # raster on the shallow parts
     rast = raster_mod.raster_finish(
-        surface, tool, stepover=stepover, angle=raster_angle, pattern=pattern, sampling=sampling,
-        tolerance=tolerance, stock=stock, boundary=loops_boundary or None, stock_to_leave=stock_to_leave,
+        surface, tool, stepover=stepover, angle=raster_angle, pattern=pattern,
+        climb=direction == "CLIMB", sampling=sampling, tolerance=tolerance, stock=stock,
+        boundary=loops_boundary or None, stock_to_leave=stock_to_leave,
         min_z=min_z, max_z=max_z, off_model=off_model, floor_z=floor_z, stock_top=stock_top, threads=threads,
         progress=staged.stage(len(zs)), cancel=cancel)
     here = out[-1].points[-1] if out else None
@@ -198,6 +199,9 @@ def steep_shallow_finish(
         progress(1.0)
 
     toolpath = Toolpath(name=name, tool=tool, passes=out, safe_z=5.0, kind="STEEP_SHALLOW")
+    if not out:
+        toolpath.empty_reason = ("neither a wall steeper nor ground shallower than the steep angle lies under "
+                                 "the tool inside the stock and the boundary")
     if out:
         toolpath.safe_z = max(max(float(p.points[:, 2].max()) for p in out), float(bounds[1, 2])) + 5.0
     return toolpath
@@ -218,7 +222,7 @@ def steep_shallow_operation(inputs: Any, tool: Tool, params: dict[str, Any],
     top, bottom = depth_range(inputs, params, surface)
     lo = np.asarray(inputs.stock_min, dtype=np.float64)
     hi = np.asarray(inputs.stock_max, dtype=np.float64)
-    stock = (lo[0], lo[1], hi[0], hi[1]) if (hi[0] > lo[0] and hi[1] > lo[1]) else None
+    stock = raster_mod.axis_rect(lo, hi, tool)
     limit = bool(params.get("limit_depth", False))
     toolpath = steep_shallow_finish(
         surface,

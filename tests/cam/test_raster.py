@@ -290,8 +290,13 @@ def test_operation_adapter():
     tp = raster.raster_operation(inputs, BALL, params)
     pts = all_points(tp)
     assert pts[:, 2].min() >= 0.5 - 1e-12 and pts[:, 2].max() <= 6.0 + 1e-12
-    assert pts[:, 0].min() >= 5 - 1e-6 and pts[:, 0].max() <= 35 + 1e-6
-    assert all(p.points[-1, 1] > p.points[0, 1] for p in tp.passes)  # along +Y at 90 degrees
+    # the axis stays within the tool's radius of the stock (it cuts up to its radius beyond it)
+    assert pts[:, 0].min() >= 5 - BALL.radius - 1e-6 and pts[:, 0].max() <= 35 + BALL.radius + 1e-6
+    assert pts[:, 0].min() < 5 - 0.5 * BALL.radius
+    # at 90 degrees the lines follow each other towards -X; climb (the default) keeps them on the right
+    assert all(p.points[-1, 1] < p.points[0, 1] for p in tp.passes)
+    conventional = raster.raster_operation(inputs, BALL, dict(params, climb=False))
+    assert all(p.points[-1, 1] > p.points[0, 1] for p in conventional.passes)
 
 
 def test_boundary_alone_may_reach_past_the_mesh():
@@ -356,3 +361,13 @@ def test_links_stay_out_of_holes():
     assert len(linked) > 10 and len(linked) < len(tp.passes) - 1
     for p in linked:
         assert shapely.contains_xy(region, p.points[:, 0], p.points[:, 1]).all()
+
+
+def test_no_room_for_a_pass_says_why():
+    # a boundary beside the stock: no line of the raster lies in both
+    V, T = plane(1.0, size=20.0)
+    far = np.array([[50.0, 50.0], [60.0, 50.0], [60.0, 60.0], [50.0, 60.0]])
+    inputs = OperationInputs(vertices=V, triangles=T.astype(np.int32), boundary=[far],
+                             stock_min=np.array([0.0, 0.0, 0.0]), stock_max=np.array([20.0, 20.0, 3.0]))
+    tp = raster.raster_operation(inputs, BALL, {"stepover": 2.0})
+    assert not tp.passes and tp.empty_reason == "the stock and the boundary leave no room for a pass"

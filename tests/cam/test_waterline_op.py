@@ -195,6 +195,16 @@ def test_boundary_clips_loops():
     assert open_passes and all(abs(p.points[[0, -1], 0] - 20.0).max() < 1e-9 for p in open_passes)
 
 
+def test_no_passes_says_why():
+    V, T = hills()
+    far = np.array([[100.0, 100.0], [120.0, 100.0], [120.0, 120.0], [100.0, 120.0]])
+    tp = operations.compute("WATERLINE", OperationInputs(vertices=V, triangles=T, boundary=[far]), BALL, PARAMS)
+    assert not tp.passes and "boundary leaves out all" in tp.empty_reason
+    # the levels (limited depth) are above the hills' tops
+    tp = run(V, T, limit_depth=True, min_z=7.0, max_z=9.0)
+    assert not tp.passes and "meets the model at none of the" in tp.empty_reason and "'ball'" in tp.empty_reason
+
+
 def test_bad_input_and_cancel():
     V, T = hills()
     with pytest.raises(ValueError, match="direction"):
@@ -211,3 +221,43 @@ def test_bad_input_and_cancel():
     run_progress = operations.compute("WATERLINE", OperationInputs(vertices=V, triangles=T), BALL,
                                       dict(PARAMS, sampling=0.2), progress=lambda f: seen.append(f) or True)
     assert run_progress.passes and all(0.0 <= f <= 1.0 for f in seen)
+
+
+@pytest.mark.parametrize("kind", ["WATERLINE", "RASTER"])
+def test_a_stock_2_mm_larger_than_a_box_is_machined_all_round(kind):
+    # Issue 14: a 30 mm box in a stock 2 mm larger all round, a 6 mm flat end mill. The tool cuts
+    # up to its radius beyond its centre, so the loops (3 mm outside the box, centres outside the
+    # stock) and the raster's passes off the model (cut flat at the floor) must still be made.
+    # Judged by the independent G-code replay: the 2 mm ring round the box is cut to the floor.
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fixtures"))
+    import gcode_replay as gr
+
+    from intaglio.cam.gcode import JobSettings, build_program
+
+    V, T = box_mesh((0.0, 0.0, 0.0), (30.0, 30.0, 10.0))
+    lo, hi = np.array([-2.0, -2.0, 0.0]), np.array([32.0, 32.0, 10.0])
+    inputs = OperationInputs(vertices=V, triangles=T.astype(np.int32), stock_min=lo, stock_max=hi)
+    params = dict(PARAMS, stepdown=2.0, stepover=2.0, sampling=0.5, off_model="FLOOR")
+    tp = operations.compute(kind, inputs, FLAT, params)
+    assert tp.passes, tp.empty_reason
+    text, _ = build_program([tp], JobSettings(clearance_z=15.0))
+    report = gr.check_program(text, {FLAT.number: FLAT}, lo, hi, cell=0.25, default_stepdown=1000.0)
+    X, Y = report.heightmap.centers()
+    ring = (X < 0) | (X > 30) | (Y < 0) | (Y > 30)
+    if kind == "RASTER":
+        # what a raster cannot reach (a waterline's job): up to a stepover beside the walls along
+        # its passes (X), and the cusps of the tool's round edge between passes at the walls across
+        # them, r - sqrt(r^2 - (stepover / 2)^2) deep
+        cusp = FLAT.radius - math.sqrt(FLAT.radius**2 - 1.0**2)
+        ring &= ~(((Y > -2.0) & (Y < 0)) | ((Y > 30) & (Y < 32.0))) | (X < 0) | (X > 30)
+        ring &= ~(((X > -cusp) & (X < 0)) | ((X > 30) & (X < 30 + cusp)))
+    top = report.heightmap.top
+    assert ring.sum() > 1000
+    standing = ring & (top > 0.01)
+    assert not standing.any(), (f"{standing.sum()} cells of the ring left standing, e.g. at "
+                                f"{np.column_stack([X[standing], Y[standing]])[:4].round(2).tolist()}")
+    on_box = (X > 0) & (X < 30) & (Y > 0) & (Y < 30)
+    assert top[on_box].min() >= 10.0 - 1e-6  # and the box itself untouched
