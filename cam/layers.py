@@ -70,11 +70,11 @@ import numpy as np
 import intaglio_native as ig
 
 from .cutters import engine_cutter
-from .params import number
+from .params import number, within_budget
 from .rest_stock import check_stock, cutting_paths, resolution_for, rest_stock
 from .toolpath import Pass, Toolpath
 
-_MAX_LAYERS = 10_000
+_MAX_LAYERS = 500  # deeper than 500 depths of cut is a slip (0.001 typed for 1)
 # A move going down more steeply than this (degrees) into material is a plunge, and may end at
 # most _PLUNGE_DEPTH (mm) into it: the post's entries ramp, but a finish following a steep wall
 # down into what a bigger tool left (a narrow groove the roughing could not enter) dives inside
@@ -240,6 +240,11 @@ def layer_toolpath(toolpath: Toolpath, stock: ig.HeightMap, max_depth: float, *,
             raise ig.Cancelled("cancelled")
         xy_all = np.concatenate([pts[:, :2] for pts, _, _, _ in finish])
         h_all = stock.drop(cutter, xy_all, spread=True, threads=threads, cancel=cancel)
+        if layer == 1:
+            deepest = float(np.max(h_all - np.concatenate([pts[:, 2] for pts, _, _, _ in finish])))
+            within_budget("layers", deepest / max_depth, _MAX_LAYERS, "layers",
+                          f"the stock is up to {deepest:.4g} mm above the passes and the max depth of cut is "
+                          f"{max_depth:g} mm: raise the max depth of cut")
         pieces, starts = [], []  # (xy, zf, z) and (the finish's own link?) per piece
         offset = 0
         for pts, linked, held, z_prev in finish:

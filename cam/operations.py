@@ -124,4 +124,22 @@ def compute(
     module = importlib.import_module(f"{__package__}.{kind.module}")
     toolpath = getattr(module, kind.function)(inputs, tool, params, progress, cancel)
     toolpath.kind = kind_id
+    check_flute_reach(toolpath, inputs, kind.label)
     return toolpath
+
+
+def check_flute_reach(toolpath: Toolpath, inputs: OperationInputs, label: str) -> None:
+    """ValueError when a pass goes deeper below the stock top than the tool's flutes are long
+    (the shank would rub the walls; the V-carve floor's tool too)."""
+    hi = np.asarray(inputs.stock_max, dtype=np.float64)
+    if not (hi != 0).any() and not (np.asarray(inputs.stock_min) != 0).any():
+        return  # no stock box: nothing to measure from
+    for tp in (toolpath, getattr(toolpath, "floor", None)):
+        if tp is None or not tp.passes:
+            continue
+        deepest = min(float(p.points[:, 2].min()) for p in tp.passes)
+        depth = float(hi[2]) - deepest
+        if depth > tp.tool.flute_length + 1e-6:
+            raise ValueError(f"{label}: it cuts {depth:g} mm below the stock top, deeper than the "
+                             f"{tp.tool.flute_length:g} mm flute length of tool '{tp.tool.name}' (the shank "
+                             "would rub): use a longer tool or a shallower depth")

@@ -20,6 +20,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from .params import MAX_LEVELS, within_budget
+
 
 def engine():
     import intaglio_native
@@ -78,6 +80,8 @@ def depth_levels(top: float, depth: float, stepdown: float | None) -> list[float
         raise ValueError(f"cut depth must be positive, got {depth:g} mm")
     if not stepdown or stepdown <= 0 or stepdown >= depth:
         return [top - depth]
+    within_budget("depth passes", depth / stepdown, MAX_LEVELS, "levels",
+                  f"{depth:g} mm deep at a stepdown of {stepdown:g} mm: raise the stepdown")
     n = math.ceil(depth / stepdown - 1e-9)
     return [top - min(depth, k * stepdown) for k in range(1, n + 1)]
 

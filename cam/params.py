@@ -16,3 +16,17 @@ def number(where: str, name: str, value: Any, positive: bool = False) -> float:
     if positive and v <= 0:
         raise ValueError(f"{where}: {name} must be positive, got {v:g} mm")
     return v
+
+
+# The most elementary items (drop points, loop points, offset loops) one operation computes: past
+# this a setting is a slip (a stepover of 0.0001 mm) that would run for hours and fill the memory.
+MAX_POINTS = 10_000_000
+MAX_LOOPS = 20_000  # offset loops
+MAX_LEVELS = 1_000  # Z levels (waterline, roughing, 2D depth passes)
+
+
+def within_budget(where: str, count: float, limit: float, what: str, hint: str) -> None:
+    """ValueError with the numbers when an operation would make more than `limit` `what`."""
+    if count > limit:
+        raise ValueError(f"{where}: these settings make about {count:.3g} {what}, more than the {limit:.3g} "
+                         f"one operation computes: {hint}")

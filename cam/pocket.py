@@ -43,6 +43,7 @@ import numpy as np
 
 from . import direction, ordering
 from . import outlines as ol
+from .params import MAX_LOOPS, within_budget
 from .toolpath import Pass, Toolpath
 from .tools import Tool
 
@@ -57,6 +58,9 @@ def pocket_distances(first: float, stepover: float, offset_count: int, max_clear
         return [first]
     if not stepover > 0:
         raise ValueError(f"stepover must be positive, got {stepover:g} mm")
+    count = offset_count if offset_count >= 2 else (max_clearance - first) / stepover
+    within_budget("pocket", count, MAX_LOOPS, "offset loops",
+                  f"a stepover of {stepover:g} mm: raise the stepover (or the offset count is too large)")
     if offset_count >= 2:
         return [first + k * stepover for k in range(offset_count)]
     out = []

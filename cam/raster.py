@@ -66,7 +66,7 @@ import intaglio_native as ig
 from . import direction as cut_direction
 from .cutters import offset_cutter
 from .layers import checked_inputs, depth_safe
-from .params import number
+from .params import MAX_POINTS, number, within_budget
 from .toolpath import Pass, Toolpath
 from .tools import Tool
 
@@ -346,6 +346,10 @@ def raster_finish(
     if not vlo < vhi:
         return toolpath
     n_lines = max(1, math.ceil((vhi - vlo) / stepover - 1e-9))
+    u_span = float(np.ptp(allpts[:, 0]))  # the lines' length, at most
+    within_budget("raster", (n_lines + 1) * (u_span / sampling + 1), MAX_POINTS, "drop points",
+                  f"{n_lines + 1} passes {stepover:g} mm apart, sampled every {sampling:g} mm: raise the stepover "
+                  "or the sampling")
     vs = np.linspace(vlo, vhi, n_lines + 1)
     nudge = _EDGE_NUDGE * scale
     vs[0] += nudge

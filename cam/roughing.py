@@ -74,6 +74,7 @@ import intaglio_native as ig
 from . import direction, pocket
 from . import outlines as ol
 from .cutters import offset_cutter
+from .params import MAX_LEVELS, within_budget
 from .params import number as _number
 from .toolpath import Pass, Toolpath
 from .tools import Tool
@@ -156,6 +157,8 @@ def lowest_tip(surface, cutter, lift: float, boundary: list[np.ndarray], samplin
 
 def level_list(top: float, bottom: float, stepdown: float) -> list[float]:
     """top - stepdown, top - 2 stepdown, ... above bottom, then bottom itself."""
+    within_budget(WHERE, (top - bottom) / stepdown, MAX_LEVELS, "levels",
+                  f"{top - bottom:g} mm deep at a stepdown of {stepdown:g} mm: raise the stepdown")
     n = max(1, math.ceil((top - bottom) / stepdown - 1e-9))
     return [top - k * stepdown for k in range(1, n)] + [bottom]
 

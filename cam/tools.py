@@ -5,6 +5,12 @@ import math
 from dataclasses import dataclass
 
 CUTTER_KINDS = ("FLAT", "BALL", "BULL", "V", "TAPERED")
+# What a tool may be: past these, a value is a typing slip (0.25 typed where 0.25 in was meant
+# is still fine), not a cutter. Face mills reach 160 mm, router bits' flutes 100 mm.
+MAX_DIAMETER = 300.0  # mm
+MAX_FLUTE_LENGTH = 500.0  # mm
+MIN_FEED, MAX_FEED = 1.0, 100_000.0  # mm/min
+MAX_RPM = 100_000.0
 
 
 @dataclass(frozen=True)
@@ -47,10 +53,10 @@ class Tool:
                       "plunge_feed", "spindle_rpm"):
             if not math.isfinite(getattr(self, field)):
                 bad(f"{field} is not a finite number")
-        if self.diameter <= 0:
-            bad(f"diameter must be positive, got {self.diameter:g} mm")
-        if self.flute_length <= 0:
-            bad(f"flute length must be positive, got {self.flute_length:g} mm")
+        if not 0 < self.diameter <= MAX_DIAMETER:
+            bad(f"diameter must be positive and at most {MAX_DIAMETER:g} mm, got {self.diameter:g} mm")
+        if not 0 < self.flute_length <= MAX_FLUTE_LENGTH:
+            bad(f"flute length must be positive and at most {MAX_FLUTE_LENGTH:g} mm, got {self.flute_length:g} mm")
         if self.kind == "BULL":
             if self.corner_radius <= 0:
                 bad(f"a bull cutter needs a positive corner radius, got {self.corner_radius:g} mm")
@@ -70,10 +76,17 @@ class Tool:
             bad(f"tool number must not be negative, got {self.number}")
 
     def validate_feeds(self) -> None:
-        """Raise ValueError if the tool cannot be posted to G-code."""
-        if self.feed <= 0:
-            raise ValueError(f"tool '{self.name}' has no feed rate (got {self.feed:g} mm/min)")
-        if self.plunge_feed <= 0:
-            raise ValueError(f"tool '{self.name}' has no plunge feed rate (got {self.plunge_feed:g} mm/min)")
+        """Raise ValueError if the tool cannot be posted to G-code: feeds from MIN_FEED to
+        MAX_FEED mm/min (a smaller one would be written as F0 in inch programs), a spindle speed
+        of 0 (none) or 1 to MAX_RPM."""
+        for what, feed in (("feed rate", self.feed), ("plunge feed rate", self.plunge_feed)):
+            if feed <= 0:
+                raise ValueError(f"tool '{self.name}' has no {what} (got {feed:g} mm/min)")
+            if not MIN_FEED <= feed <= MAX_FEED:
+                raise ValueError(f"tool '{self.name}': {what} {feed:g} mm/min is outside {MIN_FEED:g} to "
+                                 f"{MAX_FEED:g} mm/min")
         if self.spindle_rpm < 0:
             raise ValueError(f"tool '{self.name}' has a negative spindle speed")
+        if self.spindle_rpm != 0 and not 1 <= self.spindle_rpm <= MAX_RPM:
+            raise ValueError(f"tool '{self.name}': spindle speed {self.spindle_rpm:g} rpm is outside 1 to "
+                             f"{MAX_RPM:g} rpm (0: the program sets none)")

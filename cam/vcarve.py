@@ -48,6 +48,7 @@ import numpy as np
 from . import ordering
 from . import outlines as ol
 from .pocket import axis_cleanup, order_branches, plan_loops
+from .params import MAX_LOOPS, within_budget
 from .toolpath import Pass, Toolpath
 from .tools import Tool
 
@@ -94,6 +95,8 @@ def vcarve_toolpaths(inputs, tool: Tool, params: dict[str, Any], progress=None, 
         stepover = ol.number(params, "stepover", max(fradius, tolerance * 10), positive=True)
         climb = bool(params.get("climb", True))
         first = r0 + fradius if floor_tool is not None else r0 + stepover
+        within_budget("V-carve", (region.max_clearance - first) / stepover, MAX_LOOPS, "floor offset loops",
+                      f"a floor stepover of {stepover:g} mm: raise the stepover")
         distances = []
         d = first
         while d < region.max_clearance:

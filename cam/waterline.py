@@ -46,6 +46,7 @@ import intaglio_native as ig
 from . import direction as cut_direction
 from .cutters import offset_cutter
 from .layers import checked_inputs, depth_safe
+from .params import MAX_LEVELS, MAX_POINTS, within_budget
 from .params import number as _number
 from .toolpath import Pass, Toolpath
 from .tools import Tool
@@ -314,8 +315,14 @@ def waterline_finish(
         bottom_z = float(bounds[0, 2]) if bottom is None else _number(where, "bottom", bottom)
         if top_z < bottom_z:
             raise ValueError(f"{where}: the top {top_z:g} mm is below the bottom {bottom_z:g} mm")
+        within_budget(where, (top_z - bottom_z) / stepdown, MAX_LEVELS, "levels",
+                      f"{top_z - bottom_z:g} mm deep at a stepdown of {stepdown:g} mm: raise the stepdown")
         zs = level_heights(top_z, bottom_z, stepdown)
     max_link = 2.0 * tool.diameter if max_link is None else _number(where, "max_link", max_link)
+    size = bounds[1, :2] - bounds[0, :2] + tool.diameter
+    within_budget(where, len(zs) * 4 * float(size.sum()) / sampling, MAX_POINTS, "loop points",
+                  f"{len(zs)} levels of loops as long as the model's outline, sampled every {sampling:g} mm: "
+                  "raise the sampling or the stepdown")
     staged = StagedProgress(progress, len(zs))
 
     level_passes: list[list[tuple[np.ndarray, bool]]] = []

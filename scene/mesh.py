@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .units import mm_per_blender_unit
+from .units import check_extent, mm_per_blender_unit
 
 
 def _world_vertices(mesh, matrix) -> np.ndarray:
@@ -42,6 +42,7 @@ def mesh_arrays(objects, depsgraph, scene) -> tuple[np.ndarray, np.ndarray]:
             verts = _world_vertices(mesh, obj_eval.matrix_world) * scale
         finally:
             obj_eval.to_mesh_clear()
+        check_extent(verts, f"object '{obj.name}'")
         all_vertices.append(verts)
         all_triangles.append(tris.reshape(nt, 3) + offset)
         offset += len(verts)

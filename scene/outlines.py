@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .units import mm_per_blender_unit
+from .units import check_extent, mm_per_blender_unit
 
 
 def _matrix(obj) -> np.ndarray:
@@ -97,4 +97,6 @@ def outline_loops(objects, depsgraph, scene, tolerance: float = 0.01) -> list[np
             obj_eval.to_curve_clear()
         if len(loops) == before:
             raise ValueError(f"'{obj.name}' has no outline (empty curve or text)")
+        for loop in loops[before:]:
+            check_extent(loop, f"object '{obj.name}'")
     return loops

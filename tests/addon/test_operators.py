@@ -191,3 +191,25 @@ def test_tapered_tool_computes_a_raster_finish(scene, run_op):
     # and the tapered cutter is not the ball of its tip: over the dome's flanks it rests higher
     ball = ig.drop_cutter(ig.Surface(V, T), ig.BallCutter(0.5, 30.0), pts[:, :2])
     assert np.mean(expect[on_dome] - ball[on_dome]) > 0.1
+
+
+def test_a_vertex_far_from_the_origin_is_refused_naming_the_object(scene, run_op):
+    # a vertex at z = 1e30 was written out as G0 Z1000000062544918239982387200000
+    plane, op = _raster_job(scene, run_op)
+    plane.name = "Far"
+    plane.data.vertices[0].co.z = 1e30
+    before = _state(scene)
+    result, message = run_op("compute")
+    assert result == {"ERROR"} and "object 'Far' reaches 1e+33 mm from the origin" in message, message
+    assert _state(scene) == before
+
+
+def test_the_unit_scale_is_the_decimal_the_user_typed(scene):
+    # Blender keeps scale_length as a float32: 0.001 reads back as 1.0000000475e-3, 0.0475 mm
+    # off at 1e6 mm; the scale is snapped to the 7 digits a float32 holds
+    from intaglio.scene.units import mm_per_blender_unit
+
+    for typed, mm in ((0.001, 1.0), (1.0, 1000.0), (0.0254, 25.4), (0.01, 10.0)):
+        scene.unit_settings.scale_length = typed
+        assert mm_per_blender_unit(scene) == mm
+    scene.unit_settings.scale_length = 1.0

@@ -259,8 +259,9 @@ def test_pencil_after_a_finish_cleans_the_groove_in_layers(max_depth):
     assert_no_gouge(tp, "pencil")
     assert_entries_in_air(tp, entries)
     # one pass runs the groove's length (|y - 12| < 8) but where the ball meets its end walls,
-    # beside x = 8 (the basin's slope moves the contact to its lower side)
-    groove = [p.points for p in tp.passes if np.abs(p.points[:, 0] - 8.0).max() <= 0.5]
+    # beside x = 8 (the basin's slope moves the contact to its lower side, up to 0.7 mm at the
+    # walls)
+    groove = [p.points for p in tp.passes if np.abs(p.points[:, 0] - 8.0).max() <= 0.75]
     assert min(float(g[:, 1].min()) for g in groove) <= 4.0 + BALL1.diameter
     assert max(float(g[:, 1].max()) for g in groove) >= 20.0 - BALL1.diameter
     # the layers go all the way: after them the tool reaches the unlayered passes' heights
