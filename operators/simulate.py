@@ -85,7 +85,7 @@ class INTAGLIO_OT_simulate(BackgroundOperator, bpy.types.Operator):
         v, t, colours = result
         obj = writers.write_mesh(context.scene, STOCK_OBJECT, v, t, point_colors=colours)
         if colours is not None:
-            obj.data.color_attributes.active_color_name = "deviation"
+            writers.show_point_colours(context.scene, obj, "deviation")
         self.report({"INFO"}, f"simulated stock: {len(t)} triangles")
 
 

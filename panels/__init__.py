@@ -177,6 +177,12 @@ class INTAGLIO_PT_simulation(_IntaglioPanel, bpy.types.Panel):
             layout.prop(job, "sim_simplify")
         layout.prop(job, "sim_tolerance")
         layout.operator("intaglio.simulate", icon="MOD_BOOLEAN")
+        legend = layout.column(align=True)
+        legend.label(text="Stock colours, against the model:")
+        legend.label(text="Blue: gouged (below it by more than the tolerance)")
+        legend.label(text="Green: on it, within the tolerance")
+        legend.label(text="Yellow to red: material left (red: 10 tolerances)")
+        legend.label(text="Grey: no model near")
 
 
 CLASSES = (INTAGLIO_UL_tools, INTAGLIO_UL_operations, INTAGLIO_PT_job, INTAGLIO_PT_tools, INTAGLIO_PT_operations,

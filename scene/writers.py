@@ -160,3 +160,29 @@ def write_mesh(scene, name: str, vertices_mm: np.ndarray, triangles: np.ndarray,
     obj[TAG] = name
     coll.objects.link(obj)
     return obj
+
+
+DEVIATION_MATERIAL = "Intaglio deviation"
+
+
+def show_point_colours(scene, obj, attribute: str) -> None:
+    """Make `attribute` (a colour attribute of obj's mesh) what the user sees: the active colour,
+    a material whose base colour reads it (Material Preview, Rendered, Cycles, EEVEE), and the
+    Solid shading of every 3D viewport and of Workbench renders set to show attributes."""
+    obj.data.color_attributes.active_color_name = attribute
+    mat = bpy.data.materials.get(DEVIATION_MATERIAL) or bpy.data.materials.new(DEVIATION_MATERIAL)
+    mat.use_nodes = True
+    nodes, links = mat.node_tree.nodes, mat.node_tree.links
+    bsdf = next((n for n in nodes if n.type == "BSDF_PRINCIPLED"), None) or nodes.new("ShaderNodeBsdfPrincipled")
+    node = next((n for n in nodes if n.type == "ATTRIBUTE"), None) or nodes.new("ShaderNodeAttribute")
+    node.attribute_name = attribute
+    links.new(node.outputs["Color"], bsdf.inputs["Base Color"])
+    obj.data.materials.clear()
+    obj.data.materials.append(mat)
+    scene.display.shading.color_type = "VERTEX"  # Workbench renders: "Attribute"
+    for screen in bpy.data.screens:
+        for area in screen.areas:
+            for space in area.spaces:
+                if space.type == "VIEW_3D":
+                    space.shading.color_type = "VERTEX"
+

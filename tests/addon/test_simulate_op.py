@@ -33,6 +33,14 @@ def test_simulate_makes_a_coloured_stock_mesh(computed_job, run_op, method):
     colours = np.empty(len(me.vertices) * 4, dtype=np.float32)
     me.color_attributes["deviation"].data.foreach_get("color", colours)
     assert np.isfinite(colours).all()
+    # and the user sees them: the active colour, a material reading it, the viewports' shading
+    assert me.color_attributes.active_color_name == "deviation"
+    nodes = me.materials[0].node_tree.nodes
+    assert any(n.type == "ATTRIBUTE" and n.attribute_name == "deviation" and n.outputs["Color"].is_linked
+               for n in nodes)
+    assert computed_job.id_data.display.shading.color_type == "VERTEX"
+    views = [sp for scr in bpy.data.screens for a in scr.areas for sp in a.spaces if sp.type == "VIEW_3D"]
+    assert views and all(sp.shading.color_type == "VERTEX" for sp in views)
     # The stock spans the sphere's XY bounds plus the margin, top at the sphere's top (z = 0).
     co = np.empty(len(me.vertices) * 3)
     me.vertices.foreach_get("co", co)
