@@ -99,7 +99,7 @@ class IntaglioTool(bpy.types.PropertyGroup):
     number: IntProperty(name="Tool Number", default=1, min=0, description="Tool number in the machine's tool table")
     diameter: _mm("Diameter", 6.0, "Cutting diameter")
     corner_radius: _mm("Corner Radius", 1.0, "Corner radius of a bull cutter")
-    angle: FloatProperty(name="Angle", default=90.0, description="Included angle of a V-bit (degrees)",
+    angle: FloatProperty(name="Included Angle", default=90.0, description="Included angle of a V-bit (degrees)",
                          precision=1)
     tip_radius: _mm("Tip Radius", 0.25, "Radius of the ball at the tip of a tapered ball nose", 0.0)
     taper_angle: FloatProperty(name="Taper Angle", default=5.0, min=0.0, max=90.0, precision=2,
@@ -137,7 +137,8 @@ class IntaglioOperation(bpy.types.PropertyGroup):
     stepover: _mm("Stepover", 0.5, "Distance between neighbouring passes", 1e-4)
     sampling: _mm("Sampling", 0.2, "Spacing of drop-cutter points along a pass", 1e-4)
     tolerance: _mm("Tolerance", 0.01, "Largest allowed deviation when refining and simplifying paths", 1e-6)
-    raster_angle: FloatProperty(name="Angle", default=0.0, description="Direction of raster passes (degrees from X)")
+    raster_angle: FloatProperty(name="Pass Angle", default=0.0,
+                                description="Direction of raster passes (degrees from X)")
     pattern: EnumProperty(name="Pattern", items=[("ZIGZAG", "Zig-zag", "Alternate pass directions"),
                                                  ("ONE_WAY", "One way", "All passes in the same direction")])
     stock_to_leave: _mm("Stock to Leave", 0.0, "Material left on the model for a later pass", 0.0)
@@ -182,8 +183,10 @@ class IntaglioOperation(bpy.types.PropertyGroup):
 
     # 2D operations.
     depth: _mm("Depth", 2.0, "Cut depth below the outline's plane", 0.0)
-    profile_side: EnumProperty(name="Side", items=[("OUTSIDE", "Outside", ""), ("INSIDE", "Inside", ""),
-                                                   ("ON", "On Line", "")])
+    profile_side: EnumProperty(name="Side", items=[
+        ("OUTSIDE", "Outside", "The tool runs outside the outlines: cut a part out"),
+        ("INSIDE", "Inside", "The tool runs inside the outlines: cut a hole"),
+        ("ON", "On Line", "The tool's axis follows the outlines: engrave them")])
     offset_count: IntProperty(name="Offsets", default=-1, min=-1,
                               description="1: one offset; N: N offsets; -1: clear the whole pocket")
     max_depth: _mm("Max Depth", 5.0, "Deepest V-carve cut; deeper areas get a flat floor", 0.0)

@@ -6,6 +6,8 @@ from bpy.props import EnumProperty
 
 from ..cam import operations
 from ..properties import CUTTER_ITEMS, KIND_ITEMS, unique_name
+from ..scene import writers
+from . import gather
 
 
 def has_active(cls, items, index: int, message: str) -> bool:
@@ -97,8 +99,37 @@ class INTAGLIO_OT_operation_add(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class INTAGLIO_OT_operation_duplicate(bpy.types.Operator):
+    """Add a copy of the active operation below it (same kind, objects, tool and settings; not computed)"""
+
+    bl_idname = "intaglio.operation_duplicate"
+    bl_label = "Duplicate Operation"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        job = context.scene.intaglio
+        return has_active(cls, job.operations, job.active_operation, "No operation selected")
+
+    def execute(self, context):
+        job = context.scene.intaglio
+        src = job.operations[job.active_operation]
+        op = job.operations.add()
+        for prop in src.bl_rna.properties:
+            key = prop.identifier
+            if key in {"rna_type", "name", "prev_name", "sources"} or prop.is_readonly:
+                continue
+            setattr(op, key, getattr(src, key))
+        for s in src.sources:
+            op.sources.add().object = s.object
+        op.name = unique_name(job.operations, src.name)
+        job.operations.move(len(job.operations) - 1, job.active_operation + 1)
+        job.active_operation += 1
+        return {"FINISHED"}
+
+
 class INTAGLIO_OT_operation_remove(bpy.types.Operator):
-    """Remove the active operation (its toolpath object stays until you delete it)"""
+    """Remove the active operation and its toolpath"""
 
     bl_idname = "intaglio.operation_remove"
     bl_label = "Remove Operation"
@@ -111,6 +142,9 @@ class INTAGLIO_OT_operation_remove(bpy.types.Operator):
 
     def execute(self, context):
         job = context.scene.intaglio
+        name = job.operations[job.active_operation].name
+        for shown in (name, gather.floor_name(name)):
+            writers.remove_toolpath(context.scene, shown)
         job.operations.remove(job.active_operation)
         job.active_operation = max(0, min(job.active_operation, len(job.operations) - 1))
         return {"FINISHED"}
@@ -123,7 +157,8 @@ class INTAGLIO_OT_operation_move(bpy.types.Operator):
     bl_label = "Move Operation"
     bl_options = {"REGISTER", "UNDO"}
 
-    direction: EnumProperty(items=[("UP", "Up", ""), ("DOWN", "Down", "")])
+    direction: EnumProperty(items=[("UP", "Up", "Earlier in the machining order"),
+                                   ("DOWN", "Down", "Later in the machining order")])
 
     @classmethod
     def poll(cls, context):
@@ -183,6 +218,13 @@ class INTAGLIO_OT_stock_fit(bpy.types.Operator):
     bl_label = "Fit Stock to Selection"
     bl_options = {"REGISTER", "UNDO"}
 
+    @classmethod
+    def poll(cls, context):
+        if context.selected_objects:
+            return True
+        cls.poll_message_set("Select the objects the stock should enclose")
+        return False
+
     def execute(self, context):
         from ..scene import mesh as scene_mesh
 
@@ -203,5 +245,5 @@ class INTAGLIO_OT_stock_fit(bpy.types.Operator):
         return {"FINISHED"}
 
 
-CLASSES = (INTAGLIO_OT_tool_add, INTAGLIO_OT_tool_remove, INTAGLIO_OT_operation_add, INTAGLIO_OT_operation_remove,
-           INTAGLIO_OT_operation_move, INTAGLIO_OT_sources_from_selection, INTAGLIO_OT_stock_fit)
+CLASSES = (INTAGLIO_OT_tool_add, INTAGLIO_OT_tool_remove, INTAGLIO_OT_operation_add, INTAGLIO_OT_operation_duplicate,
+           INTAGLIO_OT_operation_remove, INTAGLIO_OT_operation_move, INTAGLIO_OT_sources_from_selection, INTAGLIO_OT_stock_fit)

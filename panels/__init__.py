@@ -37,6 +37,7 @@ class INTAGLIO_PT_job(_IntaglioPanel, bpy.types.Panel):
         job = context.scene.intaglio
         layout = self.layout
         layout.use_property_split = True
+        layout.use_property_decorate = False  # no keyframe dots: CNC settings are not animated
         layout.prop(job, "stock_mode")
         if job.stock_mode == "EXPLICIT":
             layout.prop(job, "stock_origin")
@@ -47,15 +48,29 @@ class INTAGLIO_PT_job(_IntaglioPanel, bpy.types.Panel):
         layout.prop(job, "program_zero")
         layout.prop(job, "safe_z")
         layout.prop(job, "clearance_z")
+        layout.prop(job, "entry")
+        row = layout.row()
+        row.active = job.entry == "RAMP"  # greyed, not hidden: the user sees what Ramp would take
+        row.prop(job, "ramp_angle")
+        row = layout.row()
+        row.active = job.entry == "RAMP"
+        row.prop(job, "ramp_height")
+
+
+class INTAGLIO_PT_export(_IntaglioPanel, bpy.types.Panel):
+    bl_label = "Export"
+
+    def draw(self, context):
+        job = context.scene.intaglio
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False  # no keyframe dots: CNC settings are not animated
         layout.prop(job, "post")
         layout.prop(job, "gcode_units")
-        layout.prop(job, "entry")
-        if job.entry == "RAMP":
-            layout.prop(job, "ramp_angle")
-            layout.prop(job, "ramp_height")
         layout.prop(job, "use_arcs")
-        if job.use_arcs:
-            layout.prop(job, "arc_tolerance")
+        row = layout.row()
+        row.active = job.use_arcs
+        row.prop(job, "arc_tolerance")
         layout.prop(job, "rapid_rate")
         layout.prop(job, "output_path")
         layout.operator("intaglio.export_gcode", icon="EXPORT")
@@ -76,6 +91,7 @@ class INTAGLIO_PT_tools(_IntaglioPanel, bpy.types.Panel):
             return
         tool = job.tools[job.active_tool]
         layout.use_property_split = True
+        layout.use_property_decorate = False  # no keyframe dots: CNC settings are not animated
         for prop in ("name", "kind", "number", "diameter"):
             layout.prop(tool, prop)
         if tool.kind == "BULL":
@@ -120,6 +136,7 @@ class INTAGLIO_PT_operations(_IntaglioPanel, bpy.types.Panel):
         col = row.column(align=True)
         col.operator_menu_enum("intaglio.operation_add", "kind", text="", icon="ADD")
         col.operator("intaglio.operation_remove", text="", icon="REMOVE")
+        col.operator("intaglio.operation_duplicate", text="", icon="DUPLICATE")
         col.separator()
         col.operator("intaglio.operation_move", text="", icon="TRIA_UP").direction = "UP"
         col.operator("intaglio.operation_move", text="", icon="TRIA_DOWN").direction = "DOWN"
@@ -133,6 +150,7 @@ class INTAGLIO_PT_operations(_IntaglioPanel, bpy.types.Panel):
         if reason:
             layout.label(text=reason, icon="ERROR")
         layout.use_property_split = True
+        layout.use_property_decorate = False  # no keyframe dots: CNC settings are not animated
         layout.prop(op, "kind")
         layout.prop_search(op, "tool_name", job, "tools", text="Tool")
         box = layout.box()
@@ -170,6 +188,7 @@ class INTAGLIO_PT_simulation(_IntaglioPanel, bpy.types.Panel):
         job = context.scene.intaglio
         layout = self.layout
         layout.use_property_split = True
+        layout.use_property_decorate = False  # no keyframe dots: CNC settings are not animated
         layout.prop(job, "sim_method")
         layout.prop(job, "sim_scope")
         if job.sim_method == "FAST":
@@ -185,8 +204,9 @@ class INTAGLIO_PT_simulation(_IntaglioPanel, bpy.types.Panel):
         legend.label(text="Grey: no model near")
 
 
+# Workflow order: Job, Tools, Operations, Simulation, Export.
 CLASSES = (INTAGLIO_UL_tools, INTAGLIO_UL_operations, INTAGLIO_PT_job, INTAGLIO_PT_tools, INTAGLIO_PT_operations,
-           INTAGLIO_PT_simulation)
+           INTAGLIO_PT_simulation, INTAGLIO_PT_export)
 
 
 def register():

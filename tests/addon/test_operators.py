@@ -213,3 +213,19 @@ def test_the_unit_scale_is_the_decimal_the_user_typed(scene):
         scene.unit_settings.scale_length = typed
         assert mm_per_blender_unit(scene) == mm
     scene.unit_settings.scale_length = 1.0
+
+
+def test_duplicate_copies_and_remove_takes_the_toolpath_along(scene, run_op):
+    plane, op = _raster_job(scene, run_op)
+    op.stepover, op.raster_angle = 3.0, 30.0
+    assert run_op("compute")[0] == {"FINISHED"}
+    assert run_op("operation_duplicate")[0] == {"FINISHED"}
+    job = scene.intaglio
+    assert [o.name for o in job.operations] == ["Raster finish", "Raster finish 2"] and job.active_operation == 1
+    copy = job.operations[1]
+    assert (copy.kind, copy.tool_name, copy.stepover, copy.raster_angle) == ("RASTER", op.tool_name, 3.0, 30.0)
+    assert [s.object for s in copy.sources] == [plane]
+    job.active_operation = 0
+    assert run_op("operation_remove")[0] == {"FINISHED"}
+    assert [o.name for o in job.operations] == ["Raster finish 2"]
+    assert not [o for o in bpy.data.collections["Toolpaths"].objects if o.get("intaglio_operation") == "Raster finish"]

@@ -1,9 +1,10 @@
 import bpy
 
 ADDON_MODULE = "bl_ext.intaglio_dev.intaglio"
-OPERATORS = ("compute", "compute_all", "tool_add", "tool_remove", "operation_add", "operation_remove",
-             "operation_move", "sources_from_selection", "stock_fit", "export_gcode", "simulate")
-PANELS = ("INTAGLIO_PT_job", "INTAGLIO_PT_tools", "INTAGLIO_PT_operations", "INTAGLIO_PT_simulation")
+OPERATORS = ("compute", "compute_all", "tool_add", "tool_remove", "operation_add", "operation_duplicate",
+             "operation_remove", "operation_move", "sources_from_selection", "stock_fit", "export_gcode", "simulate")
+PANELS = ("INTAGLIO_PT_job", "INTAGLIO_PT_tools", "INTAGLIO_PT_operations", "INTAGLIO_PT_simulation",
+          "INTAGLIO_PT_export")
 
 
 def _registered_operator(name: str) -> bool:
@@ -50,9 +51,12 @@ def test_panels_draw_without_errors(addon, scene):
 
         def __getattr__(self, name):
             def record(*args, **kwargs):
-                if name == "prop" and len(args) >= 2:
+                if name in ("prop", "prop_search") and len(args) >= 2:
                     owner, prop = args[0], args[1]
                     assert prop in owner.bl_rna.properties, f"{type(owner).__name__} has no property {prop}"
+                if name in ("operator", "operator_menu_enum"):
+                    assert args[0].startswith("intaglio.") and _registered_operator(args[0].split(".", 1)[1]), \
+                        f"no operator {args[0]}"
                 return Layout()
             return record
 
