@@ -62,7 +62,9 @@ class OperationInputs:
 
     vertices: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # (N, 3) float64
     triangles: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), np.int32))  # (M, 3) int32
-    loops: list[np.ndarray] = field(default_factory=list)  # closed outlines, (K, 2) float64 each
+    # Closed outlines, (K, 2) float64 each, or (K, 3) with each point's Z: the 2D operations' depths
+    # count down from that plane (cam.outlines.top_z), else from the stock top.
+    loops: list[np.ndarray] = field(default_factory=list)
     boundary: list[np.ndarray] = field(default_factory=list)  # optional closed XY boundary loops
     stock_min: np.ndarray = field(default_factory=lambda: np.zeros(3))
     stock_max: np.ndarray = field(default_factory=lambda: np.zeros(3))

@@ -9,9 +9,10 @@ loop and the point, orients them (material on the left: outer loops
 counter-clockwise, holes clockwise) and builds their Voronoi diagram once, for
 every offset and V-carve query that follows.
 
-Also here: the shared Z bookkeeping. Outlines lie at the stock top (or at
-z = 0 when the stock is not given); cut depths are measured down from the
-stock top `stock_max[2]`.
+Also here: the shared Z bookkeeping, one rule for every 2D operation (top_z):
+cut depths are measured down from the outlines' own plane, their points' Z
+when the loops carry it; loops given in XY only lie at the stock top (or at
+z = 0 when the stock is not given).
 """
 from __future__ import annotations
 
@@ -46,7 +47,18 @@ def region(loops: Sequence[Any], progress=None, cancel=None):
 
 
 def top_z(inputs) -> float:
-    """Height of the outlines' plane: the stock top."""
+    """The height a 2D operation's depths count down from: the outlines' own plane.
+
+    That is the highest of the outline points' Z when the loops carry it ((K, 3), as the
+    scene gives them), so a curve cuts as deep below itself wherever it lies; loops given
+    in XY only lie at the stock top (z = 0 when no stock is given).
+    """
+    heights = [np.asarray(L, dtype=np.float64)[:, 2] for L in inputs.loops if np.shape(L)[1:] == (3,) and len(L)]
+    if heights:
+        for i, z in enumerate(heights):
+            if not np.isfinite(z).all():
+                raise ValueError(f"outline loop {i} has a point whose height is not a finite number")
+        return float(max(z.max() for z in heights))
     smin = np.asarray(inputs.stock_min, dtype=np.float64)
     smax = np.asarray(inputs.stock_max, dtype=np.float64)
     if smax.shape != (3,) or not np.isfinite(smax).all():

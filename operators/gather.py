@@ -101,7 +101,9 @@ def prepare(context, op, stock: tuple[np.ndarray, np.ndarray], read_previous: bo
             if len(inputs.triangles) == 0:
                 raise ValueError("its mesh objects have no faces")
         else:
-            inputs.loops = scene_outlines.outline_loops(objects, depsgraph, context.scene, tolerance=op.tolerance)
+            # With each point's Z: the 2D operations' depths count from the outlines' own plane.
+            inputs.loops = scene_outlines.outline_loops(objects, depsgraph, context.scene, tolerance=op.tolerance,
+                                                        with_z=True)
         if op.boundary is not None:
             inputs.boundary = scene_outlines.outline_loops([op.boundary], depsgraph, context.scene,
                                                            tolerance=op.tolerance)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .outlines import outline_bounds_mm
 from .units import mm_per_blender_unit
 
 
@@ -51,10 +52,16 @@ def mesh_arrays(objects, depsgraph, scene) -> tuple[np.ndarray, np.ndarray]:
 
 
 def world_bounds_mm(objects, depsgraph, scene) -> tuple[np.ndarray, np.ndarray] | None:
-    """(min, max) corners in mm of the evaluated objects' world bounding boxes."""
+    """(min, max) corners in mm of the evaluated objects' world bounding boxes; curves and text by
+    their outlines' points (Blender makes a flat curve's box a unit tall)."""
     scale = mm_per_blender_unit(scene)
     corners = []
     for obj in objects:
+        if obj.type in {"CURVE", "FONT"}:
+            box = outline_bounds_mm(obj, depsgraph, scene)
+            if box is not None:
+                corners.append(box)
+            continue
         obj_eval = obj.evaluated_get(depsgraph)
         m = np.array(obj_eval.matrix_world, dtype=np.float64)
         box = np.array([tuple(c) for c in obj_eval.bound_box], dtype=np.float64)

@@ -4,7 +4,11 @@ Text is read through the evaluated object's outline curves (Object.to_curve),
 so the fill, extrusion and bevel settings do not matter. Bezier segments are
 subdivided uniformly with a count chosen from the second-difference bound of
 the cubic, so every sample chord stays within `tolerance` mm of the curve.
-Curves are projected onto the world XY plane.
+Curves are projected onto the world XY plane; with `with_z` each point keeps
+its world Z as a third column, from which the 2D operations take the plane
+their depths count down from (cam.outlines.top_z). `outline_bounds_mm` gives
+the same points' box for the stock: a flat curve's own bounding box is a
+Blender unit tall, its outline is flat.
 """
 from __future__ import annotations
 
@@ -31,19 +35,18 @@ def _cubic_samples(p0, p1, p2, p3, tolerance: float) -> np.ndarray:
 
 
 def _clean_loop(points: np.ndarray, eps: float) -> np.ndarray:
-    """Drop repeated points (and the repeated closing point)."""
-    keep = [points[0]]
-    for p in points[1:]:
-        if np.linalg.norm(p - keep[-1]) > eps:
-            keep.append(p)
-    while len(keep) > 1 and np.linalg.norm(keep[-1] - keep[0]) <= eps:
-        keep.pop()
-    return np.array(keep, dtype=np.float64)
+    """Drop points repeated in XY (and the repeated closing point); columns past XY ride along."""
+    step = np.hypot(*np.diff(points[:, :2], axis=0).T)
+    kept = points[np.concatenate([[True], step > eps])]
+    last = len(kept)
+    while last > 1 and np.hypot(*(kept[last - 1, :2] - kept[0, :2])) <= eps:
+        last -= 1
+    return np.array(kept[:last], dtype=np.float64)
 
 
-def _spline_loop(spline, matrix: np.ndarray, scale: float, tolerance: float, where: str) -> np.ndarray:
-    if not spline.use_cyclic_u:
-        raise ValueError(f"{where} is not closed: make the spline cyclic to use it as an outline")
+def _spline_points(spline, matrix: np.ndarray, scale: float, tolerance: float) -> np.ndarray:
+    """World points (K, 3) mm of a Bezier or Poly spline, Bezier sampled within tolerance (the
+    closing segment when it is cyclic); None for other spline types."""
     if spline.type == "BEZIER":
         bp = spline.bezier_points
         n = len(bp)
@@ -57,25 +60,38 @@ def _spline_loop(spline, matrix: np.ndarray, scale: float, tolerance: float, whe
         # Transform control points first (affine maps keep Bezier curves), then work in mm.
         tf = lambda a: (a @ matrix[:3, :3].T + matrix[:3, 3]) * scale  # noqa: E731
         co, hl, hr = tf(co), tf(hl), tf(hr)
-        pieces = [_cubic_samples(co[i], hr[i], hl[(i + 1) % n], co[(i + 1) % n], tolerance) for i in range(n)]
-        pts = np.concatenate(pieces)
-    elif spline.type == "POLY":
-        n = len(spline.points)
-        co4 = np.empty(n * 4)
-        spline.points.foreach_get("co", co4)
-        co = co4.reshape(n, 4)[:, :3]
-        pts = (co @ matrix[:3, :3].T + matrix[:3, 3]) * scale
-    else:
+        segments = n if spline.use_cyclic_u else n - 1
+        pieces = [_cubic_samples(co[i], hr[i], hl[(i + 1) % n], co[(i + 1) % n], tolerance) for i in range(segments)]
+        return np.concatenate(pieces) if spline.use_cyclic_u else np.concatenate([*pieces, co[-1:]])
+    if spline.type == "POLY":
+        return _control_points(spline, matrix, scale)
+    return None
+
+
+def _control_points(spline, matrix: np.ndarray, scale: float) -> np.ndarray:
+    """World points (K, 3) mm of a Poly or NURBS spline's points."""
+    co4 = np.empty(len(spline.points) * 4)
+    spline.points.foreach_get("co", co4)
+    return (co4.reshape(-1, 4)[:, :3] @ matrix[:3, :3].T + matrix[:3, 3]) * scale
+
+
+def _spline_loop(spline, matrix: np.ndarray, scale: float, tolerance: float, where: str) -> np.ndarray:
+    """The closed loop (K, 3) world mm of one spline."""
+    if not spline.use_cyclic_u:
+        raise ValueError(f"{where} is not closed: make the spline cyclic to use it as an outline")
+    pts = _spline_points(spline, matrix, scale, tolerance)
+    if pts is None:
         raise ValueError(f"{where} is a {spline.type} spline; only Bezier and Poly splines can be outlines yet "
                          "(convert it with Curve > Set Spline Type)")
-    loop = _clean_loop(pts[:, :2], eps=1e-9 * max(1.0, float(np.abs(pts).max())))
+    loop = _clean_loop(pts, eps=1e-9 * max(1.0, float(np.abs(pts).max())))
     if len(loop) < 3:
         raise ValueError(f"{where} has fewer than 3 distinct points in XY")
     return loop
 
 
-def outline_loops(objects, depsgraph, scene, tolerance: float = 0.01) -> list[np.ndarray]:
-    """Closed loops (K, 2) float64 mm of the given curve and text objects.
+def outline_loops(objects, depsgraph, scene, tolerance: float = 0.01, with_z: bool = False) -> list[np.ndarray]:
+    """Closed loops (K, 2) float64 mm of the given curve and text objects ((K, 3) with_z: each
+    point's world Z kept).
 
     Raises ValueError naming the object (and spline) that cannot be used.
     """
@@ -92,9 +108,33 @@ def outline_loops(objects, depsgraph, scene, tolerance: float = 0.01) -> list[np
         try:
             matrix = _matrix(obj_eval)
             for i, spline in enumerate(curve.splines):
-                loops.append(_spline_loop(spline, matrix, scale, tolerance, f"spline {i} of '{obj.name}'"))
+                loop = _spline_loop(spline, matrix, scale, tolerance, f"spline {i} of '{obj.name}'")
+                loops.append(loop if with_z else np.ascontiguousarray(loop[:, :2]))
         finally:
             obj_eval.to_curve_clear()
         if len(loops) == before:
             raise ValueError(f"'{obj.name}' has no outline (empty curve or text)")
     return loops
+
+
+def outline_bounds_mm(obj, depsgraph, scene, tolerance: float = 0.01) -> np.ndarray | None:
+    """(2, 3) min and max corners in world mm of a curve or text object's splines (open ones
+    too; other spline types by their control points), None when it has none."""
+    scale = mm_per_blender_unit(scene)
+    obj_eval = obj.evaluated_get(depsgraph)
+    curve = obj_eval.to_curve(depsgraph, apply_modifiers=False)
+    try:
+        matrix = _matrix(obj_eval)
+        pts = []
+        for spline in curve.splines:
+            p = _spline_points(spline, matrix, scale, tolerance)
+            if p is None:
+                p = _control_points(spline, matrix, scale)
+            if p is not None and len(p):
+                pts.append(p)
+    finally:
+        obj_eval.to_curve_clear()
+    if not pts:
+        return None
+    allpts = np.concatenate(pts)
+    return np.array([allpts.min(axis=0), allpts.max(axis=0)])

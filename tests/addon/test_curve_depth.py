@@ -1,0 +1,73 @@
+"""Curves cut at the depth asked below their own plane (issue 17), whatever the scene's unit
+and wherever the curve lies: a flat curve's Blender bounding box is a unit tall, its outline
+is flat, and the depths count from the outline."""
+import importlib
+
+import bpy
+import numpy as np
+import pytest
+
+
+def _toolpath_z_mm(scene, name):
+    obj = bpy.data.objects[f"{name} toolpath"]
+    z = np.array([p.co[2] for s in obj.data.splines for p in s.points])
+    return z * scene.unit_settings.scale_length * 1000.0
+
+
+def _circle_job(scene, run_op, scale, kind, z_mm=0.0, **settings):
+    """A 40 mm Bezier circle (the curve a new user draws) with one operation on it."""
+    scene.unit_settings.scale_length = scale
+    bu = 0.001 / scale  # Blender units per mm
+    bpy.ops.curve.primitive_bezier_circle_add(radius=20.0 * bu, location=(0.0, 0.0, z_mm * bu))
+    run_op("tool_add", kind="V" if kind == "VCARVE" else "FLAT")
+    tool = scene.intaglio.tools[0]
+    tool.diameter = 12.0 if kind == "VCARVE" else 3.0
+    run_op("operation_add", kind=kind)
+    op = scene.intaglio.operations[0]
+    for key, value in settings.items():
+        setattr(op, key, value)
+    result, message = run_op("compute")
+    assert result == {"FINISHED"}, message
+    return op
+
+
+@pytest.mark.parametrize("scale", [0.001, 1.0], ids=["mm scene", "metre scene"])
+def test_profile_depth_counts_from_the_curve(scene, run_op, scale):
+    op = _circle_job(scene, run_op, scale, "PROFILE", depth=2.0)
+    z = _toolpath_z_mm(scene, op.name)
+    assert z.min() == pytest.approx(-2.0, abs=1e-4)
+
+
+@pytest.mark.parametrize("scale", [0.001, 1.0], ids=["mm scene", "metre scene"])
+def test_vcarve_max_depth_counts_from_the_curve(scene, run_op, scale):
+    op = _circle_job(scene, run_op, scale, "VCARVE", max_depth=3.0)
+    z = _toolpath_z_mm(scene, op.name)
+    assert z.min() == pytest.approx(-3.0, abs=1e-4)
+    assert z.max() <= 1e-4  # nothing above the curve's plane cuts
+
+
+def test_raised_curve_cuts_below_itself_and_the_stock_top_is_its_plane(scene, run_op, addon):
+    op = _circle_job(scene, run_op, 0.001, "POCKET", z_mm=5.0, depth=1.5)
+    z = _toolpath_z_mm(scene, op.name)
+    assert z.min() == pytest.approx(3.5, abs=1e-4)
+    gather = importlib.import_module(f"{addon.__name__}.operators.gather")
+    lo, hi = gather.job_stock(bpy.context, [op])
+    assert hi[2] == pytest.approx(5.0, abs=1e-6) and lo[2] < hi[2]
+    assert hi[0] == pytest.approx(22.0, abs=1e-3)  # the outline's radius plus the 2 mm margin
+
+
+def test_text_converted_to_a_curve_cuts_like_the_text(scene, run_op):
+    scene.unit_settings.scale_length = 0.001
+    bpy.ops.object.text_add()
+    text = bpy.context.active_object
+    text.data.body = "I"
+    text.data.size = 20.0
+    bpy.ops.object.convert(target="CURVE")
+    run_op("tool_add", kind="FLAT")
+    scene.intaglio.tools[0].diameter = 1.0
+    run_op("operation_add", kind="PROFILE")
+    op = scene.intaglio.operations[0]
+    op.depth = 2.0
+    result, message = run_op("compute")
+    assert result == {"FINISHED"}, message
+    assert _toolpath_z_mm(scene, op.name).min() == pytest.approx(-2.0, abs=1e-4)
