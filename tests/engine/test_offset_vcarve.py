@@ -174,6 +174,23 @@ def test_sharp_corner_filter():
     assert np.all(pts[:, 2] < -4.9)
 
 
+def test_wobbling_dense_circle_sends_no_spikes():
+    # A 40 mm circle of 30,000 points in float32 (as Blender stores a poly curve): the rounding
+    # makes hundreds of vertices reflex by 1e-4 rad; their branches are spikes like those of the
+    # convex vertices and are left out, so the axis is the centre's only (issue 17: the floor
+    # clean-up of this circle once returned 94,279 chains).
+    t = np.arange(30_000) * (2 * np.pi / 30_000)
+    circle = np.stack([20 * np.cos(t), 20 * np.sin(t)], axis=1).astype(np.float32).astype(np.float64)
+    sides = np.cross(np.roll(circle, -1, axis=0) - circle, circle - np.roll(circle, 1, axis=0))
+    assert np.count_nonzero(sides < 0) > 100  # the wobble is there: reflex vertices
+    region = intaglio_native.OutlineRegion([circle])
+    chains = [len(region.medial_axis(lo, lo + 1.0, 0.01, 30.0)[0]) for lo in np.arange(2.0, 20.0, 1.0)]
+    assert sum(chains) <= 10
+    paths, _, _ = region.vcarve(90.0, np.inf, 0.01, 30.0)
+    pts = np.concatenate(paths)
+    assert np.all(np.hypot(pts[:, 0], pts[:, 1]) < 0.5)
+
+
 def test_vcarve_rejects_bad_angles():
     sq = [np.array([[0, 0], [4, 0], [4, 4], [0, 4]], float)]
     for bad in (0.0, 180.0, -5.0):

@@ -56,7 +56,8 @@ Region::Region(const std::vector<Loop>& raw, Progress* progress) {
     }
     // Reflex flags of the loop vertices (material on the left: a right turn is reflex).
     std::vector<char> reflex(static_cast<std::size_t>(nv), 0);
-    std::vector<Vec2> vpos(static_cast<std::size_t>(nv));
+    std::vector<Vec2> vpos(static_cast<std::size_t>(nv)), vin(static_cast<std::size_t>(nv)),
+        vout(static_cast<std::size_t>(nv));
     for (std::size_t l = 0; l < prepared_.loops.size(); ++l) {
         const Loop& L = prepared_.loops[l];
         const std::size_t n = L.size();
@@ -64,6 +65,8 @@ Region::Region(const std::vector<Loop>& raw, Progress* progress) {
             Vec2 p = L[(k + n - 1) % n], v = L[k], q = L[(k + 1) % n];
             reflex[std::size_t(loop_start[l]) + k] = cross(v - p, q - v) < 0;
             vpos[std::size_t(loop_start[l]) + k] = v;
+            vin[std::size_t(loop_start[l]) + k] = unit(v - p);
+            vout[std::size_t(loop_start[l]) + k] = unit(q - v);
         }
     }
     vd_ = voronoi::build_voronoi(nullptr, 0, segs.data(), seg_a_.size(), progress);
@@ -77,10 +80,13 @@ Region::Region(const std::vector<Loop>& raw, Progress* progress) {
             s.seg = int(idx);
             s.a = seg_a_[std::size_t(idx)];
             s.b = seg_b_[std::size_t(idx)];
+            s.d_in = s.d_out = unit(s.b - s.a);
         } else if (vd_.f_kind[f] == voronoi::SITE_ENDPOINT) {
             s.vertex = vd_.f_end[f] ? seg_v1_[std::size_t(idx)] : seg_v0_[std::size_t(idx)];
             s.a = vpos[std::size_t(s.vertex)];
             s.reflex = reflex[std::size_t(s.vertex)];
+            s.d_in = vin[std::size_t(s.vertex)];
+            s.d_out = vout[std::size_t(s.vertex)];
         } else {
             throw InputError("offset: the diagram has an isolated point site (internal error)");
         }
@@ -382,15 +388,19 @@ bool Region::half_edge_on_axis(std::int64_t e, double cos_filter) const {
     if (!face_material(fa, mid, true) || !face_material(fb, mid, true)) return false;
     const SiteInfo& A = faces_[std::size_t(fa)];
     const SiteInfo& B = faces_[std::size_t(fb)];
-    if (A.segment && B.segment) {
-        return dot(unit(A.b - A.a), unit(B.b - B.a)) <= cos_filter;
-    }
     if (A.segment != B.segment) {
         const SiteInfo& S = A.segment ? A : B;
         const SiteInfo& P = A.segment ? B : A;
         if (P.vertex == seg_v0_[std::size_t(S.seg)] || P.vertex == seg_v1_[std::size_t(S.seg)]) return false;
     }
-    return true;
+    // Sites whose outline runs the same way within the filter angle (every pair of their
+    // directions, a site's own two included) only send a spike: see the header.
+    const Vec2 da[2] = {A.d_in, A.d_out}, db[2] = {B.d_in, B.d_out};
+    if (dot(A.d_in, A.d_out) <= cos_filter || dot(B.d_in, B.d_out) <= cos_filter) return true;
+    for (const Vec2& x : da)
+        for (const Vec2& y : db)
+            if (dot(x, y) <= cos_filter) return true;
+    return false;
 }
 
 VCarvePaths Region::vcarve(double half_angle, double max_depth, double tolerance, double filter_angle) const {

@@ -29,7 +29,12 @@
 // between two segment faces whose segments run nearly the same way
 // (dot(direction_a, direction_b) > cos(filter_angle)): these are the spikes
 // a sampled convex curve sends towards each of its vertices, and the bisector
-// of a corner that turns by less than filter_angle. Corners that turn more
+// of a corner that turns by less than filter_angle. The same holds for an
+// end point whose two segments turn by less than filter_angle against a site
+// running the same way: a densely sampled curve whose points wobble (float32
+// coordinates: at 30,000 points a 40 mm circle has hundreds of reflex vertices
+// turning by 1e-4 rad) would otherwise send a spike from each of them deep
+// into the region. Corners that turn more
 // keep their bisector, so the V-bit carves them sharp. The V-bit tip runs at
 // z = -clearance / tan(angle / 2). Where the clearance passes
 // r0 = max_depth * tan(angle / 2) the axis is cut off at r0 and the V-bit
@@ -113,6 +118,7 @@ private:
         bool reflex = false;  // end-point face: the material wedge is on its side
         int seg = -1;     // segment index (segment faces)
         std::int64_t vertex = -1;  // global loop-vertex id (end-point faces)
+        Vec2 d_in, d_out;  // unit directions the outline runs into and out of the site (equal for a segment)
     };
     bool face_material(std::int64_t face, Vec2 at, bool inside) const;
     bool half_edge_on_axis(std::int64_t e, double cos_filter) const;
