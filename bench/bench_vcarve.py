@@ -4,7 +4,10 @@ Times, in one run:
   * intaglio_native.OutlineRegion (outline preparation + Voronoi diagram),
   * the V-carve paths from it, and the whole cam.vcarve operation (engine + chain ordering),
   * the peer: boost.polygon's Voronoi diagram of the same segments through pyvoronoi
-    (construction only, no medial-axis extraction), for the ratio of diagram times.
+    (construction only, no medial-axis extraction), for the ratio of diagram times;
+  * a 40 mm circle drawn as a poly curve of 30,000 and 100,000 points (float32, as
+    Blender stores them) through the whole operation: the targets of issue 17 are 5 s
+    and 15 s (it once did not finish in 120 s).
 
 Run: PYTHONPATH=<engine build dir> python bench/bench_vcarve.py
 """
@@ -59,6 +62,8 @@ def main() -> None:
     print(f"cam V-carve operation (all, ordered):     {t_op:.3f} s ({len(tp.passes)} passes) "
           f"-> {'under' if t_op < 2.0 else 'OVER'} the 2 s target")
 
+    dense_circles(tool)
+
     try:
         import pyvoronoi
     except ImportError:
@@ -76,6 +81,17 @@ def main() -> None:
     t_peer, edges = best_of(peer)
     print(f"peer pyvoronoi (boost.polygon) diagram:   {t_peer:.3f} s ({edges} edges)")
     print(f"ratio intaglio diagram / boost diagram:   {t_region / t_peer:.2f}")
+
+
+def dense_circles(tool) -> None:
+    params = dict(max_depth=3.0, tolerance=0.01, stepover=0.5)
+    for n, target in ((30_000, 5.0), (100_000, 15.0)):
+        t = np.arange(n) * (2 * np.pi / n)
+        circle = np.stack([20 * np.cos(t), 20 * np.sin(t)], axis=1).astype(np.float32).astype(np.float64)
+        inputs = OperationInputs(loops=[circle])
+        t_op, tp = best_of(lambda: operations.compute("VCARVE", inputs, tool, params), repeat=1)
+        print(f"V-carve of a {n:,}-point circle:      {t_op:.3f} s ({len(tp.passes)} passes) "
+              f"-> {'under' if t_op < target else 'OVER'} the {target:g} s target")
 
 
 if __name__ == "__main__":

@@ -41,9 +41,73 @@ def as_loops(loops: Sequence[Any]) -> list[np.ndarray]:
     return out
 
 
-def region(loops: Sequence[Any], progress=None, cancel=None):
-    """An intaglio_native.OutlineRegion of the loops (cleaned, nested, with its diagram)."""
-    return engine().OutlineRegion(as_loops(loops), progress=progress, cancel=cancel)
+def region(loops: Sequence[Any], progress=None, cancel=None, tolerance: float | None = None):
+    """An intaglio_native.OutlineRegion of the loops (cleaned, nested, with its diagram).
+
+    With a tolerance, runs of points sampled more densely than it are first thinned
+    (simplify_loop): a curve of 100,000 points then costs what its shape needs (a 40 mm
+    circle keeps about 300), while outlines sampled at the tolerance are used exactly.
+    Should the thinned loops touch or cross where the given ones do not, the given ones
+    are used as they are.
+    """
+    given = as_loops(loops)
+    if tolerance is not None:
+        simple = [simplify_loop(L, tolerance) for L in given]
+        if sum(map(len, simple)) < sum(map(len, given)):
+            try:
+                return engine().OutlineRegion(simple, progress=progress, cancel=cancel)
+            except ValueError:
+                pass
+    return engine().OutlineRegion(given, progress=progress, cancel=cancel)
+
+
+def simplify_loop(loop: np.ndarray, tolerance: float) -> np.ndarray:
+    """A closed (K, 2) loop with its over-sampled runs thinned.
+
+    Only a vertex between two segments shorter than `tolerance` may go, and only while the
+    thinned outline stays within tolerance / 4 of the given one (Douglas-Peucker by distance
+    to the chord's segment, which bounds the distance both ways); at least 3 vertices stay.
+    """
+    n = len(loop)
+    if n <= 3 or not tolerance > 0:
+        return loop
+    pts = np.vstack([loop, loop[:1]])  # index n is vertex 0 again
+    short = np.hypot(*np.diff(pts, axis=0).T) < tolerance  # segment i: vertex i -> i + 1
+    keep = np.ones(n + 1, dtype=bool)
+    keep[1:n] = ~(short[:-1] & short[1:])
+    keep[int(np.argmax(np.hypot(*(loop - loop[0]).T)))] = True
+    if keep.all():
+        return loop
+    fixed = np.flatnonzero(keep)
+    stack = [(int(a), int(b)) for a, b in zip(fixed[:-1], fixed[1:]) if b - a > 1]
+    deviation = 0.25 * tolerance
+    while stack:
+        a, b = stack.pop()
+        if b - a < 2:
+            continue
+        p, d = pts[a], pts[b] - pts[a]
+        inner = pts[a + 1:b]
+        t = np.clip((inner - p) @ d / max(float(d @ d), 1e-300), 0.0, 1.0)
+        gap = np.hypot(*(inner - p - t[:, None] * d).T)
+        m = int(np.argmax(gap))
+        if gap[m] > deviation:
+            keep[a + 1 + m] = True
+            stack += [(a, a + 1 + m), (a + 1 + m, b)]
+    out = loop[keep[:n]]
+    return out if len(out) >= 3 else loop
+
+
+def progress_range(progress, a: float, b: float):
+    """The callback that maps a stage's 0..1 onto [a, b] of `progress` (None for None)."""
+    return None if progress is None else (lambda f: progress(a + (b - a) * f))
+
+
+def checkpoint(progress, cancel, fraction: float, where: str) -> None:
+    """Report progress from a long Python loop; intaglio_native.Cancelled once the user cancelled
+    (the callback returned False or the cancel token is set)."""
+    stop = progress is not None and progress(fraction) is False
+    if stop or (cancel is not None and getattr(cancel, "cancelled", False) is True):
+        raise engine().Cancelled(f"{where} was cancelled")
 
 
 def top_z(inputs) -> float:
@@ -111,17 +175,6 @@ def with_z(points: np.ndarray, z) -> np.ndarray:
     out[:, :2] = points[:, :2]
     out[:, 2] = z
     return out
-
-
-def point_in_loop(loop: np.ndarray, point) -> bool:
-    """Even-odd test of one point against a closed (K, 2) loop."""
-    x, y = float(point[0]), float(point[1])
-    a = loop
-    b = np.roll(loop, -1, axis=0)
-    crosses = (a[:, 1] > y) != (b[:, 1] > y)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        xs = a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
-    return bool(np.count_nonzero(crosses & (x < xs)) % 2)
 
 
 # ---- Region difference (for 3D roughing: the boundary minus the model's islands) ----

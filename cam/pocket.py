@@ -83,24 +83,7 @@ def plan_loops(loops, level, component, parent, radius: float, climb: bool = Tru
     """
     extra = extra or {}
     skip = set(skip)
-    n = len(loops)
-    level = np.asarray(level, dtype=np.int64)
-    component = np.asarray(component, dtype=np.int64)
-    parent = np.asarray(parent, dtype=np.int64)
-    members: dict[int, list[int]] = {}
-    children: dict[int, list[int]] = {}
-    roots = []
-    for i in range(n):
-        c = int(component[i])
-        if c < 0:
-            c = i  # a hole loop whose region was not found: machine it on its own
-        members.setdefault(c, []).append(i)
-    for c in members:
-        p = int(parent[c]) if c < n else -1
-        if p >= 0 and p in members:
-            children.setdefault(p, []).append(c)
-        else:
-            roots.append(c)
+    members, children, roots = _pocket_tree(len(loops), component, parent)
     # Region on the left and cut from the inside out: the uncut material is on the right.
     loops = [direction.orient(np.asarray(L, dtype=np.float64), direction.RIGHT, climb) for L in loops]
 
@@ -124,20 +107,14 @@ def plan_loops(loops, level, component, parent, radius: float, climb: bool = Tru
                 stack.append((child, list(children.get(child, []))))
                 continue
             stack.pop()
-            chains = list(extra.get(node, []))
-            while chains:
-                def end_distance(ch):
-                    if pos is None:
-                        return 0.0, False
-                    d0 = float(np.hypot(*(ch[0] - pos)))
-                    d1 = float(np.hypot(*(ch[-1] - pos)))
-                    return (d1, True) if d1 < d0 else (d0, False)
-                k = min(range(len(chains)), key=lambda j: end_distance(chains[j])[0])
-                ch = chains.pop(k)
-                dist, flip = end_distance(ch)
-                pts = ch[::-1] if flip else ch
-                out.append((pts, pos is not None and dist <= radius * (1 - 1e-9)))
-                pos = pts[-1]
+            chains = extra.get(node, [])
+            if chains:  # in one go, by the TSP heuristic, each from whichever end suits
+                order, flipped = ordering.order_paths([c[0] for c in chains], [c[-1] for c in chains],
+                                                      reversible=True, origin=pos)
+                for i, flip in zip(order, flipped):
+                    pts = chains[i][::-1] if flip else chains[i]
+                    out.append((pts, pos is not None and float(np.hypot(*(pts[0] - pos))) <= radius * (1 - 1e-9)))
+                    pos = pts[-1]
             own = [m for m in members[node] if m not in skip]
             while own:
                 k = min(range(len(own)), key=lambda j: (nearest_distance(loops[own[j]], pos), own[j]))
@@ -161,6 +138,28 @@ def plan_loops(loops, level, component, parent, radius: float, climb: bool = Tru
     return branches
 
 
+def _pocket_tree(n: int, component, parent):
+    """(members, children, roots) of the pocket tree: the loops of each component, the
+    components inside each, and the components inside none (see plan_loops)."""
+    component = np.asarray(component, dtype=np.int64)
+    parent = np.asarray(parent, dtype=np.int64)
+    members: dict[int, list[int]] = {}
+    children: dict[int, list[int]] = {}
+    roots = []
+    for i in range(n):
+        c = int(component[i])
+        if c < 0:
+            c = i  # a hole loop whose region was not found: machine it on its own
+        members.setdefault(c, []).append(i)
+    for c in members:
+        p = int(parent[c]) if c < n else -1
+        if p >= 0 and p in members:
+            children.setdefault(p, []).append(c)
+        else:
+            roots.append(c)
+    return members, children, roots
+
+
 def order_branches(branches, origin=None):
     """Branches (lists of passes) in the order the TSP heuristic gives."""
     branches = [b for b in branches if b]
@@ -173,7 +172,7 @@ def order_branches(branches, origin=None):
 
 
 def axis_cleanup(region, distances, loops, level, comp, radius: float, tolerance: float,
-                 filter_angle: float = 30.0):
+                 filter_angle: float = 30.0, progress=None, cancel=None):
     """Medial-axis passes that finish what the offset loops leave when stepover > radius.
 
     A point farther than `radius` from every loop has its clearance between d_k + radius
@@ -184,15 +183,22 @@ def axis_cleanup(region, distances, loops, level, comp, radius: float, tolerance
     [d_k + radius, d_(k+1)] reaches it; otherwise the ray meets the loop at d_(k+1)
     within that distance. The axis is the V-carve one (filter_angle: the branches that a
     sampled convex curve sends towards its vertices are left out; on the lettering tests
-    that leaves no measurable island while cutting the number of passes by 5). These
-    passes never gouge: their clearance is at least the first distance. Returns {component:
-    [chain (K, 2)]}, each chain assigned to the level-k region that contains it.
+    that leaves no measurable island while cutting the number of passes by 5; nor does it
+    send spikes from the wobble of a densely sampled curve, so the chains stay few).
+    Every piece is kept, however short: dropping those below the tolerance left material
+    that a later pass then met conventional-milling (the roughing tests' climb oracle).
+    These passes never gouge: their clearance is at least the first distance.
+    Returns {component: [chain (K, 2)]}, each chain assigned to the smallest level-k region
+    that contains it. progress, cancel: checked at every level (ol.checkpoint).
     """
+    from .waterline import inside_even_odd
+
     out: dict[int, list[np.ndarray]] = {}
     level = np.asarray(level)
     comp = np.asarray(comp)
     areas = [abs(_area(L)) for L in loops]
     for k, d in enumerate(distances):
+        ol.checkpoint(progress, cancel, k / len(distances), "the floor clean-up")
         lo = d + radius
         hi = distances[k + 1] if k + 1 < len(distances) else float("inf")
         if lo >= hi or lo >= region.max_clearance:
@@ -200,18 +206,17 @@ def axis_cleanup(region, distances, loops, level, comp, radius: float, tolerance
         chains, _ = region.medial_axis(lo, hi, tolerance, filter_angle)
         if not chains:
             continue
-        candidates = [i for i in range(len(loops)) if level[i] == k and comp[i] == i]
-        boxes = np.array([[*loops[i].min(axis=0), *loops[i].max(axis=0)] for i in candidates]).reshape(-1, 4)
-        for ch in chains:
-            probe = ch[len(ch) // 2, :2]
-            best = None
-            near = np.flatnonzero((boxes[:, 0] <= probe[0]) & (probe[0] <= boxes[:, 2]) &
-                                  (boxes[:, 1] <= probe[1]) & (probe[1] <= boxes[:, 3]))
-            for i in (candidates[j] for j in near):
-                if (best is None or areas[i] < areas[best]) and ol.point_in_loop(loops[i], probe):
-                    best = i
-            if best is not None:
-                out.setdefault(best, []).append(np.ascontiguousarray(ch[:, :2]))
+        probes = np.array([ch[len(ch) // 2, :2] for ch in chains])
+        owner = np.full(len(chains), -1)
+        for i in sorted((i for i in range(len(loops)) if level[i] == k and comp[i] == i), key=lambda i: areas[i]):
+            (x0, y0), (x1, y1) = loops[i].min(axis=0), loops[i].max(axis=0)
+            todo = np.flatnonzero((owner < 0) & (x0 <= probes[:, 0]) & (probes[:, 0] <= x1) &
+                                  (y0 <= probes[:, 1]) & (probes[:, 1] <= y1))
+            if len(todo):
+                owner[todo[inside_even_odd([loops[i]], probes[todo])]] = i
+        for ch, i in zip(chains, owner):
+            if i >= 0:
+                out.setdefault(int(i), []).append(np.ascontiguousarray(ch[:, :2]))
     return out
 
 
@@ -220,20 +225,26 @@ def _area(L) -> float:
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
 
 
-def pocket_passes(region, radius: float, params: dict[str, Any], top: float, tolerance: float,
-                  first_distance: float | None = None) -> list[Pass]:
-    """Passes of a pocket of the region for a tool of `radius` (shared with V-carve floors)."""
+def pocket_passes(region, tool: Tool, params: dict[str, Any], top: float, tolerance: float,
+                  progress=None, cancel=None) -> list[Pass]:
+    """Passes of a pocket of the region for `tool` (progress, cancel: as for axis_cleanup)."""
+    radius = tool.radius
     stepover = ol.number(params, "stepover", radius, positive=True)
     offset_count = int(params.get("offset_count", -1))
     depth = ol.number(params, "depth", 1.0, positive=True)
     stepdown = ol.number(params, "stepdown", 0.0, minimum=0.0)
     climb = bool(params.get("climb", True))
-    first = radius + ol.number(params, "stock_to_leave", 0.0, minimum=0.0) if first_distance is None else first_distance
+    first = radius + ol.number(params, "stock_to_leave", 0.0, minimum=0.0)
     distances = pocket_distances(first, stepover, offset_count, region.max_clearance)
     if not distances:
         return []
     loops, level, comp, parent, _ = region.levels(distances, tolerance)
-    extra = axis_cleanup(region, distances, loops, level, comp, radius, tolerance) if offset_count == -1 else {}
+    ol.checkpoint(progress, cancel, 0.2, "the pocket")
+    extra = {}
+    if offset_count == -1:
+        extra = axis_cleanup(region, distances, loops, level, comp, radius, tolerance,
+                             progress=ol.progress_range(progress, 0.2, 0.8), cancel=cancel)
+    ol.checkpoint(progress, cancel, 0.8, "the pocket")
     branches = order_branches(plan_loops(loops, level, comp, parent, radius, climb, extra=extra))
     passes: list[Pass] = []
     for branch in branches:
@@ -248,9 +259,9 @@ def pocket_operation(inputs, tool: Tool, params: dict[str, Any], progress=None, 
         raise ValueError(f"pocketing needs a flat, bull or ball end mill, not a {tool.kind} tool "
                          "(use V-carve for V-bits)")
     tolerance = ol.number(params, "tolerance", 0.01, positive=True)
-    region = ol.region(inputs.loops, progress, cancel)
+    region = ol.region(inputs.loops, ol.progress_range(progress, 0.0, 0.4), cancel, tolerance)
     top = ol.top_z(inputs)
-    passes = pocket_passes(region, tool.radius, params, top, tolerance)
+    passes = pocket_passes(region, tool, params, top, tolerance, ol.progress_range(progress, 0.4, 1.0), cancel)
     if not passes:
         raise ValueError(f"the pocket is too narrow for a {tool.diameter:g} mm tool: no offset at "
                          f"{tool.radius:g} mm fits inside the outlines")

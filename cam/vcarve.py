@@ -73,8 +73,9 @@ def vcarve_toolpaths(inputs, tool: Tool, params: dict[str, Any], progress=None, 
         if floor_tool.kind not in ("FLAT", "BULL"):
             raise ValueError(f"the V-carve floor needs a flat or bull end mill, not a {floor_tool.kind} tool")
     top = ol.top_z(inputs)
-    region = ol.region(inputs.loops, progress, cancel)
+    region = ol.region(inputs.loops, ol.progress_range(progress, 0.0, 0.4), cancel, tolerance)
     paths, closed, r0 = region.vcarve(tool.angle, limit, tolerance, filter_angle)
+    ol.checkpoint(progress, cancel, 0.45, "the V-carve")
     # Order the chains; every chain can be cut either way.
     vbit = Toolpath(name="V-carve", tool=tool)
     if paths:
@@ -88,37 +89,47 @@ def vcarve_toolpaths(inputs, tool: Tool, params: dict[str, Any], progress=None, 
             vbit.passes.append(Pass(pts))
     floor_path = None
     if math.isfinite(r0) and r0 < region.max_clearance:
-        ftool = floor_tool if floor_tool is not None else tool
-        fradius = floor_tool.radius if floor_tool is not None else 0.0
-        stepover = ol.number(params, "stepover", max(fradius, tolerance * 10), positive=True)
-        first = r0 + fradius if floor_tool is not None else r0 + stepover
-        distances = []
-        d = first
-        while d < region.max_clearance:
-            distances.append(d)
-            d = first + len(distances) * stepover
-        passes = []
-        if distances:
-            skip = ()
-            if floor_tool is None:
-                # The V-bit's own pass along the floor's edge (r0) is the first level of the tip's
-                # floor pocket: it shapes the tree and the clean-up, and is not cut twice.
-                distances = [r0] + distances
-            loops, level, comp, parent, _ = region.levels(distances, tolerance)
-            if floor_tool is None:
-                skip = [i for i in range(len(loops)) if level[i] == 0]
-            reach = fradius if floor_tool is not None else 0.5 * stepover
-            extra = axis_cleanup(region, distances, loops, level, comp, reach, tolerance)
-            link_radius = fradius if floor_tool is not None else stepover * (1 + 1e-6)
-            for branch in order_branches(plan_loops(loops, level, comp, parent, link_radius, climb=True,
-                                                    extra=extra, skip=skip)):
-                for j, (pts, linked) in enumerate(branch):
-                    passes.append(Pass(ol.with_z(pts, top - limit), linked=linked and j > 0))
+        ol.checkpoint(progress, cancel, 0.5, "the V-carve")
+        passes = _floor_passes(region, r0, floor_tool, params, tolerance, top - limit,
+                               ol.progress_range(progress, 0.5, 1.0), cancel)
         if floor_tool is not None:
-            floor_path = Toolpath(name="V-carve floor", tool=ftool, passes=passes)
+            floor_path = Toolpath(name="V-carve floor", tool=floor_tool, passes=passes)
         else:
             vbit.passes.extend(passes)
     return vbit, floor_path
+
+
+def _floor_passes(region, r0: float, floor_tool, params, tolerance: float, z: float, progress, cancel) -> list[Pass]:
+    """The floor's pocket at height z: the floor tool's, or the V-bit tip's (see the module docstring)."""
+    fradius = floor_tool.radius if floor_tool is not None else 0.0
+    stepover = ol.number(params, "stepover", max(fradius, tolerance * 10), positive=True)
+    first = r0 + fradius if floor_tool is not None else r0 + stepover
+    distances = []
+    d = first
+    while d < region.max_clearance:
+        distances.append(d)
+        d = first + len(distances) * stepover
+    if not distances:
+        return []
+    skip = ()
+    if floor_tool is None:
+        # The V-bit's own pass along the floor's edge (r0) is the first level of the tip's
+        # floor pocket: it shapes the tree and the clean-up, and is not cut twice.
+        distances = [r0] + distances
+    loops, level, comp, parent, _ = region.levels(distances, tolerance)
+    if floor_tool is None:
+        skip = [i for i in range(len(loops)) if level[i] == 0]
+    reach = fradius if floor_tool is not None else 0.5 * stepover
+    extra = axis_cleanup(region, distances, loops, level, comp, reach, tolerance,
+                         progress=ol.progress_range(progress, 0.1, 0.8), cancel=cancel)
+    ol.checkpoint(progress, cancel, 0.8, "the V-carve floor")
+    link_radius = fradius if floor_tool is not None else stepover * (1 + 1e-6)
+    passes = []
+    for branch in order_branches(plan_loops(loops, level, comp, parent, link_radius, climb=True,
+                                            extra=extra, skip=skip)):
+        for j, (pts, linked) in enumerate(branch):
+            passes.append(Pass(ol.with_z(pts, z), linked=linked and j > 0))
+    return passes
 
 
 def vcarve_operation(inputs, tool: Tool, params: dict[str, Any], progress=None, cancel=None) -> Toolpath:

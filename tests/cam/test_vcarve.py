@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("intaglio_native")
+intaglio_native = pytest.importorskip("intaglio_native")
 shapely = pytest.importorskip("shapely")
 from shapely.geometry import LineString, Point, Polygon  # noqa: E402
 from shapely.ops import unary_union  # noqa: E402
@@ -145,3 +145,47 @@ def test_vcarve_needs_a_v_bit(words):
     loops, _ = words
     with pytest.raises(ValueError, match="needs a V-bit"):
         operations.compute("VCARVE", inputs(loops), Tool(name="flat"), dict(max_depth=1.0))
+
+
+def _circle(n, radius=20.0):
+    """A closed polyline of n points on a circle, in float32 as Blender stores curve points."""
+    t = np.arange(n) * (2 * np.pi / n)
+    return np.stack([radius * np.cos(t), radius * np.sin(t)], axis=1).astype(np.float32).astype(np.float64)
+
+
+def _rings(tp):
+    """(z, mean radius) of each pass of a V-carve of a circle about the origin, sorted."""
+    out = []
+    for p in tp.passes:
+        rho = np.hypot(p.points[:, 0], p.points[:, 1])
+        out.append((float(p.points[:, 2].mean()), float(rho.mean()), float(np.ptp(rho)), float(np.ptp(p.points[:, 2]))))
+    return sorted(out)
+
+
+def test_densely_sampled_circle_carves_like_a_coarse_one():
+    # Issue 17: a 40 mm circle drawn as a poly curve of 30,000 points once hung the V-carve
+    # (tens of thousands of clean-up chains ordered one by one). It now carves the same
+    # floor rings as the 1,000-point circle, within the tolerance.
+    tol = 0.01
+    tool = Tool(name="V90", kind="V", diameter=6.0, angle=90.0)
+    params = dict(max_depth=3.0, tolerance=tol, stepover=0.5)
+    coarse, dense = (operations.compute("VCARVE", OperationInputs(loops=[_circle(n)]), tool, params)
+                     for n in (1_000, 30_000))
+    a, b = _rings(coarse), _rings(dense)
+    assert len(a) == len(b) and len(b) < 50
+    for (za, ra, _, _), (zb, rb, spread, zspread) in zip(a, b):
+        assert zb == pytest.approx(za, abs=1e-9) and zb == pytest.approx(-3.0)  # every ring on the floor
+        assert rb == pytest.approx(ra, abs=tol) and spread <= 2 * tol and zspread == 0.0
+    assert sum(len(p.points) for p in dense.passes) <= sum(len(p.points) for p in coarse.passes)
+
+
+def test_vcarve_reports_progress_past_the_diagram_and_cancels():
+    _, loops = lettering.load("words")
+    tool = Tool(name="V60", kind="V", diameter=6.0, angle=60.0)
+    params = dict(max_depth=0.25, stepover=0.05, tolerance=TOL)
+    seen = []
+    operations.compute("VCARVE", inputs(loops), tool, params, progress=lambda f: seen.append(f) or True)
+    assert max(seen) <= 1.0 and any(0.5 < f < 1.0 for f in seen)  # not stuck at 100% while the floor is planned
+    late = lambda f: f < 0.6  # noqa: E731  (the user presses Esc while the floor is planned)
+    with pytest.raises(intaglio_native.Cancelled):
+        operations.compute("VCARVE", inputs(loops), tool, params, progress=late)
