@@ -112,18 +112,27 @@ def compute(
     params: dict[str, Any],
     progress: Callable[[float], Any] | None = None,
     cancel: Any = None,
+    name: str | None = None,
 ) -> Toolpath:
-    """Compute one operation. Raises ValueError naming bad input or an unavailable kind."""
+    """Compute one operation. Raises ValueError naming bad input or an unavailable kind, with the
+    operation in front: "operation '<name>': ..." (its kind's label when no name is given)."""
     reason = unavailable_reason(kind_id)
     if reason:
         raise ValueError(reason)
     kind = KINDS[kind_id]
-    tool.validate()
-    if kind.source == "MESH" and len(inputs.triangles) == 0:
-        raise ValueError(f"{kind.label} needs at least one mesh object with faces")
-    if kind.source == "CURVE" and not inputs.loops:
-        raise ValueError(f"{kind.label} needs at least one closed curve or text outline")
-    module = importlib.import_module(f"{__package__}.{kind.module}")
-    toolpath = getattr(module, kind.function)(inputs, tool, params, progress, cancel)
+    where = f"operation '{name}'" if name else kind.label
+    try:
+        tool.validate()
+        if kind.source == "MESH" and len(inputs.triangles) == 0:
+            raise ValueError(f"{kind.label} needs at least one mesh object with faces")
+        if kind.source == "CURVE" and not inputs.loops:
+            raise ValueError(f"{kind.label} needs at least one closed curve or text outline")
+        module = importlib.import_module(f"{__package__}.{kind.module}")
+        toolpath = getattr(module, kind.function)(inputs, tool, params, progress, cancel)
+    except ValueError as exc:
+        message = str(exc)
+        if message.startswith(where):
+            raise
+        raise ValueError(f"{where}: {message}") from None
     toolpath.kind = kind_id
     return toolpath

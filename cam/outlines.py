@@ -21,6 +21,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from .params import number as params_number
+
 
 def engine():
     import intaglio_native
@@ -133,19 +135,8 @@ def top_z(inputs) -> float:
 
 
 def number(params: dict, key: str, default: float, *, positive: bool = False, minimum: float | None = None) -> float:
-    """params[key] as a finite float, ValueError naming the key when it is not acceptable."""
-    value = params.get(key, default)
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"parameter '{key}' must be a number, got {value!r}") from None
-    if not math.isfinite(value):
-        raise ValueError(f"parameter '{key}' must be finite, got {value}")
-    if positive and not value > 0:
-        raise ValueError(f"parameter '{key}' must be positive, got {value:g}")
-    if minimum is not None and value < minimum:
-        raise ValueError(f"parameter '{key}' must be at least {minimum:g}, got {value:g}")
-    return value
+    """params[key] as a finite float, ValueError naming the key when it is not acceptable (cam.params)."""
+    return params_number("", f"parameter '{key}'", params.get(key, default), positive, minimum, unit="")
 
 
 def depth_levels(top: float, depth: float, stepdown: float | None) -> list[float]:

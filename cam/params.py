@@ -1,18 +1,26 @@
-"""Checking operation parameters: one message style for every strategy."""
+"""Checking operation parameters: one message style for every strategy.
+
+Messages name the parameter; cam.operations.compute puts the operation in front
+("operation 'Pocket 1': parameter 'depth' must be positive, got 0").
+"""
 from __future__ import annotations
 
 import math
 from typing import Any
 
 
-def number(where: str, name: str, value: Any, positive: bool = False) -> float:
-    """`value` as a finite float; ValueError naming the operation and parameter otherwise."""
+def number(where: str, name: str, value: Any, positive: bool = False, minimum: float | None = None,
+           unit: str = " mm") -> float:
+    """`value` as a finite float; ValueError naming `where` (when given) and the parameter otherwise."""
+    head = f"{where}: {name}" if where else name
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{where}: {name} must be a number, got {value!r}") from None
+        raise ValueError(f"{head} must be a number, got {value!r}") from None
     if not math.isfinite(v):
-        raise ValueError(f"{where}: {name} must be finite, got {v}")
-    if positive and v <= 0:
-        raise ValueError(f"{where}: {name} must be positive, got {v:g} mm")
+        raise ValueError(f"{head} must be finite, got {v}")
+    if positive and not v > 0:
+        raise ValueError(f"{head} must be positive, got {v:g}{unit}")
+    if minimum is not None and v < minimum:
+        raise ValueError(f"{head} must be at least {minimum:g}{unit}, got {v:g}{unit}")
     return v

@@ -23,7 +23,7 @@ With offset_count = -1 and a stepover larger than the tool radius, offset loops
 alone would leave material where the pocket narrows between two levels (and in
 the middle of its innermost regions); axis_cleanup() adds passes along the
 medial axis there, so the whole pocket is cleared for any stepover up to the
-tool diameter.
+tool diameter; a wider stepover is refused (check_stepover), naming the tool.
 
 Loops are cut climb-milling for a clockwise spindle unless params["climb"] is
 False (cam/direction.py): cleared from the inside out, every loop has the uncut
@@ -225,12 +225,23 @@ def _area(L) -> float:
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
 
 
+def check_stepover(stepover: float, tool: Tool, what: str = "pocket") -> None:
+    """Refuse a stepover wider than the tool: the passes would leave ridges of material between
+    them that no clean-up pass reaches (axis_cleanup() clears for stepovers up to the diameter)."""
+    if stepover > tool.diameter * (1 + 1e-9):
+        raise ValueError(f"the {what}'s stepover {stepover:g} mm is wider than tool '{tool.name}' "
+                         f"({tool.diameter:g} mm): material would be left between the passes; "
+                         f"use a stepover of at most {tool.diameter:g} mm")
+
+
 def pocket_passes(region, tool: Tool, params: dict[str, Any], top: float, tolerance: float,
                   progress=None, cancel=None) -> list[Pass]:
     """Passes of a pocket of the region for `tool` (progress, cancel: as for axis_cleanup)."""
     radius = tool.radius
     stepover = ol.number(params, "stepover", radius, positive=True)
     offset_count = int(params.get("offset_count", -1))
+    if offset_count != 1:
+        check_stepover(stepover, tool)
     depth = ol.number(params, "depth", 1.0, positive=True)
     stepdown = ol.number(params, "stepdown", 0.0, minimum=0.0)
     climb = bool(params.get("climb", True))

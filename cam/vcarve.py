@@ -46,7 +46,7 @@ import numpy as np
 
 from . import ordering
 from . import outlines as ol
-from .pocket import axis_cleanup, order_branches, plan_loops
+from .pocket import axis_cleanup, check_stepover, order_branches, plan_loops
 from .toolpath import Pass, Toolpath
 from .tools import Tool
 
@@ -103,6 +103,8 @@ def _floor_passes(region, r0: float, floor_tool, params, tolerance: float, z: fl
     """The floor's pocket at height z: the floor tool's, or the V-bit tip's (see the module docstring)."""
     fradius = floor_tool.radius if floor_tool is not None else 0.0
     stepover = ol.number(params, "stepover", max(fradius, tolerance * 10), positive=True)
+    if floor_tool is not None:
+        check_stepover(stepover, floor_tool, "V-carve floor")
     first = r0 + fradius if floor_tool is not None else r0 + stepover
     distances = []
     d = first

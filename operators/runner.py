@@ -51,7 +51,7 @@ def compute_all(prepared, progress=None, cancel: CancelFlag | None = None):
             return not (cancel is not None and cancel.cancelled)
 
         toolpath = operations.compute(p.kind, p.inputs, p.tool, p.params, sub_progress,
-                                      cancel.token if cancel is not None else None)
+                                      cancel.token if cancel is not None else None, name=p.name)
         toolpath.name = p.name
         toolpath.safe_z = p.safe_z
         results.append((p, toolpath))

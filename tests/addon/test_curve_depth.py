@@ -1,6 +1,7 @@
-"""Curves cut at the depth asked below their own plane (issue 17), whatever the scene's unit
-and wherever the curve lies: a flat curve's Blender bounding box is a unit tall, its outline
-is flat, and the depths count from the outline."""
+"""Curve operations through the operators (issue 17): they cut at the depth asked below the
+curve's own plane, whatever the scene's unit and wherever the curve lies (a flat curve's
+Blender bounding box is a unit tall, its outline is flat, and the depths count from the
+outline); bad settings are refused naming the operation, the scene unchanged."""
 import importlib
 
 import bpy
@@ -71,3 +72,22 @@ def test_text_converted_to_a_curve_cuts_like_the_text(scene, run_op):
     result, message = run_op("compute")
     assert result == {"FINISHED"}, message
     assert _toolpath_z_mm(scene, op.name).min() == pytest.approx(-2.0, abs=1e-4)
+
+
+def test_parameter_errors_name_the_operation_and_leave_the_scene(scene, run_op):
+    # Issue 17: "parameter 'depth' must be positive" did not say which operation.
+    scene.unit_settings.scale_length = 0.001
+    bpy.ops.curve.primitive_bezier_circle_add(radius=20.0)
+    run_op("tool_add", kind="FLAT")
+    run_op("operation_add", kind="POCKET")
+    op = scene.intaglio.operations[0]
+    op.name, op.depth = "Clear the dish", 0.0
+    before = sorted(o.name for o in bpy.data.objects)
+    result, message = run_op("compute")
+    assert result == {"ERROR"}
+    assert "Error: operation 'Clear the dish': parameter 'depth' must be positive" in message
+    op.depth, op.stepover = 1.0, 10.0  # wider than the 6 mm tool: refused, naming it
+    result, message = run_op("compute")
+    assert result == {"ERROR"} and "operation 'Clear the dish'" in message
+    assert f"wider than tool '{scene.intaglio.tools[0].name}' (6 mm)" in message
+    assert sorted(o.name for o in bpy.data.objects) == before

@@ -157,3 +157,48 @@ def test_pocket_errors(words):
     bow = [np.array([[0, 0], [2, 2], [2, 0], [0, 2]], float)]
     with pytest.raises(ValueError, match="loop 0 crosses or touches itself"):
         run(bow, 0.1, 0.05)
+
+
+SQUARE = [np.array([[-20.0, -20.0], [20.0, -20.0], [20.0, 20.0], [-20.0, 20.0]])]
+
+
+def _distance_to_passes(points, passes):
+    """Distance of each (N, 2) point to the nearest segment of the passes."""
+    a = np.concatenate([p.points[:-1, :2] for p in passes if len(p.points) > 1])
+    b = np.concatenate([p.points[1:, :2] for p in passes if len(p.points) > 1])
+    d = b - a
+    dd = np.maximum((d * d).sum(axis=1), 1e-300)
+    out = np.empty(len(points))
+    for i, q in enumerate(points):
+        t = np.clip(((q - a) * d).sum(axis=1) / dd, 0.0, 1.0)
+        out[i] = np.hypot(*(a + t[:, None] * d - q).T).min()
+    return out
+
+
+def test_stepover_wider_than_the_tool_is_refused_naming_the_operation_and_tool():
+    # Issue 17: a 40 mm square, 3 mm flat end mill, stepover 10 mm left 1,152 of 1,225 floor
+    # sample points uncut, silently.
+    tool = Tool(name="3 mm flat", kind="FLAT", diameter=3.0)
+    with pytest.raises(ValueError, match=r"^operation 'Clear': the pocket's stepover 10 mm is wider than tool "
+                                         r"'3 mm flat' \(3 mm\).*at most 3 mm"):
+        operations.compute("POCKET", OperationInputs(loops=SQUARE), tool, dict(depth=1.0, stepover=10.0),
+                           name="Clear")
+    floor_tool = Tool(name="floor mill", kind="FLAT", diameter=2.0)
+    with pytest.raises(ValueError, match=r"V-carve: the V-carve floor's stepover 2.5 mm is wider than tool 'floor mill'"):
+        operations.compute("VCARVE", OperationInputs(loops=SQUARE), Tool(name="v", kind="V", diameter=20.0),
+                           dict(max_depth=1.0, stepover=2.5, floor_tool=floor_tool))
+
+
+@pytest.mark.parametrize("stepover", [1.0, 2.2, 3.0])
+def test_every_floor_point_is_within_the_tool_radius_of_a_pass(stepover):
+    tool = Tool(name="3 mm flat", kind="FLAT", diameter=3.0)
+    tp = operations.compute("POCKET", OperationInputs(loops=SQUARE), tool,
+                            dict(depth=1.0, stepover=stepover, tolerance=TOL))
+    g = np.linspace(-20.0, 20.0, 37)[1:-1]  # 35 x 35 = 1,225 sample points of the floor
+    pts = np.stack(np.meshgrid(g, g), axis=-1).reshape(-1, 2)
+    # the floor the tool can reach: all but the corner fillets of its radius
+    reach = tool.radius
+    corner_gap = np.hypot(*np.maximum(np.abs(pts) - (20.0 - reach), 0.0).T)
+    floor = pts[corner_gap <= reach]
+    assert len(floor) > 1200
+    assert _distance_to_passes(floor, tp.passes).max() <= reach + TOL
