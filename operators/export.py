@@ -44,6 +44,22 @@ def check_current(context, ops) -> None:
             raise ValueError(reason)
 
 
+def output_file(filepath: str, job_output: str) -> str:
+    """The absolute path to write: the operator's, else the job's Output. ValueError when there
+    is none or it cannot be made absolute (a "//" path in an unsaved file, a bare relative path):
+    the program is never written into whatever folder the process happens to run in."""
+    given = filepath or job_output
+    if not given:
+        raise ValueError("no output file: choose one in Export G-code's file browser or set the job's Output")
+    if given.startswith("//") and not bpy.data.filepath:
+        raise ValueError(f"the output file '{given}' is relative to the .blend file, which has not been saved: "
+                         "save it first, or choose a file in Export G-code's file browser")
+    path = bpy.path.abspath(given)
+    if not os.path.isabs(path):
+        raise ValueError(f"the output file '{given}' is a relative path: give its full path")
+    return path
+
+
 class INTAGLIO_OT_export_gcode(bpy.types.Operator, ExportHelper):
     """Write the enabled operations' toolpaths as one G-code program"""
 
@@ -66,16 +82,22 @@ class INTAGLIO_OT_export_gcode(bpy.types.Operator, ExportHelper):
         if post is not None:
             self.filename_ext = "." + post.extension
         if not self.filepath:
-            self.filepath = bpy.path.abspath(job.output_path) if job.output_path else "intaglio.ngc"
+            try:
+                self.filepath = output_file("", job.output_path)
+            except ValueError:
+                pass  # the file browser asks for one (named after the .blend file, or "untitled")
+        if bpy.app.background:  # no file browser to ask with: write where told, or refuse
+            return self.execute(context)
         return ExportHelper.invoke(self, context, event)
 
     def execute(self, context):
         from ..cam import gcode
 
         job = context.scene.intaglio
-        path = bpy.path.abspath(self.filepath or job.output_path)
-        if not path:
-            self.report({"ERROR"}, "no output file given")
+        try:
+            path = output_file(self.filepath, job.output_path)
+        except ValueError as exc:
+            self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
         if job.post not in gcode.POSTS:
             self.report({"ERROR"}, f"unknown post '{job.post}' (available: {', '.join(gcode.POSTS)})")

@@ -81,3 +81,29 @@ def test_empty_job_cannot_export(scene):
     with pytest.raises(RuntimeError, match="No enabled operations to export"):
         bpy.ops.intaglio.export_gcode(filepath="/tmp/never.ngc")
     assert not Path("/tmp/never.ngc").exists()
+
+
+def test_export_without_a_path_in_an_unsaved_file_refuses_and_writes_nothing(job_with_toolpaths, run_op, tmp_path,
+                                                                             monkeypatch):
+    # Issue 17: the job's Output "//intaglio.ngc" in a file never saved once wrote intaglio.ngc
+    # into the process's working folder. Without a file browser to ask with, it now refuses.
+    monkeypatch.chdir(tmp_path)
+    assert bpy.data.filepath == "" and job_with_toolpaths.output_path == "//intaglio.ngc"
+    result, message = run_op("export_gcode")
+    assert result == {"ERROR"} and "relative to the .blend file, which has not been saved" in message
+    assert bpy.app.background
+    with pytest.raises(RuntimeError, match="has not been saved"):
+        bpy.ops.intaglio.export_gcode("INVOKE_DEFAULT")  # headless: no browser, the same refusal
+    job_with_toolpaths.output_path = ""
+    result, message = run_op("export_gcode")
+    assert result == {"ERROR"} and "no output file" in message
+    result, message = run_op("export_gcode", filepath="job.ngc")
+    assert result == {"ERROR"} and "'job.ngc' is a relative path" in message
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_export_to_the_jobs_output_beside_the_saved_file(job_with_toolpaths, run_op, tmp_path):
+    bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "job.blend"))
+    result, message = run_op("export_gcode")
+    assert result == {"FINISHED"}, message
+    assert (tmp_path / "intaglio.ngc").read_text().startswith("%")
