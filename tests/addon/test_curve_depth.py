@@ -91,3 +91,30 @@ def test_parameter_errors_name_the_operation_and_leave_the_scene(scene, run_op):
     assert result == {"ERROR"} and "operation 'Clear the dish'" in message
     assert f"wider than tool '{scene.intaglio.tools[0].name}' (6 mm)" in message
     assert sorted(o.name for o in bpy.data.objects) == before
+
+
+def test_dense_poly_curve_vcarves(scene, run_op):
+    # Issue 17: a closed poly curve of 30,000 points (a 40 mm circle) did not finish in 120 s.
+    scene.unit_settings.scale_length = 0.001
+    n = 30_000
+    curve = bpy.data.curves.new("Dense circle", "CURVE")
+    spline = curve.splines.new("POLY")
+    spline.points.add(n - 1)
+    t = np.arange(n) * (2 * np.pi / n)
+    co = np.stack([20 * np.cos(t), 20 * np.sin(t), np.zeros(n), np.ones(n)], axis=1)
+    spline.points.foreach_set("co", co.ravel())
+    spline.use_cyclic_u = True
+    obj = bpy.data.objects.new("Dense circle", curve)
+    scene.collection.objects.link(obj)
+    bpy.ops.object.select_all(action="DESELECT")
+    obj.select_set(True)
+    bpy.context.view_layer.objects.active = obj
+    run_op("tool_add", kind="V")
+    scene.intaglio.tools[0].diameter = 12.0
+    run_op("operation_add", kind="VCARVE")
+    op = scene.intaglio.operations[0]
+    op.max_depth = 3.0
+    result, message = run_op("compute")
+    assert result == {"FINISHED"}, message
+    z = _toolpath_z_mm(scene, op.name)
+    assert z.min() == pytest.approx(-3.0, abs=1e-4) and len(z) < 100_000
