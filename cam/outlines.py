@@ -7,7 +7,9 @@ engine, which cleans them (repeated points, zero-length segments, spikes,
 collinear points), rejects crossings and touches with a ValueError naming the
 loop and the point, orients them (material on the left: outer loops
 counter-clockwise, holes clockwise) and builds their Voronoi diagram once, for
-every offset and V-carve query that follows.
+every offset and V-carve query that follows. Given the operation's tolerance,
+it first thins runs of points sampled more densely than that (simplify_loop),
+so the work follows the outline's shape, not its point count.
 
 Also here: the shared Z bookkeeping, one rule for every 2D operation (top_z):
 cut depths are measured down from the outlines' own plane, their points' Z

@@ -15,14 +15,10 @@ def _toolpath_z_mm(scene, name):
     return z * scene.unit_settings.scale_length * 1000.0
 
 
-def _circle_job(scene, run_op, scale, kind, z_mm=0.0, **settings):
-    """A 40 mm Bezier circle (the curve a new user draws) with one operation on it."""
-    scene.unit_settings.scale_length = scale
-    bu = 0.001 / scale  # Blender units per mm
-    bpy.ops.curve.primitive_bezier_circle_add(radius=20.0 * bu, location=(0.0, 0.0, z_mm * bu))
+def _compute_selected(scene, run_op, kind, diameter, **settings):
+    """One operation of `kind` on the selected curve (a V-bit or a flat end mill), computed."""
     run_op("tool_add", kind="V" if kind == "VCARVE" else "FLAT")
-    tool = scene.intaglio.tools[0]
-    tool.diameter = 12.0 if kind == "VCARVE" else 3.0
+    scene.intaglio.tools[0].diameter = diameter
     run_op("operation_add", kind=kind)
     op = scene.intaglio.operations[0]
     for key, value in settings.items():
@@ -30,6 +26,14 @@ def _circle_job(scene, run_op, scale, kind, z_mm=0.0, **settings):
     result, message = run_op("compute")
     assert result == {"FINISHED"}, message
     return op
+
+
+def _circle_job(scene, run_op, scale, kind, z_mm=0.0, **settings):
+    """A 40 mm Bezier circle (the curve a new user draws) with one operation on it."""
+    scene.unit_settings.scale_length = scale
+    bu = 0.001 / scale  # Blender units per mm
+    bpy.ops.curve.primitive_bezier_circle_add(radius=20.0 * bu, location=(0.0, 0.0, z_mm * bu))
+    return _compute_selected(scene, run_op, kind, 12.0 if kind == "VCARVE" else 3.0, **settings)
 
 
 @pytest.mark.parametrize("scale", [0.001, 1.0], ids=["mm scene", "metre scene"])
@@ -64,13 +68,7 @@ def test_text_converted_to_a_curve_cuts_like_the_text(scene, run_op):
     text.data.body = "I"
     text.data.size = 20.0
     bpy.ops.object.convert(target="CURVE")
-    run_op("tool_add", kind="FLAT")
-    scene.intaglio.tools[0].diameter = 1.0
-    run_op("operation_add", kind="PROFILE")
-    op = scene.intaglio.operations[0]
-    op.depth = 2.0
-    result, message = run_op("compute")
-    assert result == {"FINISHED"}, message
+    op = _compute_selected(scene, run_op, "PROFILE", 1.0, depth=2.0)
     assert _toolpath_z_mm(scene, op.name).min() == pytest.approx(-2.0, abs=1e-4)
 
 
@@ -109,12 +107,6 @@ def test_dense_poly_curve_vcarves(scene, run_op):
     bpy.ops.object.select_all(action="DESELECT")
     obj.select_set(True)
     bpy.context.view_layer.objects.active = obj
-    run_op("tool_add", kind="V")
-    scene.intaglio.tools[0].diameter = 12.0
-    run_op("operation_add", kind="VCARVE")
-    op = scene.intaglio.operations[0]
-    op.max_depth = 3.0
-    result, message = run_op("compute")
-    assert result == {"FINISHED"}, message
+    op = _compute_selected(scene, run_op, "VCARVE", 12.0, max_depth=3.0)
     z = _toolpath_z_mm(scene, op.name)
     assert z.min() == pytest.approx(-3.0, abs=1e-4) and len(z) < 100_000
