@@ -83,7 +83,7 @@ def _spline_loop(spline, matrix: np.ndarray, scale: float, tolerance: float, whe
     if pts is None:
         raise ValueError(f"{where} is a {spline.type} spline; only Bezier and Poly splines can be outlines yet "
                          "(convert it with Curve > Set Spline Type)")
-    loop = _clean_loop(pts, eps=1e-9 * max(1.0, float(np.abs(pts).max())))
+    loop = _clean_loop(pts, eps=1e-9 * max(1.0, float(np.abs(pts).max()))) if len(pts) else pts
     if len(loop) < 3:
         raise ValueError(f"{where} has fewer than 3 distinct points in XY")
     return loop
