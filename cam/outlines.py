@@ -8,7 +8,7 @@ collinear points), rejects crossings and touches with a ValueError naming the
 loop and the point, orients them (material on the left: outer loops
 counter-clockwise, holes clockwise) and builds their Voronoi diagram once, for
 every offset and V-carve query that follows. Given the operation's tolerance,
-it first thins runs of points sampled more densely than that (simplify_loop),
+it first thins runs of points sampled far more densely than that (simplify_loop),
 so the work follows the outline's shape, not its point count.
 
 Also here: the shared Z bookkeeping, one rule for every 2D operation (top_z):
@@ -48,9 +48,9 @@ def as_loops(loops: Sequence[Any]) -> list[np.ndarray]:
 def region(loops: Sequence[Any], progress=None, cancel=None, tolerance: float | None = None):
     """An intaglio_native.OutlineRegion of the loops (cleaned, nested, with its diagram).
 
-    With a tolerance, runs of points sampled more densely than it are first thinned
-    (simplify_loop): a curve of 100,000 points then costs what its shape needs (a 40 mm
-    circle keeps about 300), while outlines sampled at the tolerance are used exactly.
+    With a tolerance, over-sampled runs of points are first thinned (simplify_loop): a
+    curve of 100,000 points then costs what its shape needs (a 40 mm circle keeps a few
+    hundred), while outlines sampled at the tolerance are used exactly.
     Should the thinned loops touch or cross where the given ones do not, the given ones
     are used as they are.
     """
@@ -68,15 +68,17 @@ def region(loops: Sequence[Any], progress=None, cancel=None, tolerance: float | 
 def simplify_loop(loop: np.ndarray, tolerance: float) -> np.ndarray:
     """A closed (K, 2) loop with its over-sampled runs thinned.
 
-    Only a vertex between two segments shorter than `tolerance` may go, and only while the
-    thinned outline stays within tolerance / 4 of the given one (Douglas-Peucker by distance
-    to the chord's segment, which bounds the distance both ways); at least 3 vertices stay.
+    Only a vertex between two segments shorter than 4 * tolerance may go (sampling a curve
+    within the tolerance gives chords that short only on arcs of radius below 2 * tolerance),
+    and only while the thinned outline stays within tolerance / 4 of the given one
+    (Douglas-Peucker by distance to the chord's segment, which bounds the distance both
+    ways); at least 3 vertices stay.
     """
     n = len(loop)
     if n <= 3 or not tolerance > 0:
         return loop
     pts = np.vstack([loop, loop[:1]])  # index n is vertex 0 again
-    short = np.hypot(*np.diff(pts, axis=0).T) < tolerance  # segment i: vertex i -> i + 1
+    short = np.hypot(*np.diff(pts, axis=0).T) < 4 * tolerance  # segment i: vertex i -> i + 1
     keep = np.ones(n + 1, dtype=bool)
     keep[1:n] = ~(short[:-1] & short[1:])
     keep[int(np.argmax(np.hypot(*(loop - loop[0]).T)))] = True

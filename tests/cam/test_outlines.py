@@ -44,7 +44,7 @@ def test_thinning_stays_within_a_quarter_of_the_tolerance_both_ways(seed):
 
 
 def test_outlines_sampled_at_the_tolerance_are_kept_exactly():
-    t = np.arange(400) * (2 * np.pi / 400)  # 0.16 mm chords on a 10 mm circle: not over-sampled at 0.01
+    t = np.arange(400) * (2 * np.pi / 400)  # 0.16 mm chords on a 10 mm circle: not over-sampled at 0.01 mm
     loop = np.stack([10 * np.cos(t), 10 * np.sin(t)], axis=1)
     assert ol.simplify_loop(loop, 0.01) is loop
     # a square with one over-sampled side: only that side's inner points go
