@@ -62,7 +62,9 @@ class OperationInputs:
 
     vertices: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # (N, 3) float64
     triangles: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), np.int32))  # (M, 3) int32
-    loops: list[np.ndarray] = field(default_factory=list)  # closed outlines, (K, 2) float64 each
+    # Closed outlines, (K, 2) float64 each, or (K, 3) with each point's Z: the 2D operations' depths
+    # count down from that plane (cam.outlines.top_z), else from the stock top.
+    loops: list[np.ndarray] = field(default_factory=list)
     boundary: list[np.ndarray] = field(default_factory=list)  # optional closed XY boundary loops
     stock_min: np.ndarray = field(default_factory=lambda: np.zeros(3))
     stock_max: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -110,19 +112,28 @@ def compute(
     params: dict[str, Any],
     progress: Callable[[float], Any] | None = None,
     cancel: Any = None,
+    name: str | None = None,
 ) -> Toolpath:
-    """Compute one operation. Raises ValueError naming bad input or an unavailable kind."""
+    """Compute one operation. Raises ValueError naming bad input or an unavailable kind, with the
+    operation in front: "operation '<name>': ..." (its kind's label when no name is given)."""
     reason = unavailable_reason(kind_id)
     if reason:
         raise ValueError(reason)
     kind = KINDS[kind_id]
-    tool.validate()
-    if kind.source == "MESH" and len(inputs.triangles) == 0:
-        raise ValueError(f"{kind.label} needs at least one mesh object with faces")
-    if kind.source == "CURVE" and not inputs.loops:
-        raise ValueError(f"{kind.label} needs at least one closed curve or text outline")
-    module = importlib.import_module(f"{__package__}.{kind.module}")
-    toolpath = getattr(module, kind.function)(inputs, tool, params, progress, cancel)
+    where = f"operation '{name}'" if name else kind.label
+    try:
+        tool.validate()
+        if kind.source == "MESH" and len(inputs.triangles) == 0:
+            raise ValueError(f"{kind.label} needs at least one mesh object with faces")
+        if kind.source == "CURVE" and not inputs.loops:
+            raise ValueError(f"{kind.label} needs at least one closed curve or text outline")
+        module = importlib.import_module(f"{__package__}.{kind.module}")
+        toolpath = getattr(module, kind.function)(inputs, tool, params, progress, cancel)
+    except ValueError as exc:
+        message = str(exc)
+        if message.startswith(where):
+            raise
+        raise ValueError(f"{where}: {message}") from None
     toolpath.kind = kind_id
     check_flute_reach(toolpath, inputs, kind.label)
     return toolpath

@@ -7,11 +7,14 @@ engine, which cleans them (repeated points, zero-length segments, spikes,
 collinear points), rejects crossings and touches with a ValueError naming the
 loop and the point, orients them (material on the left: outer loops
 counter-clockwise, holes clockwise) and builds their Voronoi diagram once, for
-every offset and V-carve query that follows.
+every offset and V-carve query that follows. Given the operation's tolerance,
+it first thins runs of points sampled far more densely than that (simplify_loop),
+so the work follows the outline's shape, not its point count.
 
-Also here: the shared Z bookkeeping. Outlines lie at the stock top (or at
-z = 0 when the stock is not given); cut depths are measured down from the
-stock top `stock_max[2]`.
+Also here: the shared Z bookkeeping, one rule for every 2D operation (top_z):
+cut depths are measured down from the outlines' own plane, their points' Z
+when the loops carry it; loops given in XY only lie at the stock top (or at
+z = 0 when the stock is not given).
 """
 from __future__ import annotations
 
@@ -21,6 +24,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from .params import MAX_LEVELS, within_budget
+from .params import number as params_number
 
 
 def engine():
@@ -42,13 +46,90 @@ def as_loops(loops: Sequence[Any]) -> list[np.ndarray]:
     return out
 
 
-def region(loops: Sequence[Any], progress=None, cancel=None):
-    """An intaglio_native.OutlineRegion of the loops (cleaned, nested, with its diagram)."""
-    return engine().OutlineRegion(as_loops(loops), progress=progress, cancel=cancel)
+def region(loops: Sequence[Any], progress=None, cancel=None, tolerance: float | None = None):
+    """An intaglio_native.OutlineRegion of the loops (cleaned, nested, with its diagram).
+
+    With a tolerance, over-sampled runs of points are first thinned (simplify_loop): a
+    curve of 100,000 points then costs what its shape needs (a 40 mm circle keeps a few
+    hundred), while outlines sampled at the tolerance are used exactly.
+    Should the thinned loops touch or cross where the given ones do not, the given ones
+    are used as they are.
+    """
+    given = as_loops(loops)
+    if tolerance is not None:
+        simple = [simplify_loop(L, tolerance) for L in given]
+        if sum(map(len, simple)) < sum(map(len, given)):
+            try:
+                return engine().OutlineRegion(simple, progress=progress, cancel=cancel)
+            except ValueError:
+                pass
+    return engine().OutlineRegion(given, progress=progress, cancel=cancel)
+
+
+def simplify_loop(loop: np.ndarray, tolerance: float) -> np.ndarray:
+    """A closed (K, 2) loop with its over-sampled runs thinned.
+
+    Only a vertex between two segments shorter than 4 * tolerance may go (sampling a curve
+    within the tolerance gives chords that short only on arcs of radius below 2 * tolerance),
+    and only while the thinned outline stays within tolerance / 4 of the given one
+    (Douglas-Peucker by distance to the chord's segment, which bounds the distance both
+    ways); at least 3 vertices stay.
+    """
+    n = len(loop)
+    if n <= 3 or not tolerance > 0:
+        return loop
+    pts = np.vstack([loop, loop[:1]])  # index n is vertex 0 again
+    short = np.hypot(*np.diff(pts, axis=0).T) < 4 * tolerance  # segment i: vertex i -> i + 1
+    keep = np.ones(n + 1, dtype=bool)
+    keep[1:n] = ~(short[:-1] & short[1:])
+    keep[int(np.argmax(np.hypot(*(loop - loop[0]).T)))] = True
+    if keep.all():
+        return loop
+    fixed = np.flatnonzero(keep)
+    stack = [(int(a), int(b)) for a, b in zip(fixed[:-1], fixed[1:]) if b - a > 1]
+    deviation = 0.25 * tolerance
+    while stack:
+        a, b = stack.pop()
+        if b - a < 2:
+            continue
+        p, d = pts[a], pts[b] - pts[a]
+        inner = pts[a + 1:b]
+        t = np.clip((inner - p) @ d / max(float(d @ d), 1e-300), 0.0, 1.0)
+        gap = np.hypot(*(inner - p - t[:, None] * d).T)
+        m = int(np.argmax(gap))
+        if gap[m] > deviation:
+            keep[a + 1 + m] = True
+            stack += [(a, a + 1 + m), (a + 1 + m, b)]
+    out = loop[keep[:n]]
+    return out if len(out) >= 3 else loop
+
+
+def progress_range(progress, a: float, b: float):
+    """The callback that maps a stage's 0..1 onto [a, b] of `progress` (None for None)."""
+    return None if progress is None else (lambda f: progress(a + (b - a) * f))
+
+
+def checkpoint(progress, cancel, fraction: float, where: str) -> None:
+    """Report progress from a long Python loop; intaglio_native.Cancelled once the user cancelled
+    (the callback returned False or the cancel token is set)."""
+    stop = progress is not None and progress(fraction) is False
+    if stop or (cancel is not None and getattr(cancel, "cancelled", False) is True):
+        raise engine().Cancelled(f"{where} was cancelled")
 
 
 def top_z(inputs) -> float:
-    """Height of the outlines' plane: the stock top."""
+    """The height a 2D operation's depths count down from: the outlines' own plane.
+
+    That is the highest of the outline points' Z when the loops carry it ((K, 3), as the
+    scene gives them), so a curve cuts as deep below itself wherever it lies; loops given
+    in XY only lie at the stock top (z = 0 when no stock is given).
+    """
+    heights = [np.asarray(L, dtype=np.float64)[:, 2] for L in inputs.loops if np.shape(L)[1:] == (3,) and len(L)]
+    if heights:
+        for i, z in enumerate(heights):
+            if not np.isfinite(z).all():
+                raise ValueError(f"outline loop {i} has a point whose height is not a finite number")
+        return float(max(z.max() for z in heights))
     smin = np.asarray(inputs.stock_min, dtype=np.float64)
     smax = np.asarray(inputs.stock_max, dtype=np.float64)
     if smax.shape != (3,) or not np.isfinite(smax).all():
@@ -59,19 +140,8 @@ def top_z(inputs) -> float:
 
 
 def number(params: dict, key: str, default: float, *, positive: bool = False, minimum: float | None = None) -> float:
-    """params[key] as a finite float, ValueError naming the key when it is not acceptable."""
-    value = params.get(key, default)
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"parameter '{key}' must be a number, got {value!r}") from None
-    if not math.isfinite(value):
-        raise ValueError(f"parameter '{key}' must be finite, got {value}")
-    if positive and not value > 0:
-        raise ValueError(f"parameter '{key}' must be positive, got {value:g}")
-    if minimum is not None and value < minimum:
-        raise ValueError(f"parameter '{key}' must be at least {minimum:g}, got {value:g}")
-    return value
+    """params[key] as a finite float, ValueError naming the key when it is not acceptable (cam.params)."""
+    return params_number("", f"parameter '{key}'", params.get(key, default), positive, minimum, unit="")
 
 
 def depth_levels(top: float, depth: float, stepdown: float | None) -> list[float]:
@@ -103,17 +173,6 @@ def with_z(points: np.ndarray, z) -> np.ndarray:
     out[:, :2] = points[:, :2]
     out[:, 2] = z
     return out
-
-
-def point_in_loop(loop: np.ndarray, point) -> bool:
-    """Even-odd test of one point against a closed (K, 2) loop."""
-    x, y = float(point[0]), float(point[1])
-    a = loop
-    b = np.roll(loop, -1, axis=0)
-    crosses = (a[:, 1] > y) != (b[:, 1] > y)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        xs = a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
-    return bool(np.count_nonzero(crosses & (x < xs)) % 2)
 
 
 # ---- Region difference (for 3D roughing: the boundary minus the model's islands) ----
