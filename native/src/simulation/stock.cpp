@@ -17,6 +17,8 @@ const char* axis_name(int a) { return a == 0 ? "x" : (a == 1 ? "y" : "z"); }
 double comp(const Vec3& v, int a) { return a == 0 ? v.x : (a == 1 ? v.y : v.z); }
 
 constexpr double kSqrt3 = 1.7320508075688772;
+// Culling by a bound on a move's distance keeps this much (mm) in hand for rounding.
+constexpr double kCullSlack = 1e-9;
 constexpr std::size_t kMaxBricks = std::size_t(1) << 24;  // 16M bricks = 8.6G corners
 
 }  // namespace
@@ -117,12 +119,9 @@ namespace {
 // The air_mask bits of a block of `size` corners (2, 4 or 8) starting at (i0, j0, k0).
 std::uint64_t block_bits(int i0, int j0, int k0, int size) {
     if (size >= 8) return ~std::uint64_t(0);
-    std::uint64_t bits = 0;
-    int n = size / 2;
-    for (int z = 0; z < n; ++z)
-        for (int y = 0; y < n; ++y)
-            for (int x = 0; x < n; ++x) bits |= std::uint64_t(1) << ((i0 / 2 + x) + 4 * (j0 / 2 + y) + 16 * (k0 / 2 + z));
-    return bits;
+    const int shift = i0 / 2 + 4 * (j0 / 2) + 16 * (k0 / 2);
+    // size 4: the 2 x 2 x 2 bits at x, y, z in {0, 1}: 0, 1, 4, 5, 16, 17, 20, 21
+    return (size == 4 ? std::uint64_t(0x330033) : std::uint64_t(1)) << shift;
 }
 
 }  // namespace
@@ -204,7 +203,11 @@ void Stock::update_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0,
 
 // The ball cutter's version of update_block: the eight children (or corners)
 // of a block are evaluated together by BallSweep::eval8. d is the distance
-// at the block's centre.
+// at the block's centre, slope the L1 norm of its gradient there: the ball's
+// sweep distance is convex, so no corner of the block (half-edge e) is
+// nearer than d - e * slope, and a block whose corners all need the move to
+// come nearer than that (band, or at the corners the negated values they
+// hold) cannot change.
 //
 // chain: the move before this one ended where this one starts (same cutter)
 // and has been applied. Then wherever this sweep's nearest point is the
@@ -212,10 +215,11 @@ void Stock::update_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0,
 // move), this move's distance is no smaller than the previous move's, so
 // the block cannot change and is skipped.
 void Stock::ball_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, int size, std::uint32_t mi,
-                       const BallSweep& ball, double d, const Skip& skip) {
+                       const BallSweep& ball, double d, double slope, const Skip& skip) {
     const double half = 0.5 * (size - 1);
     const double hd = half * kSqrt3 * h_;
-    if (d >= hd + band_) return;
+    const double near = d - half * h_ * slope - kCullSlack;  // no corner of the block is nearer
+    if (d >= hd + band_ || near >= band_) return;
     if ((skip.pred || skip.succ) && !ball.vertical) {
         Vec3 c = corner0 + Vec3{i0 + half, j0 + half, k0 + half} * h_ - ball.base;
         double sc = c.x * ball.hx + c.y * ball.hy;
@@ -226,8 +230,15 @@ void Stock::ball_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, i
         fill_air(br, i0, j0, k0, size, mi);
         return;
     }
-    double x[8], y[8], z[8], out[8];
+    double x[8], y[8], z[8], out[8], slopes[8];
     if (size == 2) {
+        int l[8];
+        float need = -float(band_);  // the largest negated value: nothing nearer changes no corner
+        for (int c = 0; c < 8; ++c) {
+            l[c] = local(i0 + (c & 1), j0 + ((c >> 1) & 1), k0 + (c >> 2));
+            need = std::max(need, -br.value[l[c]]);
+        }
+        if (near >= double(need)) return;
         for (int c = 0; c < 8; ++c) {
             x[c] = corner0.x + h_ * (i0 + (c & 1));
             y[c] = corner0.y + h_ * (j0 + ((c >> 1) & 1));
@@ -236,11 +247,10 @@ void Stock::ball_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, i
         ball.eval8(x, y, z, out);
         bool changed = false;
         for (int c = 0; c < 8; ++c) {
-            int l = local(i0 + (c & 1), j0 + ((c >> 1) & 1), k0 + (c >> 2));
-            float cur = br.value[l];
+            float cur = br.value[l[c]];
             if (out[c] < -double(cur)) {
-                br.value[l] = float(std::min(-out[c], band_));
-                br.prim[l] = std::int32_t(mi);
+                br.value[l[c]] = float(std::min(-out[c], band_));
+                br.prim[l[c]] = std::int32_t(mi);
                 changed = true;
             }
         }
@@ -254,12 +264,12 @@ void Stock::ball_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, i
         y[c] = corner0.y + h_ * (j0 + s * ((c >> 1) & 1) + ch);
         z[c] = corner0.z + h_ * (k0 + s * (c >> 2) + ch);
     }
-    ball.eval8(x, y, z, out);
+    ball.eval8_slope(x, y, z, out, slopes);
     for (int c = 0; c < 8; ++c) {
         int a = i0 + s * (c & 1), b = j0 + s * ((c >> 1) & 1), e = k0 + s * (c >> 2);
         std::uint64_t bits = block_bits(a, b, e, s);
         if ((br.air_mask & bits) == bits) continue;
-        ball_block(br, corner0, a, b, e, s, mi, ball, out[c], skip);
+        ball_block(br, corner0, a, b, e, s, mi, ball, out[c], slopes[c], skip);
     }
 }
 
@@ -270,37 +280,76 @@ void Stock::cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t cou
     const Vec3 corner0 = corner_position(bi * kBrick, bj * kBrick, bk * kBrick);
     const Vec3 c = corner0 + Vec3{3.5, 3.5, 3.5} * h_;
     const double hd = 3.5 * kSqrt3 * h_;
-    // Order: the moves as given, except that a run of chained descending moves is
-    // applied backwards, so each of them finds its successor already applied.
+    // Order. A ball's moves go nearest first: by their distance at the brick's
+    // centre (then by move), so the corners soon hold about their final values
+    // and the later, farther moves are mostly culled against them (ball_block).
+    // Other cutters: the moves as given, except that a run of chained
+    // descending moves is applied backwards, so each of them finds its
+    // successor already applied.
     auto chained = [&](std::size_t k) {  // move k ends where move k + 1 starts
         return k + 1 < moves_.size() && moves_[k].cutter == moves_[k + 1].cutter && moves_[k].b == moves_[k + 1].a;
     };
     auto descending = [&](std::size_t k) { return moves_[k].b.z < moves_[k].a.z; };
-    std::vector<std::uint32_t> order;  // list positions in processing order
-    std::vector<std::uint32_t> pos(count);
-    order.reserve(count);
-    for (std::size_t q = 0; q < count;) {
-        std::size_t r = q;
-        if (descending(moves[q]))
-            while (r + 1 < count && moves[r + 1] == moves[r] + 1 && chained(moves[r]) && descending(moves[r + 1])) ++r;
-        for (std::size_t k = r + 1; k-- > q;) {
-            pos[k] = std::uint32_t(order.size());
-            order.push_back(std::uint32_t(k));
+    thread_local std::vector<std::uint32_t> order;  // list positions in processing order
+    thread_local std::vector<std::uint32_t> pos;
+    thread_local std::vector<std::pair<double, std::uint32_t>> keyed;
+    thread_local std::vector<BallSweep> sweeps;
+    order.clear();
+    pos.resize(count);
+    const SweepCutter& first_cutter = cutters_[moves_[moves[0]].cutter];
+    static const BallSweep sweeps_none;
+    bool all_ball = first_cutter.is_ball();
+    for (std::size_t q = 1; q < count && all_ball; ++q) all_ball = moves_[moves[q]].cutter == moves_[moves[0]].cutter;
+    if (all_ball) {
+        // A move whose distance at the centre leaves the whole brick beyond the
+        // band changes nothing here (so it counts as applied for the chain's
+        // skips below): it is dropped, the others are sorted.
+        keyed.clear();
+        sweeps.resize(count);
+        for (std::size_t q = 0; q < count; ++q) {
+            const Move& m = moves_[moves[q]];
+            sweeps[q] = BallSweep(m.a, m.b, first_cutter.radius());
+            double d = sweeps[q](c);
+            pos[q] = 0;
+            if (d < hd + band_) keyed.emplace_back(d, std::uint32_t(q));
         }
-        q = r + 1;
+        std::sort(keyed.begin(), keyed.end());
+        for (const auto& kq : keyed) {
+            pos[kq.second] = std::uint32_t(order.size()) + 1;
+            order.push_back(kq.second);
+        }
+    } else {
+        for (std::size_t q = 0; q < count;) {
+            std::size_t r = q;
+            if (descending(moves[q]))
+                while (r + 1 < count && moves[r + 1] == moves[r] + 1 && chained(moves[r]) && descending(moves[r + 1])) ++r;
+            for (std::size_t k = r + 1; k-- > q;) {
+                pos[k] = std::uint32_t(order.size());
+                order.push_back(std::uint32_t(k));
+            }
+            q = r + 1;
+        }
     }
-    for (std::uint32_t q : order) {
+    for (std::size_t o = 0; o < order.size(); ++o) {
+        const std::uint32_t q = order[o];
         std::uint32_t mi = moves[q];
         const Move& m = moves_[mi];
         const SweepCutter& cutter = cutters_[m.cutter];
-        BallSweep ball;
-        if (cutter.is_ball()) ball = BallSweep(m.a, m.b, cutter.radius());
+        const BallSweep& ball = all_ball ? sweeps[q] : sweeps_none;
+        const double d_ball = all_ball ? keyed[o].first : 0.0;  // the ball's distance at the centre
         auto dist_general = [&](Vec3 p, double tau) { return cutter.sweep_distance(m.a, m.b, p, tau, nullptr); };
         Brick* br = bricks_[b].get();
+        double slope = kSqrt3;  // of the ball's distance at the brick's centre (see ball_block)
+        if (all_ball) {
+            Vec3 g;
+            ball(c, &g);
+            slope = std::fabs(g.x) + std::fabs(g.y) + std::fabs(g.z);
+        }
         if (!br) {
             if (air_[b]) return;
-            double d = cutter.is_ball() ? ball(c) : dist_general(c, hd + band_);
+            double d = all_ball ? d_ball : dist_general(c, hd + band_);
             if (d >= hd + band_) continue;
+            if (all_ball && d - 3.5 * h_ * slope - kCullSlack >= band_) continue;
             if (d <= -(hd + band_)) {
                 air_[b] = 1;
                 return;
@@ -330,8 +379,8 @@ void Stock::cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t cou
         if (vertical && ((skip.pred && m.b.z >= m.a.z) || (skip.succ && m.b.z <= m.a.z))) continue;
         skip.pred = skip.pred && (cutter.is_ball() || m.b.z >= m.a.z);
         skip.succ = skip.succ && (cutter.is_ball() || m.b.z <= m.a.z);
-        if (cutter.is_ball()) {
-            ball_block(*br, corner0, 0, 0, 0, kBrick, mi, ball, ball(c), skip);
+        if (all_ball) {
+            ball_block(*br, corner0, 0, 0, 0, kBrick, mi, ball, d_ball, slope, skip);
         } else {
             double len = std::hypot(m.b.x - m.a.x, m.b.y - m.a.y);
             if (len > 1e-12) {

@@ -148,7 +148,7 @@ private:
     void update_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, int size, std::uint32_t m,
                       const Dist& dist, const Skip& skip);
     void ball_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, int size, std::uint32_t m,
-                    const BallSweep& ball, double d_centre, const Skip& skip);
+                    const BallSweep& ball, double d_centre, double slope, const Skip& skip);
     void fill_air(Brick& br, int i0, int j0, int k0, int size, std::uint32_t m) const;
     void note_air_2(Brick& br, int i0, int j0, int k0) const;
     bool collapse_if_uniform(std::size_t b);

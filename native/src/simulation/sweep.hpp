@@ -145,14 +145,35 @@ struct BallSweep {
     // Eight queries at once, branch-free so the compiler can vectorise; the
     // same values as operator() without a gradient.
     void eval8(const double* x, const double* y, const double* z, double* out) const {
+        eval8_impl<false>(x, y, z, out, nullptr);
+    }
+    // eval8 (the same values in out) and, in slope, the L1 norm |gx| + |gy| + |gz|
+    // of the gradient at each point (sqrt(3) where the point is inside the
+    // half-strip). The half-strip is convex, so its distance is a convex
+    // function and lies above its tangent planes: over a cube of half-edge e
+    // centred on a point, the value is at least out - e * slope.
+    void eval8_slope(const double* x, const double* y, const double* z, double* out, double* slope) const {
+        eval8_impl<true>(x, y, z, out, slope);
+    }
+    template <bool kSlope>
+    void eval8_impl(const double* x, const double* y, const double* z, double* out, double* slope) const {
         double sq[8];
+        double gx[8], gy[8], gz[8];
         if (vertical) {
             for (int k = 0; k < 8; ++k) {
                 double cx = x[k] - base.x, cy = y[k] - base.y, cz = z[k] - base.z;
                 double dz = cz - (cz > zlow ? cz : zlow);
                 sq[k] = cx * cx + cy * cy + dz * dz;
+                if constexpr (kSlope) {
+                    gx[k] = std::fabs(cx);
+                    gy[k] = std::fabs(cy);
+                    gz[k] = std::fabs(dz);
+                }
             }
             root8(sq, out);
+            if constexpr (kSlope)
+                for (int k = 0; k < 8; ++k)
+                    slope[k] = out[k] > 0 ? (gx[k] + gy[k] + gz[k]) / out[k] : 1.7320508075688772;
             for (int k = 0; k < 8; ++k) out[k] -= R;
             return;
         }
@@ -169,6 +190,18 @@ struct BallSweep {
             double dl = s < 0 ? s * s + lz * lz : inf;
             double sr = s - L, rz = zp - (zp > v.z ? zp : v.z);
             double dr = s > L ? sr * sr + rz * rz : inf;
+            if constexpr (kSlope) {
+                // the in-plane offset from the nearest point, as best picks it
+                double es = bs, ez = bz;
+                if (dl < best) { es = s; ez = lz; }
+                if (dr < (dl < best ? dl : best)) { es = sr; ez = rz; }
+                bool in = s >= 0 && s <= L && zp * L >= s * v.z;
+                es = in ? 0.0 : es;
+                ez = in ? 0.0 : ez;
+                gx[k] = std::fabs(es * hx - dn * hy);
+                gy[k] = std::fabs(es * hy + dn * hx);
+                gz[k] = std::fabs(ez);
+            }
             best = dl < best ? dl : best;
             best = dr < best ? dr : best;
             bool inside = s >= 0 && s <= L && zp * L >= s * v.z;
@@ -176,6 +209,9 @@ struct BallSweep {
             sq[k] = dn * dn + in2;
         }
         root8(sq, out);
+        if constexpr (kSlope)
+            for (int k = 0; k < 8; ++k)
+                slope[k] = out[k] > 0 ? (gx[k] + gy[k] + gz[k]) / out[k] : 1.7320508075688772;
         for (int k = 0; k < 8; ++k) out[k] -= R;
     }
 };
