@@ -140,6 +140,19 @@ void Stock::fill_air(Brick& br, int i0, int j0, int k0, int size, std::uint32_t 
     br.air_mask |= block_bits(i0, j0, k0, size);
 }
 
+// The largest negated value of the 4 x 4 x 4 corners at (i0, j0, k0): a move
+// that comes no nearer than that to any of them changes none.
+float Stock::largest_need_4(const Brick& br, int i0, int j0, int k0) {
+    float low = br.value[local(i0, j0, k0)];
+    for (int k = k0; k < k0 + 4; ++k)
+        for (int j = j0; j < j0 + 4; ++j) {
+            const float* row = br.value + local(i0, j, k);
+            float r = std::min(std::min(row[0], row[1]), std::min(row[2], row[3]));
+            low = std::min(low, r);
+        }
+    return -low;
+}
+
 void Stock::note_air_2(Brick& br, int i0, int j0, int k0) const {
     const float air = float(band_);
     for (int c = 0; c < 8; ++c)
@@ -230,6 +243,7 @@ void Stock::ball_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, i
         fill_air(br, i0, j0, k0, size, mi);
         return;
     }
+    if (size == 4 && near >= double(largest_need_4(br, i0, j0, k0))) return;
     double x[8], y[8], z[8], out[8], slopes[8];
     if (size == 2) {
         int l[8];
@@ -265,7 +279,10 @@ void Stock::ball_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, i
         z[c] = corner0.z + h_ * (k0 + s * (c >> 2) + ch);
     }
     ball.eval8_slope(x, y, z, out, slopes);
+    const double child_hd = ch * kSqrt3 * h_ + band_, child_e = ch * h_;
     for (int c = 0; c < 8; ++c) {
+        // the entry test of the call below, without the call
+        if (out[c] >= child_hd || out[c] - child_e * slopes[c] - kCullSlack >= band_) continue;
         int a = i0 + s * (c & 1), b = j0 + s * ((c >> 1) & 1), e = k0 + s * (c >> 2);
         std::uint64_t bits = block_bits(a, b, e, s);
         if ((br.air_mask & bits) == bits) continue;

@@ -14,11 +14,21 @@
 // primitives to find exact edge crossings and normals.
 //
 // Cutting. Moves are bucketed by the bricks their swept solid can reach;
-// bricks are then processed in parallel, each applying its own moves in
-// order. Within a brick a move descends an implicit octree (8^3 -> 4^3 ->
-// 2^3 -> corners), skipping a block when the sweep's distance at its centre
-// proves it can change no corner, or filling it with air when the block is
-// entirely inside. The result does not depend on the thread count.
+// bricks are then processed in parallel, each applying its own moves: a
+// ball's nearest first (by the sweep's distance at the brick's centre, then
+// by move; those that cannot reach the brick are dropped), so its corners
+// soon hold about their final values; other cutters' in path order (a run
+// of chained descending moves backwards). Within a brick a move descends an
+// implicit octree (8^3 -> 4^3 -> 2^3 -> corners), skipping a block when a
+// lower bound of the sweep's distance over it proves it can change no
+// corner, or filling it with air when the block is entirely inside. The
+// bound is the distance at the block's centre less its half-diagonal, for
+// the ball the tangent plane there (the distance to the ball's swept solid,
+// a convex half-strip grown by R, is convex); it must come nearer than the
+// band or, for the ball's 4^3 and 2^3 blocks, than the largest negated value
+// the block's corners hold. A corner's value is the largest over the moves
+// whatever the order; of moves that give it the same value, it remembers
+// the one applied first. The result does not depend on the thread count.
 //
 // Meshing. Dual contouring with one vertex per connected surface component
 // of a cell (so cells with several sheets stay manifold), placed at the
@@ -151,6 +161,7 @@ private:
                     const BallSweep& ball, double d_centre, double slope, const Skip& skip);
     void fill_air(Brick& br, int i0, int j0, int k0, int size, std::uint32_t m) const;
     void note_air_2(Brick& br, int i0, int j0, int k0) const;
+    static float largest_need_4(const Brick& br, int i0, int j0, int k0);
     bool collapse_if_uniform(std::size_t b);
     // removed_volume (volume.cpp)
     void column_moves(int i0, int i1, int j0, int j1, std::vector<std::int32_t>& out) const;
