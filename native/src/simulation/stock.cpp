@@ -66,13 +66,28 @@ Stock::Stock(Vec3 lo, Vec3 hi, double resolution) : lo_(lo), hi_(hi), h_(resolut
             double f = box_distance(lo_, hi_, c, nullptr);
             if (f > hd + band_) { air_[b] = 1; continue; }
             if (f < -(hd + band_)) { air_[b] = 0; continue; }
-            auto br = std::make_unique<Brick>();
+            std::unique_ptr<Brick> br(new Brick);  // every value is set below
+            // box_distance at each corner, from the per-axis distances to the faces
+            // (the same operations, so the same bits)
+            const Vec3 bc = (lo_ + hi_) * 0.5, bh = (hi_ - lo_) * 0.5;
+            double dx[kBrick], dy[kBrick], dz[kBrick];
+            for (int q = 0; q < kBrick; ++q) {
+                Vec3 p = corner_position(bi * kBrick + q, bj * kBrick + q, bk * kBrick + q);
+                dx[q] = std::fabs(p.x - bc.x) - bh.x;
+                dy[q] = std::fabs(p.y - bc.y) - bh.y;
+                dz[q] = std::fabs(p.z - bc.z) - bh.z;
+            }
             for (int k = 0; k < kBrick; ++k)
                 for (int j = 0; j < kBrick; ++j)
                     for (int i = 0; i < kBrick; ++i) {
-                        Vec3 p = corner_position(bi * kBrick + i, bj * kBrick + j, bk * kBrick + k);
-                        double v = std::clamp(box_distance(lo_, hi_, p, nullptr), -band_, band_);
-                        br->value[local(i, j, k)] = float(v);
+                        double v;
+                        if (dx[i] > 0 || dy[j] > 0 || dz[k] > 0) {
+                            double o0 = std::max(dx[i], 0.0), o1 = std::max(dy[j], 0.0), o2 = std::max(dz[k], 0.0);
+                            v = root(o0 * o0 + o1 * o1 + o2 * o2);
+                        } else {
+                            v = std::max(dx[i], std::max(dy[j], dz[k]));
+                        }
+                        br->value[local(i, j, k)] = float(std::clamp(v, -band_, band_));
                         br->prim[local(i, j, k)] = -1;
                     }
             for (int k = 0; k < kBrick; k += 2)
@@ -122,6 +137,46 @@ std::uint64_t block_bits(int i0, int j0, int k0, int size) {
     const int shift = i0 / 2 + 4 * (j0 / 2) + 16 * (k0 / 2);
     // size 4: the 2 x 2 x 2 bits at x, y, z in {0, 1}: 0, 1, 4, 5, 16, 17, 20, 21
     return (size == 4 ? std::uint64_t(0x330033) : std::uint64_t(1)) << shift;
+}
+
+// A ball's sweep distance at p, the same bits as ball(p), and the L1 norm of
+// its gradient there (sqrt(3) inside the half-strip).
+double ball_value_slope(const BallSweep& ball, Vec3 p, double& slope) {
+    Vec3 c = p - ball.base;
+    double gx, gy, gz, dist;
+    if (ball.vertical) {
+        Vec3 diff{c.x, c.y, c.z - (c.z > ball.zlow ? c.z : ball.zlow)};
+        dist = root(diff.x * diff.x + diff.y * diff.y + diff.z * diff.z);
+        gx = diff.x; gy = diff.y; gz = diff.z;
+    } else {
+        double s = c.x * ball.hx + c.y * ball.hy;
+        double dn = -c.x * ball.hy + c.y * ball.hx;
+        double zp = c.z;
+        double cs = s, cz = zp;
+        if (!(s >= 0 && s <= ball.L && zp * ball.L >= s * ball.v.z)) {
+            double tau = (s * ball.L + zp * ball.v.z) * ball.inv_len2;
+            tau = tau < 0 ? 0 : (tau > 1 ? 1 : tau);
+            cs = tau * ball.L;
+            cz = tau * ball.v.z;
+            double best = (s - cs) * (s - cs) + (zp - cz) * (zp - cz);
+            if (s < 0) {
+                double lz = zp > 0 ? zp : 0.0;
+                double dl = s * s + (zp - lz) * (zp - lz);
+                if (dl < best) { cs = 0; cz = lz; }
+            } else if (s > ball.L) {
+                double rz = zp > ball.v.z ? zp : ball.v.z;
+                double dr = (s - ball.L) * (s - ball.L) + (zp - rz) * (zp - rz);
+                if (dr < best) { cs = ball.L; cz = rz; }
+            }
+        }
+        double ds = s - cs, dz = zp - cz;
+        dist = root(dn * dn + (ds * ds + dz * dz));
+        gx = ds * ball.hx - dn * ball.hy;
+        gy = ds * ball.hy + dn * ball.hx;
+        gz = dz;
+    }
+    slope = dist > 0 ? (std::fabs(gx) + std::fabs(gy) + std::fabs(gz)) / dist : kSqrt3;
+    return dist - ball.R;
 }
 
 }  // namespace
@@ -311,6 +366,7 @@ void Stock::cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t cou
     thread_local std::vector<std::uint32_t> pos;
     thread_local std::vector<std::pair<double, std::uint32_t>> keyed;
     thread_local std::vector<BallSweep> sweeps;
+    thread_local std::vector<double> centre_slope;
     order.clear();
     pos.resize(count);
     const SweepCutter& first_cutter = cutters_[moves_[moves[0]].cutter];
@@ -318,17 +374,20 @@ void Stock::cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t cou
     bool all_ball = first_cutter.is_ball();
     for (std::size_t q = 1; q < count && all_ball; ++q) all_ball = moves_[moves[q]].cutter == moves_[moves[0]].cutter;
     if (all_ball) {
-        // A move whose distance at the centre leaves the whole brick beyond the
+        // A move whose distance at the centre (less the half-diagonal, or its
+        // tangent plane's fall over the brick) leaves the whole brick beyond the
         // band changes nothing here (so it counts as applied for the chain's
         // skips below): it is dropped, the others are sorted.
         keyed.clear();
         sweeps.resize(count);
+        centre_slope.resize(count);
         for (std::size_t q = 0; q < count; ++q) {
             const Move& m = moves_[moves[q]];
             sweeps[q] = BallSweep(m.a, m.b, first_cutter.radius());
-            double d = sweeps[q](c);
+            double d = ball_value_slope(sweeps[q], c, centre_slope[q]);
             pos[q] = 0;
-            if (d < hd + band_) keyed.emplace_back(d, std::uint32_t(q));
+            if (d < hd + band_ && d - 3.5 * h_ * centre_slope[q] - kCullSlack < band_)
+                keyed.emplace_back(d, std::uint32_t(q));
         }
         std::sort(keyed.begin(), keyed.end());
         for (const auto& kq : keyed) {
@@ -356,12 +415,7 @@ void Stock::cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t cou
         const double d_ball = all_ball ? keyed[o].first : 0.0;  // the ball's distance at the centre
         auto dist_general = [&](Vec3 p, double tau) { return cutter.sweep_distance(m.a, m.b, p, tau, nullptr); };
         Brick* br = bricks_[b].get();
-        double slope = kSqrt3;  // of the ball's distance at the brick's centre (see ball_block)
-        if (all_ball) {
-            Vec3 g;
-            ball(c, &g);
-            slope = std::fabs(g.x) + std::fabs(g.y) + std::fabs(g.z);
-        }
+        const double slope = all_ball ? centre_slope[q] : kSqrt3;  // see ball_block
         if (!br) {
             if (air_[b]) return;
             double d = all_ball ? d_ball : dist_general(c, hd + band_);
@@ -371,7 +425,7 @@ void Stock::cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t cou
                 air_[b] = 1;
                 return;
             }
-            auto fresh = std::make_unique<Brick>();
+            std::unique_ptr<Brick> fresh(new Brick);  // filled below
             std::fill(std::begin(fresh->value), std::end(fresh->value), float(-band_));
             std::fill(std::begin(fresh->prim), std::end(fresh->prim), -2);
             bricks_[b] = std::move(fresh);
