@@ -585,11 +585,13 @@ def terrain_mesh(size=(12.0, 10.0), step=0.25):
 
 
 def downward_faces(V, T, region, top, bottom):
-    """Faces facing down (normal z < 0, from the exact cross product in float64) among
-    those over the height field: centroid inside region (xmin, ymin, xmax, ymax),
-    below the uncut top and above the stock's bottom face."""
+    """Faces facing down (normal z < 0, from the exact cross product in float64; faces on
+    a vertical wall, a flat cutter's side, are vertical to rounding: they count when they
+    lean over by more than 1e-6 rad) among those over the height field: centroid inside
+    region (xmin, ymin, xmax, ymax), below the uncut top and above the stock's bottom face."""
     a, b, c = V[T[:, 0]], V[T[:, 1]], V[T[:, 2]]
     n = np.cross(b - a, c - a)
+    n[:, 2] += 1e-6 * np.linalg.norm(n, axis=1)
     cen = (a + b + c) / 3
     over = ((cen[:, 0] > region[0]) & (cen[:, 0] < region[2]) & (cen[:, 1] > region[1]) & (cen[:, 1] < region[3])
             & (cen[:, 2] < top - 0.05) & (cen[:, 2] > bottom + 0.05))
@@ -656,3 +658,137 @@ def test_shallow_random_walk_grooves_match_manifold(name, seed):
     print(f"\n{name} seed {seed}: {exact:.4f} mm^3; field " + ", ".join(f"{100 * e:+.2f} % at {h} mm" for h, e in err.items()))
     for h, e in err.items():
         assert abs(e) <= GROOVE_TOLERANCE[h], (h, e)
+
+
+# ---------------------------------------------------------------- random terrains against the exact swept surface (issue 14)
+
+def _load_fixture(name):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "fixtures" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"intaglio_fixture_{name}", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+swept_surface = _load_fixture("swept_surface")
+
+TERRAIN_SIZE = (6.0, 5.0)  # the machined region (mm); the terrain mesh reaches 2 mm further
+
+
+def random_terrain(seed, max_slope=25.0, step=0.2):
+    """A smooth relief: a plane, 2 or 3 sines and a bump or two, scaled so that no facet of
+    its mesh is steeper than max_slope degrees (mesh, the function)."""
+    rng = np.random.default_rng(seed)
+    waves = [(rng.uniform(0.3, 1.0), rng.uniform(1.5, 5.0), rng.uniform(0, 2 * math.pi), rng.uniform(0, 2 * math.pi))
+             for _ in range(int(rng.integers(2, 4)))]
+    bumps = [(rng.uniform(-1.0, 1.0), rng.uniform(0.8, 2.5), rng.uniform(0, TERRAIN_SIZE[0]),
+              rng.uniform(0, TERRAIN_SIZE[1])) for _ in range(int(rng.integers(1, 3)))]
+    tilt = rng.uniform(-0.15, 0.15, size=2)
+
+    def shape(x, y):
+        z = tilt[0] * x + tilt[1] * y
+        for amp, wl, phase, way in waves:
+            z = z + amp * np.sin((x * math.cos(way) + y * math.sin(way)) * 2 * math.pi / wl + phase)
+        for amp, width, bx, by in bumps:
+            z = z + amp * np.exp(-((x - bx) ** 2 + (y - by) ** 2) / width**2)
+        return z
+
+    x = np.arange(-2.0, TERRAIN_SIZE[0] + 2.0 + 1e-9, step)
+    y = np.arange(-2.0, TERRAIN_SIZE[1] + 2.0 + 1e-9, step)
+    X, Y = np.meshgrid(x, y)
+    Z = shape(X, Y)
+    slope = np.hypot(*np.gradient(Z, step))
+    scale = min(1.0, math.tan(math.radians(max_slope)) / slope.max())
+    Z = 2.0 + scale * (Z - Z.min())
+    V = np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
+    nx = len(x)
+    idx = np.arange(len(V)).reshape(len(y), nx)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, 1:].ravel(), idx[1:, :-1].ravel()
+    T = np.concatenate([np.column_stack([a, b, c]), np.column_stack([a, c, d])]).astype(np.int32)
+    return V, T
+
+
+def random_tool(kind, rng):
+    from cam.tools import Tool
+
+    d = float(rng.uniform(2.0, 4.0))
+    if kind == "BULL":
+        return Tool(kind=kind, diameter=d, corner_radius=float(rng.uniform(0.15, 0.45)) * d, flute_length=12.0)
+    if kind == "V":
+        return Tool(kind=kind, diameter=d, angle=float(rng.choice([60.0, 70.0, 90.0, 120.0])), flute_length=12.0)
+    if kind == "TAPERED":
+        return Tool(kind=kind, diameter=d, tip_radius=float(rng.uniform(0.25, 0.6)),
+                    taper_angle=float(rng.uniform(5.0, 15.0)), flute_length=12.0)
+    return Tool(kind=kind, diameter=d, corner_radius=d / 2 if kind == "BALL" else 0.0, flute_length=12.0)
+
+
+def terrain_job(seed, kind, h):
+    """A random terrain, a random tool of `kind` and its raster finish (random stepover and
+    angle) over TERRAIN_SIZE; the stock's top a little above the terrain in places."""
+    from cam.raster import raster_finish
+
+    rng = np.random.default_rng(seed + 1)
+    V, T = random_terrain(seed)
+    tool = random_tool(kind, rng)
+    tp = raster_finish((V, T), tool, stepover=float(rng.uniform(0.3, 0.8)), angle=float(rng.choice([0.0, 30.0, 90.0])),
+                       sampling=0.3, stock=(0.0, 0.0) + TERRAIN_SIZE)
+    zmin, zmax = V[:, 2].min(), V[:, 2].max()
+    tp.safe_z = zmax + 3.0
+    lo = (-1.0, -1.0, 1.0)
+    hi = (TERRAIN_SIZE[0] + 1.0, TERRAIN_SIZE[1] + 1.0, float(zmin + 0.3 + rng.uniform(0.8, 1.05) * (zmax - zmin)))
+    return V, T, tool, tp, lo, hi
+
+
+def terrain_check(seed, kind, h, simplify):
+    """Simulates terrain_job and measures it against the exact swept surface (the numpy
+    oracle of tests/fixtures/swept_surface.py): returns (mesh, downward faces, faces over
+    the terrain, the vertices over the machined region, their distance bounds, dz)."""
+    from cam.simulate import simulate_stock, toolpath_motion
+
+    V, T, tool, tp, lo, hi = terrain_job(seed, kind, h)
+    s = simulate_stock(lo, hi, [tp], resolution=h)
+    Vm, Tm = s.mesh(simplify=simplify)
+    region = (0.3, 0.3, TERRAIN_SIZE[0] - 0.3, TERRAIN_SIZE[1] - 0.3)
+    down, over = downward_faces(Vm, Tm, region, hi[2], lo[2])
+    inner = ((Vm[:, 0] > region[0]) & (Vm[:, 0] < region[2]) & (Vm[:, 1] > region[1]) & (Vm[:, 1] < region[3])
+             & (Vm[:, 2] > lo[2] + 0.5 * h))
+    oracle = swept_surface.SweptSurface([(swept_surface.Profile.of_tool(tool), toolpath_motion(tp))], top=hi[2])
+    dist, dz = oracle.surface_distance(Vm[inner], 0.1 * h)
+    return (Vm, Tm), down, over, Vm[inner], dist, dz
+
+
+def vertex_tolerance(h, simplify):
+    """How far a vertex may be from the exact swept surface: a tenth of a cell; a merged
+    vertex of a simplified mesh also by the root of the QEF threshold (mm^2), the distance
+    from its crossings' tangent planes the merge allows (0.032 mm at 1e-3)."""
+    return 0.1 * h + (math.sqrt(simplify) if simplify > 0 else 0.0)
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(kind=st.sampled_from(["FLAT", "BALL", "BULL", "V", "TAPERED"]), seed=st.integers(0, 2**20),
+       h=st.sampled_from([0.1, 0.2, 0.25]), simplify=st.sampled_from([0.0, 1e-3]))
+def test_random_terrain_rasters_match_the_exact_swept_surface(kind, seed, h, simplify):
+    # A raster finish of a random smooth terrain (slopes up to 25 degrees) with a random tool
+    # of every kind: a valid manifold, no face over the terrain facing down, and every vertex
+    # over it within vertex_tolerance of the exact swept surface (a brute-force numpy oracle,
+    # not the engine's sweep distance), except inside a ridge or groove narrower than a cell's
+    # diagonal (two passes of a V bit meet at its angle, 60 to 120 degrees here, a tapered ball
+    # nose's flanks at twice its taper): it slips between the corners the field is sampled at,
+    # and a vertex kept in its cell cannot reach its tip.
+    (Vm, Tm), down, over, P, dist, dz = terrain_check(seed, kind, h, simplify)
+    assert_valid_manifold(Vm, Tm)
+    assert down == 0, f"{down} of {over} faces over the terrain face down"
+    tol = vertex_tolerance(h, simplify)
+    far = dist > tol
+    if far.any():
+        from cam.simulate import toolpath_motion
+
+        _, _, tool, tp, _, hi = terrain_job(seed, kind, h)
+        oracle = swept_surface.SweptSurface([(swept_surface.Profile.of_tool(tool), toolpath_motion(tp))], top=hi[2])
+        excused = oracle.narrow(P[far], dz[far], tol, h)
+        bad = np.flatnonzero(far)[~excused]
+        assert len(bad) == 0, (f"{len(bad)} of {len(P)} vertices further than {tol:.4f} mm from the exact surface, "
+                               f"worst {dist[bad].max():.4f} mm at {P[bad[np.argmax(dist[bad])]]}")

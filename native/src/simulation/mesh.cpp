@@ -16,9 +16,12 @@ constexpr int B = Stock::kBrick;
 
 double comp(Vec3 v, int axis) { return axis == 0 ? v.x : (axis == 1 ? v.y : v.z); }
 
-// Crossing normals at least this far above the horizontal make a cell part of
-// a height field, where no face of the mesh may face downward.
-constexpr double kUpward = 0.2;
+// Crossing normals no further below the horizontal than this make a cell part
+// of a height field (every 3-axis cut surface, its vertical walls included:
+// the flat cutter's side, the stock's sides), where no face of the mesh may face
+// downward: tilt below the vertical by more than kDown (rounding on a vertical wall).
+constexpr double kUpward = -1e-6;
+constexpr double kDown = 1e-6;
 
 struct Crossing {
     Vec3 p;
@@ -129,6 +132,7 @@ struct VertexHome {
     Vec3 mass;    // the mean of its crossings
     bool upward;  // all its crossing normals point up (kUpward)
     std::int16_t node = -1;  // merged: its octree node in the brick (level * 512 + index)
+    bool single = true;      // its cell holds one sheet (a vertex may move onto the surface)
 };
 
 struct BrickCells {
@@ -446,6 +450,63 @@ private:
         return true;
     }
 
+    // The primitives that decide the corners of the cube of S cells at (I, J, K) and of
+    // the corners one step outside it along the grid (every corner for a cell; every
+    // S/4-th one for a merged cube), with the box: the ones that shape the surface in it.
+    static constexpr int kCellPrims = 128;
+    int block_prims(int I, int J, int K, int S, std::int32_t* out) const {
+        int n = 0;
+        out[n++] = -1;
+        const int step = std::max(1, S / 4);
+        for (int z = -step; z <= S + step; z += step)
+            for (int y = -step; y <= S + step; y += step)
+                for (int x = -step; x <= S + step; x += step) {
+                    int outside = (x < 0 || x > S) + (y < 0 || y > S) + (z < 0 || z > S);
+                    if (outside > 1 || n == kCellPrims) continue;
+                    int a = I + x, b = J + y, c = K + z;
+                    if (a < 0 || b < 0 || c < 0 || a >= s_.corners(0) || b >= s_.corners(1) || c >= s_.corners(2))
+                        continue;
+                    std::int32_t pr = s_.prim(a, b, c);
+                    if (pr < 0) continue;
+                    bool seen = false;
+                    for (int k = 1; k < n && !seen; ++k) seen = out[k] == pr;
+                    if (!seen) out[n++] = pr;
+                }
+        return n;
+    }
+
+    // v moved onto the zero set of the field the primitives give (Newton steps along the
+    // gradient, kept in [lo, hi]), as long as each step brings the field closer to zero: a
+    // QEF minimiser on a surface curved within the cell sits off it (the tangent planes meet
+    // outside a groove), a vertex on a crease (where the field is zero) stays.
+    Vec3 onto_surface(Vec3 v, const std::int32_t* prims, int n, Vec3 lo, Vec3 hi) const {
+        auto field = [&](Vec3 x, Vec3& grad) {
+            double best = -INFINITY;
+            for (int q = 0; q < n; ++q) {
+                Vec3 gq;
+                double f = s_.primitive_field(prims[q], x, &gq);
+                if (f > best) { best = f; grad = gq; }
+            }
+            return best;
+        };
+        const double eps = 1e-9 * s_.resolution();
+        Vec3 g;
+        double f = field(v, g);
+        for (int it = 0; it < 4 && std::fabs(f) > eps; ++it) {
+            double gg = dot(g, g);
+            if (!(gg > 0)) break;
+            Vec3 t = v - g * (f / gg);
+            t = {std::clamp(t.x, lo.x, hi.x), std::clamp(t.y, lo.y, hi.y), std::clamp(t.z, lo.z, hi.z)};
+            Vec3 gt;
+            double ft = field(t, gt);
+            if (!(std::fabs(ft) < std::fabs(f))) break;
+            v = t;
+            f = ft;
+            g = gt;
+        }
+        return v;
+    }
+
     void cells_of(std::size_t i, double simplify) {
         std::size_t b = alloc_[i];
         int bi, bj, bk;
@@ -476,6 +537,8 @@ private:
                     c.local = std::uint16_t(Stock::local(ii, j, k));
                     c.mask = std::uint8_t(mask);
                     Qef q[4];
+                    std::int32_t prims[kCellPrims];
+                    int np_cell = -1;
                     for (int e = 0; e < 12; ++e) {
                         int lp = p.edge_loop[e];
                         if (lp < 0) continue;
@@ -492,10 +555,16 @@ private:
                         if (!(v.x >= lo.x - tol && v.x <= lo.x + h + tol && v.y >= lo.y - tol && v.y <= lo.y + h + tol &&
                               v.z >= lo.z - tol && v.z <= lo.z + h + tol))
                             v = q[lp].mass();
+                        if (p.loop_count == 1) {
+                            if (np_cell < 0) np_cell = block_prims(I, J, K, 1, prims);
+                            const Vec3 margin{tol, tol, tol};  // where the QEF minimiser may be
+                            v = onto_surface(v + origin, prims, np_cell, lo - margin + origin,
+                                             lo + Vec3{h, h, h} + margin + origin) - origin;
+                        }
                         c.vert[lp] = std::int32_t(leaf_pos.size());
                         leaf_pos.push_back(v);
                         leaf_home.push_back({lo + origin, lo + Vec3{h, h, h} + origin, q[lp].mass() + origin,
-                                             q[lp].min_nz >= kUpward});
+                                             q[lp].min_nz >= kUpward, -1, p.loop_count == 1});
                     }
                     at[c.local] = std::int16_t(out.cells.size());
                     for (int lp = 0; lp < 4; ++lp) loop_qef.push_back(q[lp]);
@@ -574,10 +643,13 @@ private:
                 std::int32_t& vid = nvid[repL][std::size_t(repId)];
                 if (vid < 0) {
                     vid = std::int32_t(out.verts.size());
-                    out.verts.push_back(npos[repL][std::size_t(repId)] + origin);
                     const int S = 1 << repL, n = B >> repL;
                     int x = repId % n, y = (repId / n) % n, z = repId / (n * n);
                     Vec3 lo = s_.corner_position(I0 + x * S, J0 + y * S, K0 + z * S);
+                    std::int32_t prims[kCellPrims];
+                    int np = block_prims(I0 + x * S, J0 + y * S, K0 + z * S, S, prims);
+                    out.verts.push_back(onto_surface(npos[repL][std::size_t(repId)] + origin, prims, np, lo,
+                                                     lo + Vec3{S * h, S * h, S * h}));
                     const Qef& mq = nq[repL][std::size_t(repId)];
                     out.homes.push_back({lo, lo + Vec3{S * h, S * h, S * h}, mq.mass() + origin, mq.min_nz >= kUpward,
                                          std::int16_t(repL * 512 + repId)});
@@ -647,7 +719,7 @@ private:
         Vec3 n = cross(b - a, c - a);
         if (comp(n, axis) * side < 0) return true;
         bool up = homes_[std::size_t(t[0])].upward && homes_[std::size_t(t[1])].upward && homes_[std::size_t(t[2])].upward;
-        return up && n.z < 0;
+        return up && n.z < -kDown * norm(n);
     }
 
     // Vertices whose QEF position folds a triangle move into their cell, then (if
@@ -672,12 +744,21 @@ private:
             move.erase(std::unique(move.begin(), move.end()), move.end());
             if (move.empty() || round == 3) return move;
             std::fill(check.begin(), check.end(), 0);
+            const double h = s_.resolution();
+            const Vec3 o = s_.corner_position(0, 0, 0);
             for (std::int32_t id : move) {
                 Vec3& v = verts_[std::size_t(id)];
                 const VertexHome& home = homes_[std::size_t(id)];
                 Vec3 target = round == 0 ? v : home.mass;
                 v = {std::clamp(target.x, home.lo.x, home.hi.x), std::clamp(target.y, home.lo.y, home.hi.y),
                      std::clamp(target.z, home.lo.z, home.hi.z)};
+                if (round < 2 && home.single) {  // onto the surface, in its cell (the last round: the mass point)
+                    std::int32_t prims[kCellPrims];
+                    int np = block_prims(int(std::lround((home.lo.x - o.x) / h)), int(std::lround((home.lo.y - o.y) / h)),
+                                         int(std::lround((home.lo.z - o.z) / h)),
+                                         int(std::lround((home.hi.x - home.lo.x) / h)), prims);
+                    v = onto_surface(v, prims, np, home.lo, home.hi);
+                }
                 mark_around(slot_of_vertex(id), check);
             }
         }
