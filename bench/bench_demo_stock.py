@@ -72,29 +72,36 @@ def params_for(kind: str, given: dict) -> dict:
     return params
 
 
-def demo_relief_toolpaths(verbose: bool = True):
-    """The relief operations' toolpaths, in machining order, as the add-on computes them."""
+def rectangle(x0, y0, x1, y1) -> np.ndarray:
+    return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=np.float64)
+
+
+def demo_relief_toolpaths(verbose: bool = True, window=None):
+    """The relief operations' toolpaths, in machining order, as the add-on computes them;
+    with window (x0, y0, x1, y1), every operation's boundary is that rectangle instead
+    (a quick piece of the job: its toolpaths differ from the whole job's near the edges)."""
     V, T = relief_arrays()
     lo, hi = demo_stock()
     tools = demo_tools()
     footprint_lo = np.maximum(V[:, :2].min(axis=0) - MARGIN, lo[:2])
     footprint_hi = np.minimum(V[:, :2].max(axis=0) + MARGIN, hi[:2])
-    box = np.array([[footprint_lo[0], footprint_lo[1]], [footprint_hi[0], footprint_lo[1]],
-                    [footprint_hi[0], footprint_hi[1]], [footprint_lo[0], footprint_hi[1]]])
+    box = rectangle(*footprint_lo, *footprint_hi)
     done = []
     for kind, source, tool_name, given in DEMO_OPERATIONS:
         if kind not in RELIEF_KINDS:
             continue
         boundary = [np.array(RELIEF_BOUNDARY, dtype=np.float64)] if kind == "ROUGHING" else [box]
+        if window is not None:
+            boundary = [rectangle(*window)]
         inputs = OperationInputs(vertices=V, triangles=T, boundary=boundary, stock_min=lo, stock_max=hi,
                                  previous_toolpaths=list(done))
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         tp = operations.compute(kind, inputs, tools[tool_name], params_for(kind, given))
         tp.safe_z = float(hi[2] + SAFE)
         if verbose:
             n = sum(len(p.points) for p in tp.passes)
             print(f"{kind:<9} {tool_name:<15} {len(tp.passes):>5} passes {n:>7} points "
-                  f"({time.perf_counter() - start:.1f} s)", flush=True)
+                  f"({time.perf_counter() - start:.1f} s, {time.process_time() - cpu:.1f} s of CPU)", flush=True)
         done.append(tp)
     return V, T, done
 

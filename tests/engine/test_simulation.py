@@ -16,7 +16,13 @@ Checked against peers and invariants, not against itself:
 - shallow V grooves (and the other cutters) against manifold3d at 0.1 and
   0.2 mm;
 - deviation against a target plane and sphere; bad input, cancel, progress,
-  and the same bits at any thread count.
+  and the same bits at any thread count;
+- issue 14: raster finishes of random terrains with every cutter kind, checked
+  against a brute-force numpy oracle of the exact swept surface
+  (tests/fixtures/swept_surface.py): no face over the terrain facing down, every
+  vertex within a tenth of a cell of the surface (narrower-than-a-cell ridges and
+  grooves excepted); the demo relief job (bench/bench_demo_stock.py) on a piece in
+  the default run, whole when `slow` tests run.
 """
 from __future__ import annotations
 
@@ -770,6 +776,14 @@ def vertex_tolerance(h, simplify):
 @settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(kind=st.sampled_from(["FLAT", "BALL", "BULL", "V", "TAPERED"]), seed=st.integers(0, 2**20),
        h=st.sampled_from([0.1, 0.2, 0.25]), simplify=st.sampled_from([0.0, 1e-3]))
+# found while building the test, fixed in mesh.cpp: folds by a flat end mill's terraces (their
+# cells' wall normals kept the fold repair away), QEF vertices under a V ridge and a tapered
+# groove a quarter to half a cell off, a QEF vertex above a V ridge left where it overshot
+@example(kind="FLAT", seed=1, h=0.1, simplify=0.0)
+@example(kind="FLAT", seed=1, h=0.25, simplify=1e-3)
+@example(kind="V", seed=1, h=0.2, simplify=0.0)
+@example(kind="V", seed=4, h=0.2, simplify=0.0)
+@example(kind="TAPERED", seed=2, h=0.1, simplify=0.0)
 def test_random_terrain_rasters_match_the_exact_swept_surface(kind, seed, h, simplify):
     # A raster finish of a random smooth terrain (slopes up to 25 degrees) with a random tool
     # of every kind: a valid manifold, no face over the terrain facing down, and every vertex
@@ -792,3 +806,121 @@ def test_random_terrain_rasters_match_the_exact_swept_surface(kind, seed, h, sim
         bad = np.flatnonzero(far)[~excused]
         assert len(bad) == 0, (f"{len(bad)} of {len(P)} vertices further than {tol:.4f} mm from the exact surface, "
                                f"worst {dist[bad].max():.4f} mm at {P[bad[np.argmax(dist[bad])]]}")
+
+
+# ---------------------------------------------------------------- the demo relief (issue 14)
+
+def _demo_module():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "bench" / "bench_demo_stock.py"
+    spec = importlib.util.spec_from_file_location("intaglio_bench_demo_stock", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+# A piece of the demo relief where the vein and its pencil and rest passes cross the dome's
+# flank (x0, y0, x1, y1): every operation's boundary, and the stock a millimetre around it.
+DEMO_WINDOW = (36.0, 42.0, 46.0, 52.0)
+
+
+@pytest.fixture(scope="module")
+def demo_window_job():
+    demo = _demo_module()
+    V, T, toolpaths = demo.demo_relief_toolpaths(verbose=False, window=DEMO_WINDOW)
+    return demo, V, T, toolpaths
+
+
+_window_counts = {}
+
+
+def demo_window_counts(demo_window_job, h, simplify):
+    """The demo job's relief operations (roughing, ball raster, pencil and rest with the tapered
+    ball) on DEMO_WINDOW, simulated; counted over the window less 2 mm (where the piece's passes
+    all reach)."""
+    if (h, simplify) not in _window_counts:
+        demo, V, T, toolpaths = demo_window_job
+        lo, hi = demo.demo_stock()
+        x0, y0, x1, y1 = DEMO_WINDOW
+        stock_lo, stock_hi = (x0 - 1.0, y0 - 1.0, lo[2]), (x1 + 1.0, y1 + 1.0, hi[2])
+        r = demo.stock_counts(V, T, toolpaths, stock_lo, stock_hi, h, simplify, (x0 + 2.0, y0 + 2.0, x1 - 2.0, y1 - 2.0))
+        assert_valid_manifold(*r["mesh"])
+        del r["mesh"]
+        print(f"\ndemo window at h={h}, simplify={simplify}: {r['down']} of {r['over']} faces face down; "
+              f"{r['below_002']} of {r['top_vertices']} vertices more than 0.02 mm below the model "
+              f"(deepest {r['deepest']:.4f} mm)")
+        _window_counts[h, simplify] = r
+    return _window_counts[h, simplify]
+
+
+@pytest.mark.parametrize("h,simplify", [(0.25, 1e-3), (0.1, 0.0)])
+def test_demo_relief_window_has_no_folds(demo_window_job, h, simplify):
+    # A piece of the demo job, simulated as Simulate does (0.25 mm, simplify 1e-3) and at 0.1 mm:
+    # no face over it faces down. (bench/bench_demo_stock.py and the slow tests below: the whole
+    # relief.)
+    r = demo_window_counts(demo_window_job, h, simplify)
+    assert r["over"] > 1000
+    assert r["down"] == 0
+
+
+@pytest.mark.parametrize("h,simplify", [
+    pytest.param(0.25, 1e-3, marks=pytest.mark.xfail(strict=True, reason="2 vertices 0.02 to 0.04 mm below the model "
+                                                                        "(issue 14, open)")),
+    (0.1, 0.0)])
+def test_demo_relief_window_vertices_are_not_below_the_model(demo_window_job, h, simplify):
+    # No vertex more than 0.02 mm below the model (the exact cut is within 0.01 mm of it).
+    assert demo_window_counts(demo_window_job, h, simplify)["below_002"] == 0
+
+
+@pytest.fixture(scope="module")
+def demo_job():
+    demo = _demo_module()
+    return (demo, *demo.demo_relief_toolpaths(verbose=False))
+
+
+_demo_counts = {}
+
+
+def demo_counts(demo_job, h, simplify):
+    if (h, simplify) not in _demo_counts:
+        demo, V, T, toolpaths = demo_job
+        lo, hi = demo.demo_stock()
+        r = demo.stock_counts(V, T, toolpaths, lo, hi, h, simplify)
+        del r["mesh"]
+        _demo_counts[h, simplify] = r
+        print(f"\ndemo relief at h={h}, simplify={simplify}: {r['down']} of {r['over']} faces face down; "
+              f"{r['below_002']} of {r['top_vertices']} vertices more than 0.02 mm below the model "
+              f"(deepest {r['deepest']:.4f} mm)")
+    return _demo_counts[h, simplify]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("h,simplify", [(0.25, 1e-3), (0.1, 0.0)])
+def test_demo_relief_has_no_folds(demo_job, h, simplify):
+    # The whole demo relief (about 70 s of toolpaths; 2 and 2.5 minutes of simulation on 2 busy
+    # cores, 7 million triangles at 0.1 mm).
+    assert demo_counts(demo_job, h, simplify)["down"] == 0
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="a few vertices sit 0.02 to 0.17 mm below the model (0.02 to 0.18 mm "
+                   "below the exact cut, which is not): 8 at 0.25 mm, 2 at 0.1 mm (issue 14, open)")
+@pytest.mark.parametrize("h,simplify", [(0.25, 1e-3), (0.1, 0.0)])
+def test_demo_relief_vertices_are_not_below_the_model(demo_job, h, simplify):
+    assert demo_counts(demo_job, h, simplify)["below_002"] == 0
+
+
+# Drawn while building the test above (seeds 0 to 15 of every kind at every resolution):
+# still off, for mesh.cpp to fix (issue 14); the V seed 556334 one hypothesis drew with 24
+# examples. A flat end mill's terraces with steps lower than
+# a cell (0.11 h); a V ridge the tangent planes of which meet 0.15 h over it; a merged vertex
+# of a V groove 0.32 h off; a thin spike of material a tapered ball nose leaves between
+# passes, with a downward face beside it.
+@pytest.mark.xfail(strict=True, reason="known vertex placement limits (issue 14, open)")
+@pytest.mark.parametrize("kind,seed,h,simplify", [("FLAT", 0, 0.2, 0.0), ("FLAT", 7, 0.2, 0.0), ("V", 11, 0.25, 0.0),
+                                                  ("V", 13, 0.2, 1e-3), ("V", 556334, 0.25, 0.0),
+                                                  ("TAPERED", 8, 0.1, 0.0)])
+def test_random_terrain_rasters_known_misses(kind, seed, h, simplify):
+    test_random_terrain_rasters_match_the_exact_swept_surface.hypothesis.inner_test(kind, seed, h, simplify)

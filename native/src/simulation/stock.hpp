@@ -22,18 +22,32 @@
 //
 // Meshing. Dual contouring with one vertex per connected surface component
 // of a cell (so cells with several sheets stay manifold), placed at the
-// minimiser of the component's quadratic error function; optional octree
-// simplification merges the eight children's QEFs inside a brick (2^3, 4^3,
-// 8^3 cells) while the QEF residual stays under `simplify` (mm^2) and the
-// topology-safety tests of Ju et al. hold. Then no triangle may fold: none
-// may face the material side of its grid edge, and none whose three vertices
-// have only upward crossing normals (n_z >= 0.2: a height field, as every
-// 3-axis cut surface) may face down (n_z < 0). Each quad takes the diagonal
-// that keeps its triangles facing the edge's air side; a vertex of a folding
-// triangle moves into its cell (QEF minimisers may sit up to half a cell
-// outside it), then to its crossings' mean; a merged vertex that still folds
-// has its cube split again. Marching cubes on the same field and crossings is
-// available for comparison.
+// minimiser of the component's quadratic error function (kept within half a
+// cell of the cell, else the crossings' mean); optional octree simplification
+// merges the eight children's QEFs inside a brick (2^3, 4^3, 8^3 cells) while
+// the QEF residual stays under `simplify` (mm^2) and the topology-safety tests
+// of Ju et al. hold. A vertex of a one-sheet cell (or a merged cube) then
+// moves onto the exact surface: Newton steps on the field of the primitives
+// deciding the corners around it, each kept only if it brings the field
+// nearer zero and stays where the QEF minimiser may be (a QEF minimiser on a
+// surface curved within a cell sits off it; one on a crease, where the field
+// is zero, stays). Then no triangle may fold: none may face the material side
+// of its grid edge, and none whose three vertices have no downward crossing
+// normal (n_z >= -1e-6: a height field, as every 3-axis cut surface, vertical
+// walls included) may lean down past the vertical (n_z < -1e-6 |n|). Each quad
+// takes the diagonal that keeps its triangles facing the edge's air side; a
+// vertex of a folding triangle moves into its cell and onto the surface there,
+// then to its crossings' mean moved onto the surface, then to the mean itself;
+// a merged vertex that still folds has its cube split again.
+// Accuracy (tests/engine/test_simulation.py against a numpy oracle of the
+// exact swept surface, random terrain rasters with every cutter): vertices
+// within 0.1 h of the exact surface (0.1 h + sqrt(simplify) when simplified),
+// except inside ridges and grooves narrower than a cell (V-bit passes meeting
+// at its angle, a tapered ball's flanks), which the corners cannot sample; a
+// few per cent of random jobs still have a vertex 0.1 to 0.3 h off (sub-cell
+// flat-end-mill steps, spikes between tapered passes) and the demo relief 2 to
+// 8 vertices 0.02 to 0.17 mm below the model (issue 14, open). Marching cubes
+// on the same field and crossings is available for comparison.
 #pragma once
 #include <cstdint>
 #include <memory>
