@@ -537,8 +537,6 @@ private:
                     c.local = std::uint16_t(Stock::local(ii, j, k));
                     c.mask = std::uint8_t(mask);
                     Qef q[4];
-                    std::int32_t prims[kCellPrims];
-                    int np_cell = -1;
                     for (int e = 0; e < 12; ++e) {
                         int lp = p.edge_loop[e];
                         if (lp < 0) continue;
@@ -555,12 +553,6 @@ private:
                         if (!(v.x >= lo.x - tol && v.x <= lo.x + h + tol && v.y >= lo.y - tol && v.y <= lo.y + h + tol &&
                               v.z >= lo.z - tol && v.z <= lo.z + h + tol))
                             v = q[lp].mass();
-                        if (p.loop_count == 1) {
-                            if (np_cell < 0) np_cell = block_prims(I, J, K, 1, prims);
-                            const Vec3 margin{tol, tol, tol};  // where the QEF minimiser may be
-                            v = onto_surface(v + origin, prims, np_cell, lo - margin + origin,
-                                             lo + Vec3{h, h, h} + margin + origin) - origin;
-                        }
                         c.vert[lp] = std::int32_t(leaf_pos.size());
                         leaf_pos.push_back(v);
                         leaf_home.push_back({lo + origin, lo + Vec3{h, h, h} + origin, q[lp].mass() + origin,
@@ -659,6 +651,13 @@ private:
                 int lc = cube::pattern(c.mask).loop_count;
                 for (int lp = 0; lp < lc; ++lp) {
                     Vec3 v = leaf_pos[std::size_t(c.vert[lp])] + origin;
+                    if (lc == 1) {  // onto the surface, where the QEF minimiser may be (half a cell around it)
+                        std::int32_t prims[kCellPrims];
+                        int np = block_prims(I0 + lx, J0 + ly, K0 + lz, 1, prims);
+                        Vec3 lo = s_.corner_position(I0 + lx, J0 + ly, K0 + lz);
+                        const Vec3 margin{0.5 * h, 0.5 * h, 0.5 * h};
+                        v = onto_surface(v, prims, np, lo - margin, lo + Vec3{h, h, h} + margin);
+                    }
                     out.homes.push_back(leaf_home[std::size_t(c.vert[lp])]);
                     c.vert[lp] = std::int32_t(out.verts.size());
                     out.verts.push_back(v);
