@@ -905,9 +905,10 @@ def test_demo_relief_has_no_folds(demo_job, h, simplify):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="a few vertices sit 0.02 to 0.17 mm below the model (0.02 to 0.18 mm "
-                   "below the exact cut, which is not): 8 at 0.25 mm, 2 at 0.1 mm (issue 14, open)")
-@pytest.mark.parametrize("h,simplify", [(0.25, 1e-3), (0.1, 0.0)])
+@pytest.mark.parametrize("h,simplify", [
+    pytest.param(0.25, 1e-3, marks=pytest.mark.xfail(strict=True, reason="5 vertices 0.02 to 0.036 mm below the model "
+                                                                        "(the exact cut is not; issue 14, open)")),
+    (0.1, 0.0)])
 def test_demo_relief_vertices_are_not_below_the_model(demo_job, h, simplify):
     assert demo_counts(demo_job, h, simplify)["below_002"] == 0
 

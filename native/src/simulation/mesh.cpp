@@ -479,7 +479,7 @@ private:
     // gradient, kept in [lo, hi]), as long as each step brings the field closer to zero: a
     // QEF minimiser on a surface curved within the cell sits off it (the tangent planes meet
     // outside a groove), a vertex on a crease (where the field is zero) stays.
-    Vec3 onto_surface(Vec3 v, const std::int32_t* prims, int n, Vec3 lo, Vec3 hi) const {
+    Vec3 onto_surface(Vec3 v, const std::int32_t* prims, int n, Vec3 lo, Vec3 hi, double* residual = nullptr) const {
         auto field = [&](Vec3 x, Vec3& grad) {
             double best = -INFINITY;
             for (int q = 0; q < n; ++q) {
@@ -504,6 +504,7 @@ private:
             f = ft;
             g = gt;
         }
+        if (residual) *residual = std::fabs(f);
         return v;
     }
 
@@ -756,7 +757,12 @@ private:
                     int np = block_prims(int(std::lround((home.lo.x - o.x) / h)), int(std::lround((home.lo.y - o.y) / h)),
                                          int(std::lround((home.lo.z - o.z) / h)),
                                          int(std::lround((home.hi.x - home.lo.x) / h)), prims);
-                    v = onto_surface(v, prims, np, home.lo, home.hi);
+                    double fv, fm;
+                    v = onto_surface(v, prims, np, home.lo, home.hi, &fv);
+                    if (round == 0 && fv > 1e-3 * h) {  // stuck off the surface (a corner of the cell): from the mean?
+                        Vec3 m = onto_surface(home.mass, prims, np, home.lo, home.hi, &fm);
+                        if (fm < fv) v = m;
+                    }
                 }
                 mark_around(slot_of_vertex(id), check);
             }

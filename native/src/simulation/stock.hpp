@@ -36,18 +36,20 @@
 // normal (n_z >= -1e-6: a height field, as every 3-axis cut surface, vertical
 // walls included) may lean down past the vertical (n_z < -1e-6 |n|). Each quad
 // takes the diagonal that keeps its triangles facing the edge's air side; a
-// vertex of a folding triangle moves into its cell and onto the surface there,
-// then to its crossings' mean moved onto the surface, then to the mean itself;
-// a merged vertex that still folds has its cube split again.
+// vertex of a folding triangle moves into its cell and onto the surface there
+// (from its crossings' mean when that gets nearer), then to the mean moved onto
+// the surface, then to the mean itself; a merged vertex that still folds has
+// its cube split again.
 // Accuracy (tests/engine/test_simulation.py against a numpy oracle of the
 // exact swept surface, random terrain rasters with every cutter): vertices
 // within 0.1 h of the exact surface (0.1 h + sqrt(simplify) when simplified),
 // except inside ridges and grooves narrower than a cell (V-bit passes meeting
 // at its angle, a tapered ball's flanks), which the corners cannot sample; a
 // few per cent of random jobs still have a vertex 0.1 to 0.3 h off (sub-cell
-// flat-end-mill steps, spikes between tapered passes) and the demo relief 2 to
-// 8 vertices 0.02 to 0.17 mm below the model (issue 14, open). Marching cubes
-// on the same field and crossings is available for comparison.
+// flat-end-mill steps, spikes between tapered passes); the demo relief has no
+// downward face and, at 0.25 mm simplified, 5 vertices 0.02 to 0.036 mm below
+// the model (none at 0.1 mm; issue 14, open). Marching cubes on the same field
+// and crossings is available for comparison.
 #pragma once
 #include <cstdint>
 #include <memory>
