@@ -26,6 +26,15 @@ def has_enabled_operations(cls, context, message: str) -> bool:
     return False
 
 
+class _OnActiveOperation:
+    """Operators on the active operation: greyed out, saying why, when there is none."""
+
+    @classmethod
+    def poll(cls, context):
+        job = context.scene.intaglio
+        return has_active(cls, job.operations, job.active_operation, "No operation selected")
+
+
 class INTAGLIO_OT_tool_add(bpy.types.Operator):
     """Add a tool to the job's tool library"""
 
@@ -99,17 +108,12 @@ class INTAGLIO_OT_operation_add(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class INTAGLIO_OT_operation_duplicate(bpy.types.Operator):
+class INTAGLIO_OT_operation_duplicate(_OnActiveOperation, bpy.types.Operator):
     """Add a copy of the active operation below it (same kind, objects, tool and settings; not computed)"""
 
     bl_idname = "intaglio.operation_duplicate"
     bl_label = "Duplicate Operation"
     bl_options = {"REGISTER", "UNDO"}
-
-    @classmethod
-    def poll(cls, context):
-        job = context.scene.intaglio
-        return has_active(cls, job.operations, job.active_operation, "No operation selected")
 
     def execute(self, context):
         job = context.scene.intaglio
@@ -128,17 +132,12 @@ class INTAGLIO_OT_operation_duplicate(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class INTAGLIO_OT_operation_remove(bpy.types.Operator):
+class INTAGLIO_OT_operation_remove(_OnActiveOperation, bpy.types.Operator):
     """Remove the active operation and its toolpath"""
 
     bl_idname = "intaglio.operation_remove"
     bl_label = "Remove Operation"
     bl_options = {"REGISTER", "UNDO"}
-
-    @classmethod
-    def poll(cls, context):
-        job = context.scene.intaglio
-        return has_active(cls, job.operations, job.active_operation, "No operation selected")
 
     def execute(self, context):
         job = context.scene.intaglio
@@ -150,7 +149,7 @@ class INTAGLIO_OT_operation_remove(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class INTAGLIO_OT_operation_move(bpy.types.Operator):
+class INTAGLIO_OT_operation_move(_OnActiveOperation, bpy.types.Operator):
     """Move the active operation up or down in the machining order"""
 
     bl_idname = "intaglio.operation_move"
@@ -179,17 +178,12 @@ class INTAGLIO_OT_operation_move(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class INTAGLIO_OT_sources_from_selection(bpy.types.Operator):
+class INTAGLIO_OT_sources_from_selection(_OnActiveOperation, bpy.types.Operator):
     """Use the selected objects as the active operation's sources"""
 
     bl_idname = "intaglio.sources_from_selection"
     bl_label = "Set from Selection"
     bl_options = {"REGISTER", "UNDO"}
-
-    @classmethod
-    def poll(cls, context):
-        job = context.scene.intaglio
-        return has_active(cls, job.operations, job.active_operation, "No operation selected")
 
     def execute(self, context):
         job = context.scene.intaglio
