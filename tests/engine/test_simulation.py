@@ -450,13 +450,15 @@ def test_cancel_and_progress():
     assert fractions and fractions[-1] == 1.0
 
 
-def test_same_bits_at_any_thread_count():
+@pytest.mark.parametrize("cutter", ["bull", "ball"])  # the ball has its own culled, nearest-first cut
+def test_same_bits_at_any_thread_count(cutter):
     rng = np.random.default_rng(7)
     path = rng.uniform([0, 0, 1], [12, 12, 3], size=(40, 3))
+    tool = ig.BullCutter(3.0, 0.5, 8.0) if cutter == "bull" else ig.BallCutter(3.0, 8.0)
     out = []
     for threads in (1, 2, 3):
         s = ig.Stock((0, 0, 0), (12, 12, 3), 0.2)
-        s.cut(ig.BullCutter(3.0, 0.5, 8.0), path, threads=threads)
+        s.cut(tool, path, threads=threads)
         out.append((*s.mesh(simplify=1e-3, threads=threads), s.removed_volume(threads=threads)))
     for V, T, vol in out[1:]:
         assert np.array_equal(V, out[0][0]) and np.array_equal(T, out[0][1])
