@@ -135,7 +135,7 @@ def compute(
             raise
         raise ValueError(f"{where}: {message}") from None
     toolpath.kind = kind_id
-    check_flute_reach(toolpath, inputs, kind.label)
+    check_flute_reach(toolpath, inputs, where)
     return toolpath
 
 
