@@ -18,6 +18,7 @@ def _prepared(scene, run_op, gather, stepover, sampling):
     scene.unit_settings.scale_length = 0.001
     bpy.ops.mesh.primitive_uv_sphere_add(radius=20.0, segments=48, ring_count=24)
     run_op("tool_add", kind="BALL")
+    scene.intaglio.tools[0].flute_length = 45.0  # down the 40 mm tall sphere's sides
     run_op("operation_add", kind="RASTER")
     op = scene.intaglio.operations[0]
     op.stepover, op.sampling = stepover, sampling
