@@ -72,6 +72,18 @@ def volume(V, T):
     return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
 
 
+def timed_meshes(stock) -> tuple[float, float, int, float, int]:
+    """(wall s, CPU s, triangles) of the plain mesh, then (wall s, triangles) simplified at 1e-3."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    V, T = stock.mesh(threads=THREADS)
+    t_mesh, c_mesh = time.perf_counter() - t0, time.process_time() - c0
+    n_plain = len(T)
+    del V, T
+    t0 = time.perf_counter()
+    n_simp = len(stock.mesh(simplify=1e-3, threads=THREADS)[1])
+    return t_mesh, c_mesh, n_plain, time.perf_counter() - t0, n_simp
+
+
 def peak_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
@@ -117,14 +129,7 @@ def part2(quick: bool) -> None:
     t0, c0 = time.perf_counter(), time.process_time()
     stock.cut(cutter, path, threads=THREADS)
     t_cut, c_cut = time.perf_counter() - t0, time.process_time() - c0
-    t0, c0 = time.perf_counter(), time.process_time()
-    V, T = stock.mesh(threads=THREADS)
-    t_mesh, c_mesh = time.perf_counter() - t0, time.process_time() - c0
-    n_plain = len(T)
-    del V, T
-    t0 = time.perf_counter()
-    Vs, Ts = stock.mesh(simplify=1e-3, threads=THREADS)
-    t_simp = time.perf_counter() - t0
+    t_mesh, c_mesh, n_plain, t_simp, n_simp = timed_meshes(stock)
     total = t_setup + t_cut + t_mesh
     print(f"2. {len(path) - 1} moves, 100 x 100 x 20 mm at 0.1 mm, 6 mm ball, {THREADS} threads"
           + (" (quick: 40 lines)" if quick else ""))
@@ -132,7 +137,7 @@ def part2(quick: bool) -> None:
           f"total {total:.2f} s (target < 30 s)")
     print(f"   CPU time (all threads): cut {c_cut:.2f} s, mesh {c_mesh:.2f} s; machine load average "
           f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (other work stretches the wall times)")
-    print(f"   simplified mesh (1e-3): {t_simp:.2f} s, {len(Ts)} triangles")
+    print(f"   simplified mesh (1e-3): {t_simp:.2f} s, {n_simp} triangles")
     print(f"   field: {stock.stored_brick_count} stored bricks, ~{stock.memory_bytes / 2**20:.0f} MiB; "
           f"peak RSS {peak_mb():.0f} MiB")
 
@@ -164,16 +169,8 @@ def part3(quick: bool) -> None:
     del path
     field_mb = stock.memory_bytes / 2**20
     bricks = stock.stored_brick_count
-    t0, c0 = time.perf_counter(), time.process_time()
-    V, T = stock.mesh(threads=THREADS)
-    t_mesh, c_mesh = time.perf_counter() - t0, time.process_time() - c0
-    n_plain = len(T)
-    del V, T
-    t0 = time.perf_counter()
-    Vs, Ts = stock.mesh(simplify=1e-3, threads=THREADS)
-    t_simp = time.perf_counter() - t0
-    n_simp = len(Ts)
-    del Vs, Ts, stock
+    t_mesh, c_mesh, n_plain, t_simp, n_simp = timed_meshes(stock)
+    del stock
     total = t_setup + t_cut + t_mesh
     peak = peak_mb()
     print(f"3. {moves} moves, {lines} raster lines of {per} points over a relief on 200 x 200 x 20 mm at 0.1 mm, "

@@ -217,6 +217,14 @@ def model_floor(model: Any) -> float | None:
     return float(v[:, 2].min()) if len(v) else None
 
 
+def _check_layer_count(h_all: np.ndarray, finish, max_depth: float) -> None:
+    """Refuse, with the numbers, a finish that would take more than _MAX_LAYERS layers."""
+    deepest = float(np.max(h_all - np.concatenate([pts[:, 2] for pts, _, _, _ in finish])))
+    within_budget("layers", deepest / max_depth, _MAX_LAYERS, "layers",
+                  f"the stock is up to {deepest:.4g} mm above the passes and the max depth of cut is "
+                  f"{max_depth:g} mm: raise the max depth of cut")
+
+
 def layer_toolpath(toolpath: Toolpath, stock: ig.HeightMap, max_depth: float, *, tolerance: float = 0.01,
                    floor: float | None = None, threads: int = 0, progress: Callable[[float], Any] | None = None,
                    cancel: Any = None) -> Toolpath:
@@ -241,10 +249,7 @@ def layer_toolpath(toolpath: Toolpath, stock: ig.HeightMap, max_depth: float, *,
         xy_all = np.concatenate([pts[:, :2] for pts, _, _, _ in finish])
         h_all = stock.drop(cutter, xy_all, spread=True, threads=threads, cancel=cancel)
         if layer == 1:
-            deepest = float(np.max(h_all - np.concatenate([pts[:, 2] for pts, _, _, _ in finish])))
-            within_budget("layers", deepest / max_depth, _MAX_LAYERS, "layers",
-                          f"the stock is up to {deepest:.4g} mm above the passes and the max depth of cut is "
-                          f"{max_depth:g} mm: raise the max depth of cut")
+            _check_layer_count(h_all, finish, max_depth)
         pieces, starts = [], []  # (xy, zf, z) and (the finish's own link?) per piece
         offset = 0
         for pts, linked, held, z_prev in finish:

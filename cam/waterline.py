@@ -241,6 +241,15 @@ def order_and_link(surface: ig.Surface, cutter: ig.Cutter, lift: float, level_pa
     return out
 
 
+def _check_loop_points(where: str, bounds, tool: Tool, levels: int, sampling: float) -> None:
+    """Refuse, with the numbers, more loop points than MAX_POINTS (loops about twice the
+    perimeter of the model's bounds grown by the tool, at every level)."""
+    size = bounds[1, :2] - bounds[0, :2] + tool.diameter
+    within_budget(where, levels * 4 * float(size.sum()) / sampling, MAX_POINTS, "loop points",
+                  f"{levels} levels of loops as long as the model's outline, sampled every {sampling:g} mm: "
+                  "raise the sampling or the stepdown")
+
+
 def empty_reason(found: int, zs, tool: Tool) -> str:
     """Why a waterline has no passes: no loop at any level, or the boundary kept none."""
     if not zs:
@@ -319,10 +328,7 @@ def waterline_finish(
                       f"{top_z - bottom_z:g} mm deep at a stepdown of {stepdown:g} mm: raise the stepdown")
         zs = level_heights(top_z, bottom_z, stepdown)
     max_link = 2.0 * tool.diameter if max_link is None else _number(where, "max_link", max_link)
-    size = bounds[1, :2] - bounds[0, :2] + tool.diameter
-    within_budget(where, len(zs) * 4 * float(size.sum()) / sampling, MAX_POINTS, "loop points",
-                  f"{len(zs)} levels of loops as long as the model's outline, sampled every {sampling:g} mm: "
-                  "raise the sampling or the stepdown")
+    _check_loop_points(where, bounds, tool, len(zs), sampling)
     staged = StagedProgress(progress, len(zs))
 
     level_passes: list[list[tuple[np.ndarray, bool]]] = []
