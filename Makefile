@@ -87,7 +87,7 @@ grbl-validator:
 define engine_wheel
 	mkdir -p wheels build/rawwheels
 	rm -f build/rawwheels/intaglio_native-$(VERSION)-$(2)-*.whl
-	ZIG=$(ZIG) $(1) -m pip wheel --quiet --no-build-isolation --no-deps -w build/rawwheels $(ENGINE_WHEEL_CONFIG) ./native
+	ZIG=$(ZIG) $(1) -m pip wheel --quiet --no-build-isolation --no-deps -w build/rawwheels $(ENGINE_WHEEL_CONFIG) $(3) ./native
 	PATH=$(abspath $(VENV))/bin:$$PATH $(PY) -m auditwheel repair --plat $(MANYLINUX) --only-plat -w wheels \
 	  build/rawwheels/intaglio_native-$(VERSION)-$(2)-linux_x86_64.whl
 	touch $@
@@ -101,11 +101,14 @@ $(WHEEL311): $(VENV)/.stamp $(ENGINE_SOURCES)
 	rm -rf build/pyengine
 	$(PY) -m pip install --quiet --no-deps --target build/pyengine $@
 
-$(WHEEL313): $(VENV)/.stamp $(ENGINE_SOURCES)
+# The cp313 wheel links the cp311 build's engine archive (no Python in it, same zig
+# toolchain and flags): only the bindings are compiled again.
+CORE_ARCHIVE := $(CURDIR)/native/build/zig-cp311-cp311-linux_x86_64/libintaglio_core.a
+$(WHEEL313): $(WHEEL311)
 	@test -n "$(PY313)" || { echo "error: Python 3.13 not found (set PY313=/path/to/python3.13)"; exit 1; }
 	test -x build/venv313/bin/python || $(PY313) -m venv build/venv313
 	build/venv313/bin/python -m pip install --quiet scikit-build-core pybind11 numpy
-	$(call engine_wheel,build/venv313/bin/python,cp313-cp313)
+	$(call engine_wheel,build/venv313/bin/python,cp313-cp313,-C cmake.define.INTAGLIO_CORE_ARCHIVE=$(CORE_ARCHIVE))
 
 # manifold3d's and shapely's own manylinux wheels from PyPI, one per Python ABI.
 $(M3D311) $(SHP311): WHEEL_PYTHON := 3.11
