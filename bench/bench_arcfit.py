@@ -255,9 +255,9 @@ def relief_passes():
                                stock_min=np.array([-6.0, -6.0, -12.0]), stock_max=np.array([106.0, 86.0, 0.0]),
                                previous_toolpaths=list(previous))
 
-    rough = operations.compute("ROUGHING", inputs(), FLAT6, dict(ROUGH))
-    finish = operations.compute("RASTER", inputs([rough]), BALL3, dict(FINISH))
-    rest = operations.compute("REST", inputs([rough, finish]), TAPERED, dict(REST))
+    [rough] = operations.compute("ROUGHING", inputs(), FLAT6, dict(ROUGH))
+    [finish] = operations.compute("RASTER", inputs([rough]), BALL3, dict(FINISH))
+    [rest] = operations.compute("REST", inputs([rough, finish]), TAPERED, dict(REST))
     return [p.points for tp in (rough, finish, rest) for p in tp.passes]
 
 

@@ -96,7 +96,7 @@ def demo_relief_toolpaths(verbose: bool = True, window=None):
         inputs = OperationInputs(vertices=V, triangles=T, boundary=boundary, stock_min=lo, stock_max=hi,
                                  previous_toolpaths=list(done))
         start, cpu = time.perf_counter(), time.process_time()
-        tp = operations.compute(kind, inputs, tools[tool_name], params_for(kind, given))
+        [tp] = operations.compute(kind, inputs, tools[tool_name], params_for(kind, given))
         tp.safe_z = float(hi[2] + SAFE)
         if verbose:
             n = sum(len(p.points) for p in tp.passes)

@@ -52,7 +52,7 @@ def inputs_for(vertices, triangles, previous=()):
 
 def timed(kind, inputs, tool, params):
     start = time.perf_counter()
-    toolpath = operations.compute(kind, inputs, tool, dict(params))
+    [toolpath] = operations.compute(kind, inputs, tool, dict(params))
     return toolpath, time.perf_counter() - start
 
 

@@ -55,7 +55,7 @@ def main() -> None:
     tool = Tool(name="V60", kind="V", diameter=6.0, angle=60.0)
     inputs = OperationInputs(loops=loops, stock_min=np.array([0.0, -50, -5]), stock_max=np.array([200.0, 10, 0]))
     params = dict(max_depth=1.0, tolerance=0.01, stepover=0.05)
-    t_op, tp = best_of(lambda: operations.compute("VCARVE", inputs, tool, params))
+    t_op, tp = best_of(lambda: operations.compute("VCARVE", inputs, tool, params)[-1])
     print(f"intaglio OutlineRegion (clean + Voronoi): {t_region:.3f} s")
     print(f"intaglio vcarve paths:                    {t_paths:.3f} s ({len(paths)} chains, "
           f"{sum(len(p) for p in paths)} points)")
@@ -89,7 +89,7 @@ def dense_circles(tool) -> None:
         t = np.arange(n) * (2 * np.pi / n)
         circle = np.stack([20 * np.cos(t), 20 * np.sin(t)], axis=1).astype(np.float32).astype(np.float64)
         inputs = OperationInputs(loops=[circle])
-        t_op, tp = best_of(lambda: operations.compute("VCARVE", inputs, tool, params), repeat=1)
+        t_op, tp = best_of(lambda: operations.compute("VCARVE", inputs, tool, params)[-1], repeat=1)
         print(f"V-carve of a {n:,}-point circle:      {t_op:.3f} s ({len(tp.passes)} passes) "
               f"-> {'under' if t_op < target else 'OVER'} the {target:g} s target")
 

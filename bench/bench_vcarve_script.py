@@ -76,7 +76,7 @@ def main() -> None:
         t_fill, filled = best_of(lambda: fill.filled_loops(loops, sources))
         united = sum(len(s) > 1 for s in filled.sources)
         inputs = OperationInputs(loops=loops, loop_sources=sources)
-        t_op, tp = best_of(lambda: operations.compute("VCARVE", inputs, tool, params))
+        t_op, tp = best_of(lambda: operations.compute("VCARVE", inputs, tool, params)[-1])
         share = t_fill / max(t_op - t_fill, 1e-9)
         print(f"{label}: {len(loops)} loops -> {len(filled.loops)} ({united} united from several), "
               f"{sum(map(len, loops))} points")

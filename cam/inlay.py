@@ -40,9 +40,9 @@ it is uncut and would meet the base board before the plug seats.
 
 Both parts take VCARVE's parameters: tolerance, stepover, climb, stepdown
 (depth passes, counted from each part's top), filter_angle, and the plug
-floor_tool (optional flat end mill for the plug's backing); each returns a
-V-bit Toolpath with its floor toolpath (if a floor tool is given) in
-`toolpath.floor`, as VCARVE does.
+floor_tool (optional flat end mill for the plug's backing); each returns its
+toolpaths in cutting order as VCARVE does: the floor tool's (the plug's, if it
+has one) and then the V-bit's.
 
 The pocket refuses a floor tool: one of radius R leaves the inside corners of
 the pocket's floor beyond its reach at the V-bit's walls (VCARVE's floor does
@@ -130,14 +130,7 @@ def plug_loops(region, x_c: float, margin: float) -> list[np.ndarray]:
     return [np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])] + design
 
 
-def _carved(name: str, region, tool: Tool, params, top: float, limit: float, start: float, progress, cancel):
-    vbit, floor = carve_region(region, tool, params, top, limit, start, name=name, progress=progress, cancel=cancel)
-    if floor is not None:
-        vbit.floor = floor  # the flat tool's floor, for the caller to emit as its own toolpath
-    return vbit
-
-
-def inlay_pocket_operation(inputs, tool: Tool, params: dict[str, Any], progress=None, cancel=None) -> Toolpath:
+def inlay_pocket_operation(inputs, tool: Tool, params: dict[str, Any], progress=None, cancel=None) -> list[Toolpath]:
     """The female pocket (module docstring): only params["pocket_depth"] of the pair's settings shapes it."""
     check_tools(tool, params, "an inlay", "an inlay's floor")
     floor_tool = params.get("floor_tool")
@@ -148,10 +141,10 @@ def inlay_pocket_operation(inputs, tool: Tool, params: dict[str, Any], progress=
     depth = depth_limit(tool, setting(params, "pocket_depth", 3.0, minimum=0.0))
     tolerance = setting(params, "tolerance", 0.01, positive=True)
     region = ol.outline_region(inputs, params, progress_range(progress, 0.0, 0.4), cancel, tolerance)
-    return _carved("Inlay pocket", region, tool, params, ol.top_z(inputs), depth, 0.0, progress, cancel)
+    return carve_region(region, tool, params, ol.top_z(inputs), depth, 0.0, "Inlay pocket", progress, cancel)
 
 
-def inlay_plug_operation(inputs, tool: Tool, params: dict[str, Any], progress=None, cancel=None) -> Toolpath:
+def inlay_plug_operation(inputs, tool: Tool, params: dict[str, Any], progress=None, cancel=None) -> list[Toolpath]:
     """The male plug, mirrored about mirror_axis(inputs.loops) (module docstring)."""
     f = fit(tool, params)
     tolerance = setting(params, "tolerance", 0.01, positive=True)
@@ -160,5 +153,5 @@ def inlay_plug_operation(inputs, tool: Tool, params: dict[str, Any], progress=No
     design = ol.outline_region(inputs, params, progress_range(progress, 0.0, 0.2), cancel, tolerance)
     loops = plug_loops(design, mirror_axis(inputs.loops), margin)
     region = ol.region(loops, progress_range(progress, 0.2, 0.4), cancel, tolerance)
-    return _carved("Inlay plug", region, tool, params, ol.top_z(inputs), f.plug_depth, f.start_depth, progress,
-                   cancel)
+    return carve_region(region, tool, params, ol.top_z(inputs), f.plug_depth, f.start_depth, "Inlay plug", progress,
+                        cancel)

@@ -1,20 +1,25 @@
 """The operation kinds Intaglio offers, whether each is available in this
 build, and the bpy-free entry point that computes one.
 
-An operation kind is available when the engine functions and the `cam`
-module it needs are present. Kinds whose engine has not landed are still
-listed (so users see what is coming) but `unavailable_reason()` says so
-plainly and `compute()` refuses them: no placeholder toolpaths.
+An operation kind is available when the engine loads with the functions it
+needs and the strategies (cam.strategies) import. This module imports neither
+until it is asked (the add-on lists the kinds even when the engine cannot
+load); `unavailable_reason()` says plainly what is missing and `compute()`
+refuses such a kind: no placeholder toolpaths.
+
+compute(kind_id, inputs, tool, params, progress, cancel, name) -> list[Toolpath]
+    The operation's toolpaths in cutting order, one per tool (cam.strategies):
+    named after the operation (cam.toolpath.part_name), kind set.
 """
 from __future__ import annotations
 
-import importlib
+import functools
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
 
-from .toolpath import Toolpath
+from .toolpath import Toolpath, part_name
 from .tools import Tool
 
 
@@ -24,48 +29,46 @@ class OperationKind:
     label: str
     description: str
     source: str  # "MESH": selected meshes; "CURVE": closed curve and text outlines; "PATH": open or closed
-    engine_symbols: tuple[str, ...]  # intaglio_native names it needs
-    module: str  # cam submodule with the strategy
-    function: str  # its entry point: function(inputs, tool, params, progress, cancel) -> Toolpath
+    engine_symbols: tuple[str, ...]  # intaglio_native names it needs (its strategy: cam.strategies)
 
 
 KINDS: dict[str, OperationKind] = {
     k.id: k
     for k in (
         OperationKind("RASTER", "Raster finish", "Parallel drop-cutter passes over the model", "MESH",
-                      ("drop_cutter",), "raster", "raster_operation"),
+                      ("drop_cutter",)),
         OperationKind("WATERLINE", "Waterline", "Constant-Z loops around the model", "MESH",
-                      ("waterline",), "waterline", "waterline_operation"),
+                      ("waterline",)),
         OperationKind("STEEP_SHALLOW", "Steep and shallow", "Waterline on steep walls, raster on shallow floors",
-                      "MESH", ("waterline", "drop_cutter"), "steep_shallow", "steep_shallow_operation"),
+                      "MESH", ("waterline", "drop_cutter")),
         OperationKind("PROFILE", "Profile", "Cut along curve or text outlines (inside, outside or on the line)",
-                      "CURVE", ("VoronoiDiagram", "offset"), "profile", "profile_operation"),
+                      "CURVE", ("VoronoiDiagram", "offset")),
         OperationKind("POCKET", "Pocket", "Clear the inside of closed outlines with offset loops", "CURVE",
-                      ("VoronoiDiagram", "offset"), "pocket", "pocket_operation"),
+                      ("VoronoiDiagram", "offset")),
         OperationKind("VCARVE", "V-carve", "Medial-axis V-bit carving of outlines and lettering", "CURVE",
-                      ("VoronoiDiagram", "vcarve"), "vcarve", "vcarve_operation"),
+                      ("VoronoiDiagram", "vcarve")),
         # New kinds are appended: the enum numbers of the kinds saved in .blend files stay.
         OperationKind("ROUGHING", "3D roughing",
                       "Clear the stock down to the model plus stock to leave in Z levels (flat or bull end mill)",
-                      "MESH", ("waterline", "drop_cutter", "OutlineRegion"), "roughing", "roughing_operation"),
+                      "MESH", ("waterline", "drop_cutter", "OutlineRegion")),
         OperationKind("REST", "Rest finish", "A smaller tool finishes only where the operations above left "
-                      "more than a threshold", "MESH", ("drop_cutter", "HeightMap"), "rest", "rest_operation"),
+                      "more than a threshold", "MESH", ("drop_cutter", "HeightMap")),
         OperationKind("PENCIL", "Pencil", "One pass along each concave crease, where the tool touches the "
-                      "model on two sides", "MESH", ("drop_cutter", "HeightMap"), "pencil", "pencil_operation"),
+                      "model on two sides", "MESH", ("drop_cutter", "HeightMap")),
         OperationKind("ENGRAVE", "Engrave", "The tool follows open and closed curves and single-line text at a "
-                      "depth below them, or below a relief they are projected onto", "PATH", ("drop_cutter",),
-                      "engrave", "engrave_operation"),
+                      "depth below them, or below a relief they are projected onto", "PATH", ("drop_cutter",)),
         OperationKind("INLAY_POCKET", "V-carve inlay pocket", "The female part of a V-carve inlay: the outlines "
                       "V-carved to the pocket depth (pair it with an inlay plug of the same settings)", "CURVE",
-                      ("VoronoiDiagram", "vcarve"), "inlay", "inlay_pocket_operation"),
+                      ("VoronoiDiagram", "vcarve")),
         OperationKind("INLAY_PLUG", "V-carve inlay plug", "The male part of a V-carve inlay, cut in its own board: "
                       "the outlines' surroundings V-carved, mirrored left to right, to fit the pocket at the glue "
-                      "gap", "CURVE", ("VoronoiDiagram", "vcarve"), "inlay", "inlay_plug_operation"),
+                      "gap", "CURVE", ("VoronoiDiagram", "vcarve")),
     )
 }
 
 
-# The V-carve kinds: a V-bit with an optional flat floor tool (params["floor_tool"], toolpath.floor).
+# The V-carve kinds: a V-bit with an optional flat floor tool (params["floor_tool"]; its toolpath,
+# part cam.toolpath.FLOOR, comes first).
 # (Not the inlay pocket: a floor tool's round cannot reach its floor's corners, where the plug must fit.)
 FLOOR_TOOL_KINDS = frozenset({"VCARVE", "INLAY_PLUG"})
 
@@ -92,12 +95,23 @@ class OperationInputs:
     previous_toolpaths: list[Toolpath] = field(default_factory=list)
 
 
+@functools.cache
 def _engine():
     try:
         import intaglio_native
     except ImportError as exc:  # the wheel is missing or built for another Python
         return None, f"the Intaglio engine could not be loaded ({exc})"
     return intaglio_native, None
+
+
+@functools.cache
+def _strategies():
+    """(cam.strategies.STRATEGIES, None), or (None, why they could not be imported)."""
+    try:
+        from .strategies import STRATEGIES
+    except ImportError as exc:  # a module the strategies need (the engine, shapely) is missing
+        return None, f"Intaglio's toolpath strategies could not be loaded ({exc})"
+    return STRATEGIES, None
 
 
 def unavailable_reason(kind_id: str) -> str | None:
@@ -110,14 +124,9 @@ def unavailable_reason(kind_id: str) -> str | None:
         return err
     missing = [s for s in kind.engine_symbols if not hasattr(engine, s)]
     if missing:
-        return f"{kind.label} is not available yet: its engine ({', '.join(missing)}) has not landed"
-    try:
-        module = importlib.import_module(f"{__package__}.{kind.module}")
-    except ModuleNotFoundError:
-        return f"{kind.label} is not available yet: its strategy module cam/{kind.module}.py has not landed"
-    if not hasattr(module, kind.function):
-        return f"{kind.label} is not available yet: cam/{kind.module}.py has no {kind.function}()"
-    return None
+        return (f"{kind.label} is not available in this build: the Intaglio engine lacks "
+                f"{', '.join(missing)} (reinstall the extension)")
+    return _strategies()[1]
 
 
 def available_kinds() -> list[str]:
@@ -132,9 +141,11 @@ def compute(
     progress: Callable[[float], Any] | None = None,
     cancel: Any = None,
     name: str | None = None,
-) -> Toolpath:
-    """Compute one operation. Raises ValueError naming bad input or an unavailable kind, with the
-    operation in front: "operation '<name>': ..." (its kind's label when no name is given)."""
+) -> list[Toolpath]:
+    """Compute one operation: its toolpaths in cutting order (module docstring), each named
+    part_name(name, part) when a name is given. Raises ValueError naming bad input or an
+    unavailable kind, with the operation in front: "operation '<name>': ..." (its kind's label
+    when no name is given)."""
     reason = unavailable_reason(kind_id)
     if reason:
         raise ValueError(reason)
@@ -148,26 +159,28 @@ def compute(
             raise ValueError(f"{kind.label} needs at least one closed curve or text outline")
         if kind.source == "PATH" and not (inputs.loops or inputs.paths):
             raise ValueError(f"{kind.label} needs at least one curve or text object")
-        module = importlib.import_module(f"{__package__}.{kind.module}")
-        toolpath = getattr(module, kind.function)(inputs, tool, params, progress, cancel)
+        toolpaths = _strategies()[0][kind_id](inputs, tool, params, progress, cancel)
     except ValueError as exc:
         message = str(exc)
         if message.startswith(where):
             raise
         raise ValueError(f"{where}: {message}") from None
-    toolpath.kind = kind_id
-    check_flute_reach(toolpath, inputs, where)
-    return toolpath
+    for tp in toolpaths:
+        tp.kind = kind_id
+        if name:
+            tp.name = part_name(name, tp.part)
+    check_flute_reach(toolpaths, inputs, where)
+    return toolpaths
 
 
-def check_flute_reach(toolpath: Toolpath, inputs: OperationInputs, label: str) -> None:
-    """ValueError when a pass goes deeper below the stock top than the tool's flutes are long
-    (the shank would rub the walls; the V-carve floor's tool too)."""
+def check_flute_reach(toolpaths: list[Toolpath], inputs: OperationInputs, label: str) -> None:
+    """ValueError when a pass of any of an operation's toolpaths goes deeper below the stock top
+    than its tool's flutes are long (the shank would rub the walls)."""
     hi = np.asarray(inputs.stock_max, dtype=np.float64)
     if not (hi != 0).any() and not (np.asarray(inputs.stock_min) != 0).any():
         return  # no stock box: nothing to measure from
-    for tp in (toolpath, getattr(toolpath, "floor", None)):
-        if tp is None or not tp.passes:
+    for tp in toolpaths:
+        if not tp.passes:
             continue
         deepest = min(float(p.points[:, 2].min()) for p in tp.passes)
         depth = float(hi[2]) - deepest

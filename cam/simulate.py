@@ -212,3 +212,39 @@ def simulate_fast(stock_min, stock_max, toolpaths: Sequence[Toolpath], resolutio
     stock = simulate_stock(stock_min, stock_max, toolpaths, resolution, progress=progress_range(progress, 0.0, 0.9),
                            cancel=cancel, threads=threads)
     return stock.mesh(simplify=simplify, threads=threads, cancel=cancel, progress=progress_range(progress, 0.9, 1.0))
+
+
+MAX_FAST_CELLS = 4e10  # the distance field's cells a simulation may span (its narrow band is far fewer)
+
+
+def check_resolution(stock_min, stock_max, resolution: float) -> None:
+    """ValueError when simulate_fast at `resolution` (mm) would span more than MAX_FAST_CELLS cells."""
+    lo, hi = _check_stock(stock_min, stock_max)
+    if not (math.isfinite(resolution) and resolution > 0):
+        raise ValueError(f"the simulation resolution must be a positive length, got {resolution!r} mm")
+    cells = float(np.prod(np.ceil((hi - lo) / resolution)))
+    if cells > MAX_FAST_CELLS:
+        raise ValueError(f"a {resolution:g} mm resolution over a {tuple(np.round(hi - lo, 1))} mm stock is "
+                         f"{cells:.2g} cells: choose a coarser resolution")
+
+
+def simulate_job(stock_min, stock_max, toolpaths: Sequence[Toolpath], method: str = "FAST", resolution: float = 0.1,
+                 simplify: float = 0.0, model=None, progress: Callable[[float], object] | None = None, cancel=None):
+    """The stock the job's toolpaths leave, as the Simulate button shows it: (vertices, triangles,
+    deviation), the mesh by `method` ("FAST": simulate_fast at `resolution`, simplified within
+    `simplify` mm; "EXACT": simulate_exact) and each vertex's signed distance to the model
+    ((vertices, triangles) world mm; > 0 material left, < 0 a gouge), or None without a model."""
+    if method == "FAST":
+        check_resolution(stock_min, stock_max, resolution)
+        v, t = simulate_fast(stock_min, stock_max, toolpaths, resolution, simplify=simplify,
+                             progress=progress_range(progress, 0.0, 0.9), cancel=cancel)
+    elif method == "EXACT":
+        v, t = simulate_exact(stock_min, stock_max, toolpaths, progress=progress_range(progress, 0.0, 0.9),
+                              cancel=cancel)
+    else:
+        raise ValueError(f"unknown simulation method {method!r} (FAST or EXACT)")
+    if model is None or not len(model[1]):
+        return v, t, None
+    import intaglio_native as native
+
+    return v, t, native.deviation(v, native.Surface(*model), cancel=cancel)

@@ -6,6 +6,10 @@ passes the tool retracts to safe_z, rapids to above the next pass's start and
 plunges at the plunge feed, unless the next pass is `linked`: then it moves at
 feed straight from the previous end to its start (the link is known to stay
 inside material already cleared).
+
+An operation makes one toolpath per tool, in cutting order (cam.operations.compute
+returns them as a list): most make one; a V-carve with a floor tool makes the
+floor clearing (part FLOOR) and then the V-bit's carving.
 """
 from __future__ import annotations
 
@@ -14,6 +18,21 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .tools import Tool
+
+
+FLOOR = "floor"
+PARTS = (FLOOR,)  # the parts an operation's toolpaths may be besides its own ("")
+
+
+def part_name(operation_name: str, part: str = "") -> str:
+    """The name of an operation's toolpath `part` (Toolpath.part): the operation's own name for its
+    own toolpath, "<name> (floor)" for a V-carve's floor clearing."""
+    return f"{operation_name} ({part})" if part else operation_name
+
+
+def floor_name(operation_name: str) -> str:
+    """The name of a V-carve's floor clearing toolpath."""
+    return part_name(operation_name, FLOOR)
 
 
 @dataclass
@@ -46,6 +65,9 @@ class Toolpath:
     safe_z: float = 5.0  # mm: height for rapids between passes
     kind: str = ""  # the operation kind that made it
     empty_reason: str = ""  # why it has no passes, in the user's terms (set by the strategy)
+    # Which of its operation's toolpaths this is: "" the operation's own, FLOOR a V-carve's floor
+    # clearing with its second (flat) tool, cut before it. It names the toolpath: part_name().
+    part: str = ""
 
     @property
     def point_count(self) -> int:

@@ -17,7 +17,7 @@ than r0 from the outline) is then cleared at the depth limit:
 
 * with params["floor_tool"] (a cam.tools.Tool, flat end mill): a pocket of
   that tool (offsets r0 + its radius + k * stepover, nested and linked as in
-  cam.pocket), returned as a second Toolpath in `toolpath.floor`;
+  cam.pocket), a second Toolpath (part "floor", cut before the V-bit's);
 * without it: with the V-bit's own tip, at offsets r0 + k * stepover in the
   same toolpath, plus medial-axis passes where the floor narrows between two
   offsets (cam.pocket.axis_cleanup with reach stepover / 2), so every floor
@@ -71,7 +71,7 @@ from . import outlines as ol
 from .params import MAX_LOOPS, setting, within_budget
 from .progress import checkpoint, progress_range
 from .pocket import axis_cleanup, check_stepover, order_branches, plan_loops
-from .toolpath import Pass, Toolpath
+from .toolpath import FLOOR, Pass, Toolpath, part_name
 from .tools import Tool
 
 
@@ -97,8 +97,8 @@ def check_tools(tool: Tool, params: dict[str, Any], what: str = "V-carve", floor
     return floor_tool
 
 
-def vcarve_toolpaths(inputs, tool: Tool, params: dict[str, Any], progress=None, cancel=None):
-    """(V-bit Toolpath, floor Toolpath or None)."""
+def vcarve_operation(inputs, tool: Tool, params: dict[str, Any], progress=None, cancel=None) -> list[Toolpath]:
+    """cam.operations.compute() entry point for the VCARVE kind: carve_region's toolpaths."""
     check_tools(tool, params)
     tolerance = setting(params, "tolerance", 0.01, positive=True)
     max_depth = setting(params, "max_depth", 0.0, minimum=0.0)
@@ -110,7 +110,8 @@ def vcarve_toolpaths(inputs, tool: Tool, params: dict[str, Any], progress=None, 
 
 def carve_region(region, tool: Tool, params: dict[str, Any], top: float, limit: float, start_depth: float = 0.0,
                  name: str = "V-carve", progress=None, cancel=None):
-    """The V-carve of an OutlineRegion: (V-bit Toolpath, floor Toolpath or None).
+    """The V-carve of an OutlineRegion, its toolpaths in cutting order: the floor tool's floor
+    clearing (part cam.toolpath.FLOOR) when params["floor_tool"] gives one, then the V-bit's.
 
     The carving starts start_depth below `top` (the stock top; the cone's walls reach above
     that start, up to the top) and goes at most `limit` deeper; params["stepdown"] > 0 cuts it
@@ -146,10 +147,10 @@ def carve_region(region, tool: Tool, params: dict[str, Any], top: float, limit: 
         passes = _floor_passes(region, r0, floor_tool, params, tolerance, levels[:-1] + [start - limit],
                                progress_range(progress, 0.5, 1.0), cancel)
         if floor_tool is not None:
-            floor_path = Toolpath(name=f"{name} floor", tool=floor_tool, passes=passes)
+            floor_path = Toolpath(name=part_name(name, FLOOR), tool=floor_tool, passes=passes, part=FLOOR)
         else:
             vbit.passes.extend(passes)
-    return vbit, floor_path
+    return [vbit] if floor_path is None else [floor_path, vbit]
 
 
 def _ordered(chains, prev_z: float | None = None) -> list[Pass]:
@@ -265,9 +266,3 @@ def _floor_passes(region, r0: float, floor_tool, params, tolerance: float, heigh
                 passes.append(Pass(ol.with_z(pts, z), linked=linked and j > 0, entry_top=above))
     return passes
 
-
-def vcarve_operation(inputs, tool: Tool, params: dict[str, Any], progress=None, cancel=None) -> Toolpath:
-    vbit, floor = vcarve_toolpaths(inputs, tool, params, progress, cancel)
-    if floor is not None:
-        vbit.floor = floor  # the flat tool's floor clearing, for the caller to emit as its own toolpath
-    return vbit

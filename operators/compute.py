@@ -5,6 +5,7 @@ from __future__ import annotations
 import bpy
 
 from ..cam import operations
+from ..cam.toolpath import PARTS, part_name
 from ..scene import writers
 from . import estimates, gather, provenance, runner
 from .background import BackgroundOperator, not_busy
@@ -27,25 +28,25 @@ class _ComputeBase(BackgroundOperator):
         return (lambda progress, cancel: runner.compute_all(prepared, progress, cancel)), self.emit
 
     def emit(self, context, results):
-        for prepared, toolpath in results:
-            if toolpath.is_empty():
-                why = f": {toolpath.empty_reason}" if toolpath.empty_reason else ""
+        for prepared, toolpaths in results:
+            own = toolpaths[-1]  # the operation's own toolpath comes last (a V-carve's floor first)
+            if own.is_empty():
+                why = f": {own.empty_reason}" if own.empty_reason else ""
                 self.report({"WARNING"}, f"operation '{prepared.name}' produced no toolpath{why}")
-            writers.write_toolpath(context.scene, prepared.name, [p.points for p in toolpath.passes],
-                                   [p.linked for p in toolpath.passes], [p.entry_top for p in toolpath.passes],
-                                   made_from=prepared.made_from, digest=prepared.digest)
-            floor = getattr(toolpath, "floor", None)  # V-carve: the floor for a second, flat tool
-            name = gather.floor_name(prepared.name)
-            if floor is not None and not floor.is_empty():
-                writers.write_toolpath(context.scene, name, [p.points for p in floor.passes],
-                                       [p.linked for p in floor.passes], [p.entry_top for p in floor.passes],
-                                       made_from=prepared.made_from, digest=prepared.digest)
-            else:
-                writers.remove_toolpath(context.scene, name)
+            written = set()
+            for tp in toolpaths:
+                if tp.passes or tp is own:  # an empty floor is no toolpath; the empty own one is kept, reported
+                    writers.write_toolpath(context.scene, tp.name, [p.points for p in tp.passes],
+                                           [p.linked for p in tp.passes], [p.entry_top for p in tp.passes],
+                                           made_from=prepared.made_from, digest=prepared.digest)
+                    written.add(tp.name)
+            for part in PARTS:  # a part this run did not make (the floor tool was removed) goes
+                if part_name(prepared.name, part) not in written:
+                    writers.remove_toolpath(context.scene, part_name(prepared.name, part))
             why = estimates.refresh(context, prepared.name)
             if why:
                 self.report({"WARNING"}, why)
-        total = sum(t.point_count for _, t in results)
+        total = sum(t.point_count for _, tps in results for t in tps)
         self.report({"INFO"}, f"computed {len(results)} operation(s), {total} points")
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 
 from ..cam.estimate import Motion, travel_length
+from ..cam.toolpath import floor_name
 from ..scene import writers
 from . import gather
 
@@ -27,7 +28,7 @@ def refresh(context, operation_name: str) -> str | None:
     scene = context.scene
     job = scene.intaglio
     op = job.operations.get(operation_name)
-    objects = [o for o in (writers.find_toolpath_object(scene, gather.floor_name(operation_name)),
+    objects = [o for o in (writers.find_toolpath_object(scene, floor_name(operation_name)),
                            writers.find_toolpath_object(scene, operation_name)) if o is not None]
     for obj in objects:
         if writers.ESTIMATE in obj:
@@ -53,7 +54,7 @@ def refresh(context, operation_name: str) -> str | None:
 def _toolpath_objects(scene, op) -> list:
     """(object, tool name) of the operation's toolpaths in export order (a V-carve's floor first)."""
     out = []
-    floor = writers.find_toolpath_object(scene, gather.floor_name(op.name))
+    floor = writers.find_toolpath_object(scene, floor_name(op.name))
     if floor is not None:
         out.append((floor, op.floor_tool_name or op.tool_name))
     main = writers.find_toolpath_object(scene, op.name)

@@ -9,7 +9,7 @@ import numpy as np
 from ..cam import operations
 from ..cam import stock as cam_stock
 from ..cam.operations import OperationInputs
-from ..cam.toolpath import Pass, Toolpath
+from ..cam.toolpath import Pass, Toolpath, floor_name
 from ..cam.tools import Tool
 from ..scene import mesh as scene_mesh
 from ..scene import outlines as scene_outlines
@@ -180,11 +180,6 @@ def previous_toolpaths(context, names: list[str], stock) -> dict:
             found[name] = Toolpath(name=name, tool=item.to_tool(), kind=other.kind,
                                    safe_z=float(stock[1][2] + job.safe_z), passes=_scene_passes(context.scene, obj))
     return found
-
-
-def floor_name(operation_name: str) -> str:
-    """The toolpath object name of a V-carve's floor clearing."""
-    return f"{operation_name} (floor)"
 
 
 def scene_toolpaths(context, ops, require_feeds: bool = False) -> tuple[list[Toolpath], tuple]:

@@ -5,9 +5,9 @@ import bpy
 from bpy.props import EnumProperty
 
 from ..cam import operations
+from ..cam.toolpath import floor_name
 from ..properties import CUTTER_ITEMS, KIND_ITEMS, unique_name
 from ..scene import writers
-from . import gather
 
 
 def has_active(cls, items, index: int, message: str, empty: str | None = None) -> bool:
@@ -144,7 +144,7 @@ class INTAGLIO_OT_operation_remove(_OnActiveOperation, bpy.types.Operator):
     def execute(self, context):
         job = context.scene.intaglio
         name = job.operations[job.active_operation].name
-        for shown in (name, gather.floor_name(name)):
+        for shown in (name, floor_name(name)):
             writers.remove_toolpath(context.scene, shown)
         job.operations.remove(job.active_operation)
         job.active_operation = max(0, min(job.active_operation, len(job.operations) - 1))

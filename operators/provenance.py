@@ -26,6 +26,7 @@ import json
 import numpy as np
 
 from ..cam import operations
+from ..cam.toolpath import floor_name
 from ..scene import writers
 
 # Tool fields that shape the toolpath (the others are read at export).
@@ -87,8 +88,6 @@ def stored_digest(scene, name: str) -> str:
 def stamp(scene, prepared: list) -> None:
     """Fill each prepared operation's made_from (the four parts) and digest, in job order: an
     operation above it computed in the same run counts with its new digest."""
-    from .gather import floor_name
-
     fresh: dict[str, str] = {}
     for p in prepared:
         parts = own_parts(p)

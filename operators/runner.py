@@ -36,7 +36,7 @@ class Cancelled(Exception):
 
 
 def compute_all(prepared, progress=None, cancel: CancelFlag | None = None):
-    """Compute each prepared operation in turn; returns [(prepared, toolpath)]."""
+    """Compute each prepared operation in turn; returns [(prepared, its toolpaths)]."""
     results = []
     fresh = {}  # toolpaths computed in this run, by toolpath name (a V-carve's floor by its own)
     n = len(prepared)
@@ -50,15 +50,13 @@ def compute_all(prepared, progress=None, cancel: CancelFlag | None = None):
                 progress((i + min(max(fraction, 0.0), 1.0)) / n)
             return not (cancel is not None and cancel.cancelled)
 
-        toolpath = operations.compute(p.kind, p.inputs, p.tool, p.params, sub_progress,
-                                      cancel.token if cancel is not None else None, name=p.name)
-        toolpath.name = p.name
-        toolpath.safe_z = p.safe_z
-        results.append((p, toolpath))
-        floor = getattr(toolpath, "floor", None)
-        if floor is not None and not floor.is_empty():
-            fresh[f"{p.name} (floor)"] = floor
-        fresh[p.name] = toolpath
+        toolpaths = operations.compute(p.kind, p.inputs, p.tool, p.params, sub_progress,
+                                       cancel.token if cancel is not None else None, name=p.name)
+        for tp in toolpaths:
+            tp.safe_z = p.safe_z
+            if tp.passes or not tp.part:  # an empty floor is no toolpath; an empty operation is reported
+                fresh[tp.name] = tp
+        results.append((p, toolpaths))
     if progress is not None:
         progress(1.0)
     return results

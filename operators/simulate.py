@@ -5,6 +5,7 @@ from __future__ import annotations
 import bpy
 import numpy as np
 
+from ..cam import simulate
 from ..scene import mesh as scene_mesh
 from ..scene import writers
 from . import gather
@@ -52,32 +53,17 @@ class INTAGLIO_OT_simulate(BackgroundOperator, bpy.types.Operator):
         if not any(tp.passes for tp in toolpaths):
             raise ValueError("the toolpaths are empty: nothing to simulate")
         lo, hi = stock
-        resolution = job.sim_resolution
-        cells = np.prod(np.ceil((hi - lo) / resolution))
-        if job.sim_method == "FAST" and cells > 4e10:
-            raise ValueError(f"a {resolution:g} mm resolution over a {tuple(np.round(hi - lo, 1))} mm stock is "
-                             f"{cells:.2g} cells: choose a coarser resolution")
+        method, resolution, simplify, tolerance = job.sim_method, job.sim_resolution, job.sim_simplify, job.sim_tolerance
+        if method == "FAST":
+            simulate.check_resolution(lo, hi, resolution)  # before any work: the scene stays as it is
         models = [o for op in ops for o in gather.source_objects(op) if o.type == "MESH"]
         model = scene_mesh.mesh_arrays(list({o.name: o for o in models}.values()),
                                        context.evaluated_depsgraph_get(), context.scene) if models else None
-        method, simplify, tolerance = job.sim_method, job.sim_simplify, job.sim_tolerance
 
         def work(progress, cancel):
-            from ..cam import simulate
-
-            token = cancel.token if cancel is not None else None
-            if method == "FAST":
-                v, t = simulate.simulate_fast(lo, hi, toolpaths, resolution, simplify=simplify,
-                                              progress=progress, cancel=token)
-            else:
-                v, t = simulate.simulate_exact(lo, hi, toolpaths, progress=progress, cancel=token)
-            colours = None
-            if model is not None and len(model[1]):
-                import intaglio_native
-
-                dev = intaglio_native.deviation(v, intaglio_native.Surface(*model), cancel=token)
-                colours = deviation_colours(dev, tolerance)
-            return v, t, colours
+            v, t, deviation = simulate.simulate_job(lo, hi, toolpaths, method, resolution, simplify, model,
+                                                    progress, cancel.token if cancel is not None else None)
+            return v, t, None if deviation is None else deviation_colours(deviation, tolerance)
 
         return work, self.emit
 

@@ -36,7 +36,7 @@ def test_worker_thread_gives_the_synchronous_result(scene, run_op, modules):
     run.start()
     run.join(120)
     assert run.done and run.error is None, run.trace
-    (_, a), (_, b) = sync[0], run.results[0]
+    (_, [a]), (_, [b]) = sync[0], run.results[0]
     assert len(a.passes) == len(b.passes) > 10
     for pa, pb in zip(a.passes, b.passes):
         np.testing.assert_array_equal(pa.points, pb.points)

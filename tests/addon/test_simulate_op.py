@@ -4,24 +4,29 @@ import numpy as np
 import pytest
 
 
-@pytest.fixture
-def computed_job(scene, run_op):
+def raster_job(scene, run_op, **settings):
+    """A raster finish of a 20 mm sphere, computed (settings: the operation's, over the defaults)."""
     scene.unit_settings.scale_length = 0.001
     bpy.ops.mesh.primitive_uv_sphere_add(radius=10.0, segments=32, ring_count=16, location=(0, 0, -10))
     run_op("tool_add", kind="BALL")
     run_op("operation_add", kind="RASTER")
     op = scene.intaglio.operations[0]
-    op.stepover, op.sampling = 1.5, 0.5
+    for key, value in dict(dict(stepover=1.5, sampling=0.5), **settings).items():
+        setattr(op, key, value)
     assert run_op("compute")[0] == {"FINISHED"}
     return scene.intaglio
 
 
+@pytest.fixture
+def computed_job(scene, run_op):
+    return raster_job(scene, run_op)
+
+
 @pytest.mark.parametrize("method", ["FAST", "EXACT"])
-def test_simulate_makes_a_coloured_stock_mesh(computed_job, run_op, method):
-    if method == "EXACT":  # booleans are slow: a coarse raster in one layer is enough to check the plumbing
-        op = computed_job.operations[0]
-        op.stepover, op.sampling, op.max_depth_of_cut = 6.0, 3.0, 100.0
-        assert run_op("compute")[0] == {"FINISHED"}
+def test_simulate_makes_a_coloured_stock_mesh(scene, run_op, method):
+    # booleans are slow: for EXACT a coarse raster in one layer is enough to check the plumbing
+    coarse = dict(stepover=6.0, sampling=3.0, tolerance=0.2, max_depth_of_cut=100.0) if method == "EXACT" else {}
+    computed_job = raster_job(scene, run_op, **coarse)
     computed_job.sim_method = method
     computed_job.sim_resolution = 0.5
     result, message = run_op("simulate")

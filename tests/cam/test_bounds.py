@@ -152,16 +152,14 @@ def fuzz_params(r, kind):
     return p
 
 
-def assert_sane(tp, inputs, tool, params):
+def assert_sane(toolpaths, inputs, tool, params):
     """Finite points, above the stock's bottom and below the safe height, and no farther beyond the
     stock's sides than the tool can still touch it (its radius plus stock to leave: a waterline
     round the model's foot) plus 1 mm (roughing's lead-ins start r + 1 mm outside the stock)."""
     lo, hi = np.asarray(inputs.stock_min), np.asarray(inputs.stock_max)
     leave = params.get("stock_to_leave", 0.0)
     reach = tool.radius + (leave if math.isfinite(leave) and leave > 0 else 0.0) + 1.0 + 1e-6
-    for path in (tp, getattr(tp, "floor", None)):
-        if path is None:
-            continue
+    for path in toolpaths:
         for p in path.passes:
             pts = np.asarray(p.points)
             assert np.isfinite(pts).all(), "a point is not finite"
@@ -187,18 +185,20 @@ def test_fuzz_every_kind_finishes_or_refuses(kind, case):
     if kind in operations.FLOOR_TOOL_KINDS and r.random() < 0.5:
         params["floor_tool"] = Tool(name="Fuzz floor", kind="FLAT", diameter=float(r.choice([1.0, 3.0])))
     if kind == "REST":
-        inputs.previous_toolpaths = [operations.compute("RASTER", mesh_inputs(), Tool(kind="BALL", diameter=6.0),
-                                                        dict(stepover=1.5, sampling=0.5))]
+        inputs.previous_toolpaths = operations.compute("RASTER", mesh_inputs(), Tool(kind="BALL", diameter=6.0),
+                                                       dict(stepover=1.5, sampling=0.5))
     t0 = time.perf_counter()
     try:
-        tp = operations.compute(kind, inputs, tool, params)
+        toolpaths = operations.compute(kind, inputs, tool, params)
     except (ValueError, RuntimeError) as exc:
         message = str(exc)
         assert len(message) > 15 and "Traceback" not in message, message
         outcome = f"refused: {message[:100]}"
     else:
-        assert_sane(tp, inputs, tool, params)
-        outcome = f"{len(tp.passes)} passes" + (f" ({tp.empty_reason})" if not tp.passes else "")
-        assert tp.passes or tp.empty_reason, "no passes and no reason"
+        assert_sane(toolpaths, inputs, tool, params)
+        own = toolpaths[-1]  # the operation's own toolpath (a V-carve's floor comes first)
+        assert [tp.part for tp in toolpaths[:-1]] == ["floor"] * (len(toolpaths) - 1) and own.part == ""
+        outcome = f"{len(own.passes)} passes" + (f" ({own.empty_reason})" if not own.passes else "")
+        assert own.passes or own.empty_reason, "no passes and no reason"
     took = time.perf_counter() - t0  # reported, not asserted: the budgets (cam.params) bound the work
     print(f"\nseed {seed} {kind} {tool.kind} {took:.2f} s: {outcome}")

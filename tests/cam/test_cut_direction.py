@@ -34,7 +34,7 @@ from intaglio.cam import operations  # noqa: E402
 from intaglio.cam.gcode import JobSettings, build_program  # noqa: E402
 from intaglio.cam.operations import OperationInputs  # noqa: E402
 from intaglio.cam.tools import Tool  # noqa: E402
-from intaglio.cam.vcarve import vcarve_toolpaths  # noqa: E402
+from intaglio.cam.vcarve import vcarve_operation  # noqa: E402
 
 FLAT6 = Tool(name="Flat 6 mm", kind="FLAT", diameter=6.0)
 FLAT2 = Tool(name="Flat 2 mm", kind="FLAT", number=2, diameter=2.0)
@@ -137,8 +137,8 @@ def test_outside_profile(shape, climb):
     loops = SHAPES[shape]()
     part = region_of(loops)
     tool = FLAT6 if shape == "square" else FLAT2
-    tp = curve_case("PROFILE", loops, tool, climb, profile_side="OUTSIDE")
-    assert_direction([tp], part, part, tool.radius, climb, outside=True)
+    toolpaths = curve_case("PROFILE", loops, tool, climb, profile_side="OUTSIDE")
+    assert_direction(toolpaths, part, part, tool.radius, climb, outside=True)
 
 
 @pytest.mark.parametrize("shape", sorted(SHAPES))
@@ -147,8 +147,8 @@ def test_inside_profile(shape, climb):
     loops = SHAPES[shape]()
     hole = region_of(loops)
     tool = FLAT6 if shape == "square" else FLAT2
-    tp = curve_case("PROFILE", loops, tool, climb, profile_side="INSIDE")
-    assert_direction([tp], STOCK.difference(hole), hole, tool.radius, climb, outside=False)
+    toolpaths = curve_case("PROFILE", loops, tool, climb, profile_side="INSIDE")
+    assert_direction(toolpaths, STOCK.difference(hole), hole, tool.radius, climb, outside=False)
 
 
 @pytest.mark.parametrize("shape", ["square with island", "lettering"])
@@ -157,8 +157,8 @@ def test_pocket_walls_and_islands(shape, climb):
     loops = [SQUARE, ISLAND] if shape != "lettering" else letter_loops()
     pocket = region_of(loops)  # the lettering's counters are islands
     tool = FLAT6 if shape != "lettering" else FLAT2
-    tp = curve_case("POCKET", loops, tool, climb, stepover=0.4 * tool.diameter, offset_count=-1)
-    assert_direction([tp], STOCK.difference(pocket), pocket, tool.radius, climb, outside=False)
+    toolpaths = curve_case("POCKET", loops, tool, climb, stepover=0.4 * tool.diameter, offset_count=-1)
+    assert_direction(toolpaths, STOCK.difference(pocket), pocket, tool.radius, climb, outside=False)
 
 
 @pytest.mark.parametrize("shape", sorted(SHAPES))
@@ -170,7 +170,7 @@ def test_vcarve_floor(shape, climb):
     r0 = depth * math.tan(math.radians(VBIT.angle / 2))
     inputs = OperationInputs(loops=loops, stock_min=np.array([*STOCK.bounds[:2], -10.0]),
                              stock_max=np.array([*STOCK.bounds[2:], 0.0]))
-    _, floor = vcarve_toolpaths(inputs, VBIT, dict(max_depth=depth, stepover=0.4, tolerance=0.01, climb=climb,
+    floor, _ = vcarve_operation(inputs, VBIT, dict(max_depth=depth, stepover=0.4, tolerance=0.01, climb=climb,
                                                    floor_tool=Tool(name="Flat 1 mm", number=4, diameter=1.0)))
     region = region_of(loops).buffer(-r0, join_style="mitre")
     assert_direction([floor], STOCK.difference(region), region, 0.5, climb, outside=False)
@@ -217,15 +217,15 @@ def test_waterline(shape, climb):
     part = box(0.0, 0.0, 30.0, 30.0) if shape == "box" else region_of(letter_loops(x_max=100.0))  # "Boa"
     tool = FLAT6 if shape == "box" else FLAT2
     # one layer a level (the loops' direction is the question here, not cam.layers)
-    tp = mesh_case("WATERLINE", part, tool, climb, stepdown=3.0, sampling=0.3, max_depth_of_cut=10.0)
-    assert_direction([tp], part, part, tool.radius, climb, outside=True, top=MESH_TOP)
+    toolpaths = mesh_case("WATERLINE", part, tool, climb, stepdown=3.0, sampling=0.3, max_depth_of_cut=10.0)
+    assert_direction(toolpaths, part, part, tool.radius, climb, outside=True, top=MESH_TOP)
 
 
 @pytest.mark.parametrize("climb", [True, False])
 def test_roughing_walls_around_a_box(climb):
     part = box(0.0, 0.0, 30.0, 30.0)
-    tp = mesh_case("ROUGHING", part, FLAT6, climb, plate=True, stepdown=2.0, stepover=2.4, stock_to_leave=0.0, sampling=0.5)
-    assert_direction([tp], part, part, FLAT6.radius, climb, outside=True, top=MESH_TOP)
+    toolpaths = mesh_case("ROUGHING", part, FLAT6, climb, plate=True, stepdown=2.0, stepover=2.4, stock_to_leave=0.0, sampling=0.5)
+    assert_direction(toolpaths, part, part, FLAT6.radius, climb, outside=True, top=MESH_TOP)
 
 
 # ---------------------------------------------------------------- one-way rasters
@@ -245,7 +245,7 @@ def test_one_way_raster_keeps_the_next_pass_on_the_climb_side(angle, climb):
     inputs = OperationInputs(vertices=V, triangles=T, stock_min=np.array([5.0, 5.0, 0.0]),
                              stock_max=np.array([35.0, 35.0, 5.0]))  # all within one depth of cut
     tool = Tool(name="Ball 3 mm", kind="BALL", diameter=3.0)
-    tp = operations.compute("RASTER", inputs, tool, dict(stepover=1.5, sampling=0.5, tolerance=0.01, pattern="ONE_WAY",
+    [tp] = operations.compute("RASTER", inputs, tool, dict(stepover=1.5, sampling=0.5, tolerance=0.01, pattern="ONE_WAY",
                                                          raster_angle=angle, climb=climb))
     text, _ = build_program([tp], JobSettings(clearance_z=15.0))
     moves, _ = gr.parse_program(text, stock_top=5.0)

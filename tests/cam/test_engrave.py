@@ -67,7 +67,7 @@ def hausdorff_xy(toolpath, lines) -> tuple[float, float]:
 
 def test_open_path_is_followed_at_the_depth_in_levels():
     path = wave(z=2.0)
-    tp = operations.compute("ENGRAVE", inputs([path], hi=(60.0, 20.0, 2.0)), VBIT,
+    [tp] = operations.compute("ENGRAVE", inputs([path], hi=(60.0, 20.0, 2.0)), VBIT,
                             dict(depth=1.5, stepdown=0.5, tolerance=TOL))
     assert tp.kind == "ENGRAVE" and len(tp.passes) == 3
     assert [p.linked for p in tp.passes] == [False, True, True]
@@ -83,7 +83,7 @@ def test_open_path_is_followed_at_the_depth_in_levels():
 
 def test_a_single_level_without_stepdown_and_a_closed_loop_on_the_line():
     loop = circle(20.0, 0.0, 8.0)
-    tp = operations.compute("ENGRAVE", inputs(loops=[loop]), BALL, dict(depth=0.4, tolerance=TOL))
+    [tp] = operations.compute("ENGRAVE", inputs(loops=[loop]), BALL, dict(depth=0.4, tolerance=TOL))
     assert len(tp.passes) == 1
     p = tp.passes[0].points
     there, back = hausdorff_xy(tp, [np.vstack([loop, loop[:1]])])
@@ -107,7 +107,7 @@ def _replay(tp, stepdown, entry=RAMP, cell=0.1):
 def test_no_move_cuts_deeper_than_stepdown_and_nothing_plunges(tool, tmp_path):
     """The G-code replayed into a heightmap: no move cuts deeper than the stepdown into what the
     earlier moves left, no plunge, no rapid touches the stock; the groove is at the depth."""
-    tp = operations.compute("ENGRAVE", inputs([wave()], loops=[circle(20.0, 0.0, 6.0)]), tool,
+    [tp] = operations.compute("ENGRAVE", inputs([wave()], loops=[circle(20.0, 0.0, 6.0)]), tool,
                             dict(depth=1.2, stepdown=0.5, tolerance=TOL))
     tp.name = "Engrave"
     text, rep = _replay(tp, 0.5)
@@ -120,7 +120,7 @@ def test_no_move_cuts_deeper_than_stepdown_and_nothing_plunges(tool, tmp_path):
 
 def test_engraving_below_a_raised_curve_and_order():
     a, b = wave(z=5.0), wave(z=5.0)[::-1] + [0.0, 8.0, 0.0]
-    tp = operations.compute("ENGRAVE", inputs([a, b], hi=(60.0, 20.0, 5.0)), VBIT, dict(depth=0.3))
+    [tp] = operations.compute("ENGRAVE", inputs([a, b], hi=(60.0, 20.0, 5.0)), VBIT, dict(depth=0.3))
     assert len(tp.passes) == 2 and tp.passes[1].linked is False
     assert min(p.points[:, 2].min() for p in tp.passes) == pytest.approx(4.7)
     # the second path starts at the end nearer the first one's end (cam.ordering reverses it)
@@ -134,7 +134,7 @@ def test_projection_stays_at_the_depth_below_the_relief():
     V[:, 1] -= 20.0
     path = wave(z=0.0, n=60)
     depth = 0.4
-    tp = operations.compute("ENGRAVE", inputs([path], vertices=V, triangles=T.astype(np.int32), hi=(60.0, 20.0, 3.0)),
+    [tp] = operations.compute("ENGRAVE", inputs([path], vertices=V, triangles=T.astype(np.int32), hi=(60.0, 20.0, 3.0)),
                             BALL, dict(depth=depth, stepdown=0.25, tolerance=TOL))
     assert len(tp.passes) == 2
     last = tp.passes[-1].points
@@ -159,11 +159,11 @@ def test_projection_stays_at_the_depth_below_the_relief():
 def test_projection_off_the_relief_cuts_short_or_says_why():
     V, T = ref.relief(11, size=10.0, amplitude=0.3)
     half_over = wave(z=0.0)  # x 0 .. 40, the relief covers 0 .. 10
-    tp = operations.compute("ENGRAVE", inputs([half_over], vertices=V, triangles=T.astype(np.int32)), BALL,
+    [tp] = operations.compute("ENGRAVE", inputs([half_over], vertices=V, triangles=T.astype(np.int32)), BALL,
                             dict(depth=0.2))
     assert tp.passes and max(p.points[:, 0].max() for p in tp.passes) <= 10.0 + BALL.radius + 1e-6
     away = wave(z=0.0) + [100.0, 0.0, 0.0]
-    tp = operations.compute("ENGRAVE", inputs([away], vertices=V, triangles=T.astype(np.int32), hi=(150, 20, 0)),
+    [tp] = operations.compute("ENGRAVE", inputs([away], vertices=V, triangles=T.astype(np.int32), hi=(150, 20, 0)),
                             BALL, dict(depth=0.2))
     assert not tp.passes and "no path passes over the projection surface" in tp.empty_reason
 
@@ -174,7 +174,7 @@ def test_bad_settings_and_empty_inputs_are_refused():
     with pytest.raises(ValueError, match="Engrave needs at least one curve or text object"):
         operations.compute("ENGRAVE", inputs(), VBIT, {})
     dot = np.array([[1.0, 1.0, 0.0], [1.0, 1.0, 0.0]])
-    tp = operations.compute("ENGRAVE", inputs([dot]), VBIT, dict(depth=0.2))
+    [tp] = operations.compute("ENGRAVE", inputs([dot]), VBIT, dict(depth=0.2))
     assert not tp.passes and "a dot cannot be engraved" in tp.empty_reason
 
 
@@ -244,7 +244,7 @@ def test_retraced_loops_are_engraved_once_as_open_strokes():
     as open paths (each once), the ring on its line."""
     bar, stem = np.array([[0.0, 10.0], [8.0, 10.0]]), np.array([[4.0, 10.0], [4.0, 0.0]])
     ring = circle(20.0, 5.0, 4.0)[:, :2]
-    tp = operations.compute("ENGRAVE", inputs(loops=[retraced(bar), retraced(stem, 1), ring]), VBIT,
+    [tp] = operations.compute("ENGRAVE", inputs(loops=[retraced(bar), retraced(stem, 1), ring]), VBIT,
                             dict(depth=0.3, tolerance=TOL))
     assert len(tp.passes) == 3
     there, back = hausdorff_xy(tp, [bar, stem, np.vstack([ring, ring[:1]])])
@@ -286,7 +286,7 @@ def test_random_paths_never_cut_deeper_than_stepdown(stroke, scale, closed, dept
     tool = BALL if ball else VBIT
     stepdown = depth / steps + 1e-3
     given_in = inputs(loops=[xy]) if closed else inputs([xy])
-    tp = operations.compute("ENGRAVE", given_in, tool, dict(depth=depth, stepdown=stepdown, tolerance=TOL))
+    [tp] = operations.compute("ENGRAVE", given_in, tool, dict(depth=depth, stepdown=stepdown, tolerance=TOL))
     tp.name = "Engrave"
     assert len(tp.passes) == steps
     text, _ = build_program([tp], JobSettings(post="linuxcnc", entry=RAMP, use_arcs=False, merge_lines=False,

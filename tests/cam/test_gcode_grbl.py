@@ -57,13 +57,13 @@ def every_kind():
     floor = Tool(name="flat 0.3", kind="FLAT", number=5, diameter=0.3, feed=400.0, plunge_feed=100.0)
     surface = {"sampling": 1.0, "tolerance": 0.02, "stock_to_leave": 0.0, "limit_depth": False}
     tps = [
-        operations.compute("RASTER", mesh, ball, dict(surface, stepover=1.5, raster_angle=30.0, pattern="ZIGZAG")),
-        operations.compute("WATERLINE", mesh, bull, dict(surface, stepdown=2.0)),
-        operations.compute("STEEP_SHALLOW", mesh, ball, dict(surface, steep_angle=40.0, stepdown=2.0, stepover=2.0,
+        *operations.compute("RASTER", mesh, ball, dict(surface, stepover=1.5, raster_angle=30.0, pattern="ZIGZAG")),
+        *operations.compute("WATERLINE", mesh, bull, dict(surface, stepdown=2.0)),
+        *operations.compute("STEEP_SHALLOW", mesh, ball, dict(surface, steep_angle=40.0, stepdown=2.0, stepover=2.0,
                                                                raster_angle=0.0, pattern="ZIGZAG")),
-        operations.compute("PROFILE", plate, mill, dict(depth=1.5, stepdown=0.5, profile_side="OUTSIDE",
+        *operations.compute("PROFILE", plate, mill, dict(depth=1.5, stepdown=0.5, profile_side="OUTSIDE",
                                                           tolerance=0.005, tabs=2, tab_width=0.5, tab_height=0.5)),
-        operations.compute("POCKET", letters, mill, dict(depth=0.6, stepdown=0.3, offset_count=-1, stepover=0.3,
+        *operations.compute("POCKET", letters, mill, dict(depth=0.6, stepdown=0.3, offset_count=-1, stepover=0.3,
                                                          tolerance=0.005)),
     ]
     vc = operations.compute("VCARVE", letters, vbit, dict(max_depth=0.25, stepover=0.1, tolerance=0.005,
@@ -71,21 +71,21 @@ def every_kind():
     x = np.linspace(0.0, 30.0, 61)
     lines = OperationInputs(paths=[np.column_stack([x, 10 + 3 * np.sin(x / 4), np.full(len(x), TOP)])],
                             loops=loops[:2], stock_min=letters.stock_min, stock_max=letters.stock_max)
-    tps += [operations.compute("ENGRAVE", lines, vbit, dict(depth=0.4, stepdown=0.15, tolerance=0.005))]
-    tps += [vc, vc.floor]
+    tps += operations.compute("ENGRAVE", lines, vbit, dict(depth=0.4, stepdown=0.15, tolerance=0.005))
+    assert [tp.part for tp in vc] == ["floor", ""]  # the floor tool's clearing first
+    tps += vc
     inlay = dict(pocket_depth=0.25, glue_gap=0.05, plug_flat_depth=0.2, stepover=0.1, tolerance=0.005,
                  floor_tool=floor)
     for kind in ("INLAY_POCKET", "INLAY_PLUG"):  # the pocket's floor is the V-bit's (no floor tool)
-        part = operations.compute(kind, letters, vbit, inlay if kind == "INLAY_PLUG" else
+        tps += operations.compute(kind, letters, vbit, inlay if kind == "INLAY_PLUG" else
                                   {k: v for k, v in inlay.items() if k != "floor_tool"})
-        tps += [part] + ([part.floor] if getattr(part, "floor", None) is not None else [])
     # the relief's roughing first, then its rest and pencil passes after the finishes
-    rough = operations.compute("ROUGHING", mesh, bull, dict(surface, stepdown=2.0, stepover=1.6, stock_to_leave=0.3))
+    [rough] = operations.compute("ROUGHING", mesh, bull, dict(surface, stepdown=2.0, stepover=1.6, stock_to_leave=0.3))
     small = Tool(name="ball 1", kind="BALL", number=6, diameter=1.0, feed=800.0, plunge_feed=200.0)
     after = OperationInputs(**{**vars(mesh), "previous_toolpaths": [rough, tps[0]]})
     tps = [rough] + tps[:3] + [
-        operations.compute("REST", after, small, dict(surface, stepover=0.5, rest_threshold=0.05)),
-        operations.compute("PENCIL", after, small, dict(surface)),
+        *operations.compute("REST", after, small, dict(surface, stepover=0.5, rest_threshold=0.05)),
+        *operations.compute("PENCIL", after, small, dict(surface)),
     ] + tps[3:]
     for tp in tps:
         tp.safe_z = 6.0
@@ -101,7 +101,8 @@ def test_every_operation_kind_passes_grbl(every_kind, units, entry, arcs, tmp_pa
     settings_ = JobSettings(post="grbl", units=units, entry=entry, use_arcs=arcs, clearance_z=10.0,
                             ramp_angle=5.0, ramp_height=1.0, program_zero=(0.0, 0.0, TOP), spindle_dwell=1.0, end_position=(0.0, 0.0))
     text, info = build_program(every_kind, settings_)
-    assert info.tool_changes == 9 and text.count("\nM0\n") == 9  # the inlay pair: V-bit, V-bit, floor
+    # floor tools cut before their V-bits: engrave V, floor, V (V-carve), V (pocket), floor, V (plug)
+    assert info.tool_changes == 10 and text.count("\nM0\n") == 10
     assert (info.arc_moves > 0) == arcs
     if entry == RAMP:
         assert "G1" in text

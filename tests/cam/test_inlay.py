@@ -57,11 +57,9 @@ def carve_pair(loops, tool, params, cell):
     backing = dict(params, floor_tool=PLUG_FLOOR, stepover=PLUG_FLOOR.radius)
     for kind, (a, b) in (("INLAY_POCKET", (lo, hi)),
                          ("INLAY_PLUG", (np.r_[2 * x_c - hi[0], lo[1:]], np.r_[2 * x_c - lo[0], hi[1:]]))):
-        tp = operations.compute(kind, inputs, tool, params if kind == "INLAY_POCKET" else backing)
         hm = gcode_replay.Heightmap.of_stock(a, b, cell)
-        for t in (getattr(tp, "floor", None), tp):
-            if t is not None:
-                gcode_replay.replay_paths(hm, t.tool, [p.points for p in t.passes])
+        for t in operations.compute(kind, inputs, tool, params if kind == "INLAY_POCKET" else backing):
+            gcode_replay.replay_paths(hm, t.tool, [p.points for p in t.passes])
         maps.append(hm)
     pocket, plug = maps
     assert pocket.top.shape == plug.top.shape
@@ -172,8 +170,8 @@ def test_the_pocket_refuses_a_floor_tool_that_would_leave_its_corners():
                              stock_max=np.array([17.0, 17.0, TOP]))
     with pytest.raises(ValueError, match="floor tool 'flat' cannot reach the floor's inside corners"):
         operations.compute("INLAY_POCKET", inputs, tool, params)
-    plug = operations.compute("INLAY_PLUG", inputs, tool, params)
-    assert plug.passes and plug.floor is not None and plug.floor.passes
+    floor, plug = operations.compute("INLAY_PLUG", inputs, tool, params)
+    assert plug.passes and floor.part == "floor" and floor.tool == flat and floor.passes
 
 
 def test_parameters_that_cannot_work_are_refused():

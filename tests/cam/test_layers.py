@@ -150,12 +150,12 @@ def roughing_like():
 @pytest.mark.parametrize("max_depth", [None, 1.5])
 def test_raster_layers_from_the_stock_box(max_depth):
     params = dict(RASTER, max_depth_of_cut=max_depth)
-    tp = operations.compute("RASTER", inputs(), BALL3, params)
+    [tp] = operations.compute("RASTER", inputs(), BALL3, params)
     limit = BALL3.diameter if max_depth is None else max_depth
     assert Replay().cut(tp) <= limit + 0.01 + SLACK
     assert_no_gouge(tp, "raster")
     # the last layers finish it: the replay ends where a single-layer finish (no depth limit) ends
-    one = operations.compute("RASTER", inputs(), BALL3, dict(RASTER, max_depth_of_cut=100.0))
+    [one] = operations.compute("RASTER", inputs(), BALL3, dict(RASTER, max_depth_of_cut=100.0))
     a, b = Replay(), Replay()
     a.cut(tp)
     b.cut(one)
@@ -164,7 +164,7 @@ def test_raster_layers_from_the_stock_box(max_depth):
     V, T = relief()
     finish = raster_finish((V, T), BALL3, stepover=1.0, sampling=0.5, tolerance=0.01, stock=(0.0, 0.0, 30.0, 24.0))
     assert tp.cutting_length() > 1.1 * finish.cutting_length()
-    again = operations.compute("RASTER", inputs(), BALL3, params)
+    [again] = operations.compute("RASTER", inputs(), BALL3, params)
     assert all(np.array_equal(p.points, q.points) for p, q in zip(tp.passes, again.passes))
 
 
@@ -174,11 +174,11 @@ def test_raster_after_a_roughing_is_one_layer_where_little_is_left():
     replay.cut(rough)
     entries = Replay()
     entries.cut(rough)
-    tp = operations.compute("RASTER", inputs([rough]), BALL3, dict(RASTER, max_depth_of_cut=1.5))
+    [tp] = operations.compute("RASTER", inputs([rough]), BALL3, dict(RASTER, max_depth_of_cut=1.5))
     assert replay.cut(tp) <= 1.5 + 0.01 + SLACK
     assert_no_gouge(tp, "raster")
     assert_entries_in_air(tp, entries)
-    one = operations.compute("RASTER", inputs([rough]), BALL3, dict(RASTER, max_depth_of_cut=100.0))
+    [one] = operations.compute("RASTER", inputs([rough]), BALL3, dict(RASTER, max_depth_of_cut=100.0))
     # layers only where the roughing left more than 1.5 mm (its 2 mm terraces' corners)
     assert tp.cutting_length() <= 1.35 * one.cutting_length()
 
@@ -190,8 +190,8 @@ def test_no_plunge_inside_a_pass():
     rough = roughing_like()
     replay = Replay(step=0.1)
     replay.cut(rough)
-    raster = operations.compute("RASTER", inputs([rough]), BALL3, dict(RASTER, stepover=0.5))
-    pencil = operations.compute("PENCIL", inputs([rough, raster]), BALL1, {"tolerance": 0.01})
+    [raster] = operations.compute("RASTER", inputs([rough]), BALL3, dict(RASTER, stepover=0.5))
+    [pencil] = operations.compute("PENCIL", inputs([rough, raster]), BALL1, {"tolerance": 0.01})
     for tp in (raster, pencil):
         depth, descent = replay.moves(tp)
         dives = (descent >= 45.0) & (depth > 0.5)
@@ -211,22 +211,22 @@ def test_waterline_and_steep_shallow_depth(kind):
         replay = Replay()
         for tp in previous:
             replay.cut(tp)
-        tp = operations.compute(kind, inputs(previous), BALL3, params)
+        [tp] = operations.compute(kind, inputs(previous), BALL3, params)
         assert replay.cut(tp) <= 2.0 + 0.01 + SLACK, f"{kind} after {len(previous)} operation(s)"
         assert_no_gouge(tp, kind)
 
 
 def test_rest_machines_only_what_was_left():
-    big = operations.compute("RASTER", inputs(), BALL3, dict(RASTER, max_depth_of_cut=100.0))
+    [big] = operations.compute("RASTER", inputs(), BALL3, dict(RASTER, max_depth_of_cut=100.0))
     replay = Replay(step=0.1)  # fine enough for the groove a 1 mm ball reaches into
     replay.cut(big)
     threshold = 0.1
-    rest = operations.compute("REST", inputs([big]), BALL1, dict(RASTER, stepover=0.4, sampling=0.3,
+    [rest] = operations.compute("REST", inputs([big]), BALL1, dict(RASTER, stepover=0.4, sampling=0.3,
                                                                    rest_threshold=threshold))
     assert rest.kind == "REST" and rest.passes
     assert_no_gouge(rest, "rest")
     # what the small tool reaches: its single-layer raster finish over the same region
-    full = operations.compute("RASTER", inputs(), BALL1, dict(RASTER, stepover=0.4, sampling=0.3,
+    [full] = operations.compute("RASTER", inputs(), BALL1, dict(RASTER, stepover=0.4, sampling=0.3,
                                                              max_depth_of_cut=100.0))
     pts = np.concatenate([p.points for p in full.passes])
     left = replay.drop(BALL1, pts[:, :2]) - pts[:, 2]
@@ -249,8 +249,8 @@ def test_pencil_after_a_finish_cleans_the_groove_in_layers(max_depth):
     """The 3 mm ball bridges the groove (1.5 mm deep, its bottom curved 0.2 mm): a 1 mm ball's
     pencil passes run along it, cut no deeper than their depth of cut into what the ball left,
     enter from the air and never gouge."""
-    big = operations.compute("RASTER", inputs(), BALL3, dict(RASTER, max_depth_of_cut=100.0))
-    tp = operations.compute("PENCIL", inputs([big]), BALL1, {"tolerance": 0.01, "max_depth_of_cut": max_depth})
+    [big] = operations.compute("RASTER", inputs(), BALL3, dict(RASTER, max_depth_of_cut=100.0))
+    [tp] = operations.compute("PENCIL", inputs([big]), BALL1, {"tolerance": 0.01, "max_depth_of_cut": max_depth})
     assert tp.kind == "PENCIL" and tp.passes
     replay, entries = Replay(step=0.1), Replay(step=0.1)
     replay.cut(big), entries.cut(big)
@@ -307,7 +307,7 @@ def test_finish_never_goes_below_the_model_beside_its_edge():
     T = np.concatenate([np.column_stack([a, b, c]), np.column_stack([a, c, d])]).astype(np.int32)
     tapered = Tool(name="Tapered", kind="TAPERED", diameter=3.175, tip_radius=0.25, taper_angle=5.0, flute_length=20.0)
     sheet = OperationInputs(vertices=V, triangles=T, stock_min=LO, stock_max=HI)
-    tp = operations.compute("RASTER", sheet, tapered, dict(RASTER, max_depth_of_cut=3.0))
+    [tp] = operations.compute("RASTER", sheet, tapered, dict(RASTER, max_depth_of_cut=3.0))
     lowest = min(float(p.points[:, 2].min()) for p in tp.passes)
     assert lowest >= -2.0 - 1e-9, lowest
     beside = np.concatenate([p.points for p in tp.passes])

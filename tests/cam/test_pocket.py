@@ -35,7 +35,8 @@ def run(loops, radius, stepover, count=-1, **extra):
     tool = Tool(name="end mill", kind="FLAT", diameter=2 * radius)
     params = dict(depth=1.0, offset_count=count, stepover=stepover, tolerance=TOL, **extra)
     inputs = OperationInputs(loops=loops, stock_min=np.array([-5.0, -5, -10]), stock_max=np.array([80.0, 20, 3]))
-    return operations.compute("POCKET", inputs, tool, params)
+    [toolpath] = operations.compute("POCKET", inputs, tool, params)
+    return toolpath
 
 
 def cleared_area(tp, radius):
@@ -144,7 +145,7 @@ def test_offset_count_meanings(words):
     assert len(two.passes) > len(one.passes)
     assert len(one.passes) == len(operations.compute(
         "PROFILE", OperationInputs(loops=loops), Tool(name="t", kind="FLAT", diameter=0.4),
-        dict(depth=1.0, profile_side="INSIDE", tolerance=TOL)).passes)
+        dict(depth=1.0, profile_side="INSIDE", tolerance=TOL))[0].passes)
 
 
 def test_pocket_errors(words):
@@ -206,7 +207,7 @@ def test_stepover_wider_than_the_tool_is_refused_naming_the_operation_and_tool()
 @pytest.mark.parametrize("stepover", [1.0, 2.2, 3.0])
 def test_every_floor_point_is_within_the_tool_radius_of_a_pass(stepover):
     tool = Tool(name="3 mm flat", kind="FLAT", diameter=3.0)
-    tp = operations.compute("POCKET", OperationInputs(loops=SQUARE), tool,
+    [tp] = operations.compute("POCKET", OperationInputs(loops=SQUARE), tool,
                             dict(depth=1.0, stepover=stepover, tolerance=TOL))
     g = np.linspace(-20.0, 20.0, 37)[1:-1]  # 35 x 35 = 1,225 sample points of the floor
     pts = np.stack(np.meshgrid(g, g), axis=-1).reshape(-1, 2)

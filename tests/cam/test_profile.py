@@ -35,7 +35,8 @@ def run(loops, side, diameter=0.4, **extra):
     tool = Tool(name="end mill", kind="FLAT", diameter=diameter)
     params = dict(depth=1.5, profile_side=side, tolerance=TOL, **extra)
     inputs = OperationInputs(loops=loops, stock_min=np.array([-5.0, -5, -10]), stock_max=np.array([80.0, 20, TOP]))
-    return operations.compute("PROFILE", inputs, tool, params)
+    [toolpath] = operations.compute("PROFILE", inputs, tool, params)
+    return toolpath
 
 
 @pytest.mark.parametrize("side,sign", [("OUTSIDE", 1), ("INSIDE", -1), ("ON", 0)])
@@ -120,5 +121,4 @@ def test_profile_errors(words):
     with pytest.raises(ValueError, match="no inside profile fits"):
         run(loops, "INSIDE", diameter=3.0)
     with pytest.raises(ValueError, match="depth"):
-        run(loops, "ON", depth=0.0) if False else operations.compute(
-            "PROFILE", OperationInputs(loops=loops), Tool(name="t"), dict(depth=0.0, profile_side="ON"))
+        operations.compute("PROFILE", OperationInputs(loops=loops), Tool(name="t"), dict(depth=0.0, profile_side="ON"))

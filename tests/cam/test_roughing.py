@@ -342,7 +342,7 @@ def test_same_bits_at_any_thread_count_and_through_compute():
     one = roughing.rough((V, T), FLAT6, lo, hi, stepdown=3.0, stepover=2.4, stock_to_leave=0.5, threads=1)
     inputs = OperationInputs(vertices=V, triangles=T, stock_min=lo, stock_max=hi)
     assert operations.unavailable_reason("ROUGHING") is None
-    many = operations.compute("ROUGHING", inputs, FLAT6, {"stepdown": 3.0, "stepover": 2.4, "stock_to_leave": 0.5})
+    [many] = operations.compute("ROUGHING", inputs, FLAT6, {"stepdown": 3.0, "stepover": 2.4, "stock_to_leave": 0.5})
     assert len(one.passes) == len(many.passes)
     for a, b in zip(one.passes, many.passes):
         assert a.linked == b.linked and np.array_equal(a.points, b.points)

@@ -146,3 +146,25 @@ def test_progress_cancel_and_bad_input():
         simulate_exact((0, 0), (20, 10, 5), [tp])
     V, T = simulate_exact((0, 0, 0), (2, 3, 4), [])
     assert manifold(V, T).volume() == pytest.approx(24.0)
+
+
+def test_the_job_simulation_measures_the_deviation_from_the_model():
+    # a flat slot 1.5 mm deep over a model whose top is the slot's floor: the slot's floor is on the
+    # model (deviation 0) and the uncut stock top 1.5 mm above it, by either method
+    from cam.simulate import simulate_job
+
+    tp = Toolpath("slot", FLAT, [Pass(np.array([[4.0, 5, 3.5], [14.0, 5, 3.5]]))], safe_z=8.0)
+    model = (np.array([[-1.0, -1, 3.5], [21, -1, 3.5], [21, 11, 3.5], [-1, 11, 3.5]]),
+             np.array([[0, 1, 2], [0, 2, 3]], dtype=np.int32))
+    for method in ("FAST", "EXACT"):
+        V, T, deviation = simulate_job((0, 0, 0), (20, 10, 5), [tp], method, 0.1, model=model)
+        assert deviation.shape == (len(V),)
+        top = V[:, 2] > 4.99
+        floor = np.abs(V[:, 2] - 3.5) < 1e-3  # the slot's floor (the exact mesh has vertices only on its rim)
+        assert top.any() and floor.any()
+        assert np.allclose(deviation[top], 1.5, atol=0.02) and np.allclose(deviation[floor], 0.0, atol=0.02)
+    assert simulate_job((0, 0, 0), (20, 10, 5), [tp], "FAST", 0.2)[2] is None  # no model, no deviation
+    with pytest.raises(ValueError, match="coarser resolution"):
+        simulate_job((0, 0, 0), (2000, 2000, 500), [tp], "FAST", 1e-3)
+    with pytest.raises(ValueError, match="unknown simulation method 'SLOW'"):
+        simulate_job((0, 0, 0), (20, 10, 5), [tp], "SLOW")

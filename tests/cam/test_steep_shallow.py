@@ -40,7 +40,7 @@ def relief():
 @pytest.fixture(scope="module")
 def case():
     V, T = relief()
-    tp = operations.compute("STEEP_SHALLOW", OperationInputs(vertices=V, triangles=T), BALL, PARAMS)
+    [tp] = operations.compute("STEEP_SHALLOW", OperationInputs(vertices=V, triangles=T), BALL, PARAMS)
     return V, T, ig.Surface(V, T), engine_cutter(BALL), tp
 
 

@@ -68,14 +68,14 @@ def job():
     V, T = bump()
     relief = OperationInputs(vertices=V, triangles=T, stock_min=np.array([100.0, -10, -6]),
                              stock_max=np.array([130.0, 20, 0]))
-    profile = operations.compute("PROFILE", ring, flat3, dict(depth=3.0, stepdown=1.0, profile_side="OUTSIDE",
+    [profile] = operations.compute("PROFILE", ring, flat3, dict(depth=3.0, stepdown=1.0, profile_side="OUTSIDE",
                                                               tolerance=0.01), name="Ring profile")
-    pocket = operations.compute("POCKET", letters, flat1, dict(depth=0.6, stepover=0.4, tolerance=0.01),
+    [pocket] = operations.compute("POCKET", letters, flat1, dict(depth=0.6, stepover=0.4, tolerance=0.01),
                                 name="Letter pocket")
-    raster = operations.compute("RASTER", relief, ball, dict(stepover=1.0, sampling=0.3, tolerance=0.01,
+    [raster] = operations.compute("RASTER", relief, ball, dict(stepover=1.0, sampling=0.3, tolerance=0.01,
                                                              pattern="ZIGZAG"), name="Bump finish")
-    vcarve = operations.compute("VCARVE", letters, vbit, dict(max_depth=1.0, tolerance=0.01), name="Letter carve")
-    outline = operations.compute("PROFILE", letters, flat3, dict(depth=1.0, profile_side="OUTSIDE", tolerance=0.01),
+    [vcarve] = operations.compute("VCARVE", letters, vbit, dict(max_depth=1.0, tolerance=0.01), name="Letter carve")
+    [outline] = operations.compute("PROFILE", letters, flat3, dict(depth=1.0, profile_side="OUTSIDE", tolerance=0.01),
                                  name="Letter outline")
     tps = [profile, pocket, raster, vcarve, outline]
     for tp, name in zip(tps, ("Ring profile", "Letter pocket", "Bump finish", "Letter carve", "Letter outline")):

@@ -49,8 +49,8 @@ def footprint(passes, tan_half):
 def test_vcarve_operation_carves_the_letters(words):
     loops, poly = words
     tool = Tool(name="V60", kind="V", diameter=6.0, angle=60.0)
-    tp = operations.compute("VCARVE", inputs(loops), tool, dict(max_depth=10.0, tolerance=TOL))
-    assert tp.kind == "VCARVE" and not hasattr(tp, "floor")
+    [tp] = operations.compute("VCARVE", inputs(loops), tool, dict(max_depth=10.0, tolerance=TOL))
+    assert tp.kind == "VCARVE" and tp.part == ""  # one toolpath: no floor tool
     tan_half = math.tan(math.radians(30))
     boundary = poly.boundary
     for p in tp.passes:
@@ -65,7 +65,7 @@ def test_vcarve_operation_carves_the_letters(words):
 def test_rapids_are_ordered(words):
     loops, _ = words
     tool = Tool(name="V90", kind="V", diameter=6.0, angle=90.0)
-    tp = operations.compute("VCARVE", inputs(loops), tool, dict(max_depth=10.0, tolerance=TOL))
+    [tp] = operations.compute("VCARVE", inputs(loops), tool, dict(max_depth=10.0, tolerance=TOL))
     starts = np.array([p.points[0, :2] for p in tp.passes])
     ends = np.array([p.points[-1, :2] for p in tp.passes])
     n = len(tp.passes)
@@ -83,7 +83,7 @@ def test_rapids_are_ordered(words):
 def test_depth_limit_with_tip_floor(words):
     loops, poly = words
     tool = Tool(name="V60", kind="V", diameter=6.0, angle=60.0)
-    tp = operations.compute("VCARVE", inputs(loops), tool, dict(max_depth=0.25, stepover=0.05, tolerance=TOL))
+    [tp] = operations.compute("VCARVE", inputs(loops), tool, dict(max_depth=0.25, stepover=0.05, tolerance=TOL))
     z = np.concatenate([p.points[:, 2] for p in tp.passes])
     assert z.min() == pytest.approx(TOP - 0.25)
     tan_half = math.tan(math.radians(30))
@@ -119,19 +119,20 @@ def test_depth_limit_with_floor_tool(words):
     loops, poly = words
     tool = Tool(name="V60", kind="V", diameter=6.0, angle=60.0)
     flat = Tool(name="flat", kind="FLAT", diameter=0.2, number=2)
-    tp = operations.compute("VCARVE", inputs(loops), tool,
-                            dict(max_depth=0.25, stepover=0.08, tolerance=TOL, floor_tool=flat))
-    assert tp.floor.tool == flat and tp.floor.passes
+    floor, tp = operations.compute("VCARVE", inputs(loops), tool, dict(max_depth=0.25, stepover=0.08, tolerance=TOL,
+                                                                       floor_tool=flat), name="Sign")
+    assert floor.tool == flat and floor.passes and floor.part == "floor" and tp.tool == tool
+    assert (floor.name, tp.name) == ("Sign (floor)", "Sign")
     r0 = 0.25 * math.tan(math.radians(30))
     boundary = poly.boundary
-    for p in tp.floor.passes:
+    for p in floor.passes:
         assert np.all(p.points[:, 2] == pytest.approx(TOP - 0.25))
         for q in p.points[::7]:
             assert boundary.distance(Point(q[:2])) >= r0 + 0.1 - TOL
     # the flat tool clears the floor region
     floor_region = poly.buffer(-r0, quad_segs=64)
     reach = floor_region.buffer(-0.1).buffer(0.1)
-    cleared = unary_union([LineString(p.points[:, :2]).buffer(0.1, quad_segs=32) for p in tp.floor.passes])
+    cleared = unary_union([LineString(p.points[:, :2]).buffer(0.1, quad_segs=32) for p in floor.passes])
     assert reach.difference(cleared).area <= 0.01 * reach.area
 
 
@@ -169,8 +170,8 @@ def test_densely_sampled_circle_carves_like_a_coarse_one():
     tol = 0.01
     tool = Tool(name="V90", kind="V", diameter=6.0, angle=90.0)
     params = dict(max_depth=3.0, tolerance=tol, stepover=0.5)
-    coarse, dense = (operations.compute("VCARVE", OperationInputs(loops=[_circle(n)]), tool, params)
-                     for n in (1_000, 30_000))
+    [coarse], [dense] = (operations.compute("VCARVE", OperationInputs(loops=[_circle(n)]), tool, params)
+                         for n in (1_000, 30_000))
     a, b = _rings(coarse), _rings(dense)
     assert len(a) == len(b) and len(b) < 50
     for (za, ra, _, _), (zb, rb, spread, zspread) in zip(a, b):

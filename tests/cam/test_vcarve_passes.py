@@ -36,8 +36,7 @@ def loops():
 
 def carve(loops, kind="VCARVE", **params):
     inputs = OperationInputs(loops=loops, stock_min=LO, stock_max=HI)
-    tp = operations.compute(kind, inputs, V60, dict(tolerance=0.01, **params))
-    return [t for t in (getattr(tp, "floor", None), tp) if t is not None]
+    return operations.compute(kind, inputs, V60, dict(tolerance=0.01, **params))
 
 
 def replay(toolpaths, hm=None):

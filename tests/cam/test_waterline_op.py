@@ -61,7 +61,8 @@ def box_mesh(lo, hi):
 
 def run(V, T, tool=BALL, **extra):
     params = dict(PARAMS, **extra)
-    return operations.compute("WATERLINE", OperationInputs(vertices=V, triangles=T), tool, params)
+    [toolpath] = operations.compute("WATERLINE", OperationInputs(vertices=V, triangles=T), tool, params)
+    return toolpath
 
 
 def test_registered_and_available():
@@ -177,7 +178,7 @@ def test_limit_depth_and_explicit_levels():
     # a stock box clips the range: its top below the model's
     inputs = OperationInputs(vertices=V, triangles=T, stock_min=np.array([-5, -5, 0.0]),
                              stock_max=np.array([45, 45, 3.0]))
-    tp = operations.compute("WATERLINE", inputs, BALL, PARAMS)
+    [tp] = operations.compute("WATERLINE", inputs, BALL, PARAMS)
     assert max(float(p.points[0, 2]) for p in tp.passes) < 3.0
 
 
@@ -185,7 +186,7 @@ def test_boundary_clips_loops():
     V, T = hills()
     boundary = np.array([[-5.0, -5.0], [20.0, -5.0], [20.0, 45.0], [-5.0, 45.0]])
     inputs = OperationInputs(vertices=V, triangles=T, boundary=[boundary])
-    tp = operations.compute("WATERLINE", inputs, BALL, PARAMS)
+    [tp] = operations.compute("WATERLINE", inputs, BALL, PARAMS)
     assert tp.passes
     pts = np.concatenate([p.points for p in tp.passes])
     assert pts[:, 0].max() <= 20.0 + 1e-9
@@ -198,7 +199,7 @@ def test_boundary_clips_loops():
 def test_no_passes_says_why():
     V, T = hills()
     far = np.array([[100.0, 100.0], [120.0, 100.0], [120.0, 120.0], [100.0, 120.0]])
-    tp = operations.compute("WATERLINE", OperationInputs(vertices=V, triangles=T, boundary=[far]), BALL, PARAMS)
+    [tp] = operations.compute("WATERLINE", OperationInputs(vertices=V, triangles=T, boundary=[far]), BALL, PARAMS)
     assert not tp.passes and "boundary leaves out all" in tp.empty_reason
     # the levels (limited depth) are above the hills' tops
     tp = run(V, T, limit_depth=True, min_z=7.0, max_z=9.0)
@@ -218,7 +219,7 @@ def test_bad_input_and_cancel():
     with pytest.raises(ig.Cancelled):
         operations.compute("WATERLINE", OperationInputs(vertices=V, triangles=T), BALL, PARAMS, cancel=token)
     seen = []
-    run_progress = operations.compute("WATERLINE", OperationInputs(vertices=V, triangles=T), BALL,
+    [run_progress] = operations.compute("WATERLINE", OperationInputs(vertices=V, triangles=T), BALL,
                                       dict(PARAMS, sampling=0.2), progress=lambda f: seen.append(f) or True)
     assert run_progress.passes and all(0.0 <= f <= 1.0 for f in seen)
 
@@ -241,7 +242,7 @@ def test_a_stock_2_mm_larger_than_a_box_is_machined_all_round(kind):
     lo, hi = np.array([-2.0, -2.0, 0.0]), np.array([32.0, 32.0, 10.0])
     inputs = OperationInputs(vertices=V, triangles=T.astype(np.int32), stock_min=lo, stock_max=hi)
     params = dict(PARAMS, stepdown=2.0, stepover=2.0, sampling=0.5, off_model="FLOOR")
-    tp = operations.compute(kind, inputs, FLAT, params)
+    [tp] = operations.compute(kind, inputs, FLAT, params)
     assert tp.passes, tp.empty_reason
     text, _ = build_program([tp], JobSettings(clearance_z=15.0))
     report = gr.check_program(text, {FLAT.number: FLAT}, lo, hi, cell=0.25, default_stepdown=1000.0)
