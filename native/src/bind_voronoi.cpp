@@ -164,7 +164,8 @@ void bind_voronoi(py::module_& m) {
                                        double* o = a.mutable_data();
                                        for (py::ssize_t i = 0; i < n; ++i) {
                                            const vor::Curve& c = v.d->e_curve[i];
-                                           double r[9] = {c.o.x, c.o.y, c.d.x, c.d.y, c.n.x, c.n.y, c.a, c.c0, c.c1};
+                                           const Vec2 n = vor::curve_normal(c);
+                                           double r[9] = {c.o.x, c.o.y, c.d.x, c.d.y, n.x, n.y, c.a, c.c0, c.c1};
                                            std::copy(r, r + 9, o + 9 * i);
                                        }
                                        return a;

@@ -43,15 +43,38 @@ struct Site {
     std::int8_t out_kind = SITE_POINT;  // what the output's face names (SITE_*)
     std::int64_t out_index = -1, out_end = -1;
 };
-struct Vertex {
+// The per-insertion marks live with the vertex and the half-edge they mark (a
+// mark holds when it equals the builder's epoch): the conflict search visits a
+// vertex or an edge by one cache line, not one per array. A vertex is 64 bytes,
+// a twin pair of half-edges 64 bytes, both stored 64-byte aligned (CacheLines).
+struct alignas(64) Vertex {
     Vec2 p;
     double clearance = 0;
-    int edge = -1;  // a half-edge leaving it
+    double margin = 0;          // distance to the new site - clearance, when margin_epoch is current
+    int edge = -1;              // a half-edge leaving it
+    unsigned region_epoch = 0;  // in the conflict region
+    unsigned margin_epoch = 0;  // margin holds this insertion's value
+    int new_face_edge = -1;     // the new face's half-edge leaving it (rebuild)
     std::int8_t kind = VK_REGULAR;
 };
-struct HalfEdge {
+struct alignas(32) HalfEdge {
     int origin = -1, next = -1, prev = -1, face = -1;  // face -1: the pair is free
-    double u = 0;  // curve parameter at the origin
+    double u = 0;       // curve parameter at the origin
+    unsigned mark = 0;  // even half: the pair is removed; odd half: an end point edge in conflict
+};
+static_assert(sizeof(Vertex) == 64 && sizeof(HalfEdge) == 32 && sizeof(Curve) == 64);
+
+// std::vector storage aligned to cache lines (64 bytes)
+template <class T>
+struct CacheLines {
+    using value_type = T;
+    CacheLines() = default;
+    template <class U>
+    CacheLines(const CacheLines<U>&) {}
+    T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t(64))); }
+    void deallocate(T* p, std::size_t) { ::operator delete(p, std::align_val_t(64)); }
+    template <class U>
+    bool operator==(const CacheLines<U>&) const { return true; }
 };
 struct Face {
     int site = -1, edge = -1;  // edge -1: vanished
@@ -96,9 +119,9 @@ public:
 
     // ---- the diagram being built
     std::vector<Site> sites;      // 3 far sites, the distinct points, the segments
-    std::vector<Vertex> verts;
-    std::vector<HalfEdge> edges;  // twin pairs: twin(h) = h ^ 1
-    std::vector<Curve> curves;    // one per twin pair (index h >> 1)
+    std::vector<Vertex, CacheLines<Vertex>> verts;
+    std::vector<HalfEdge, CacheLines<HalfEdge>> edges;  // twin pairs: twin(h) = h ^ 1
+    std::vector<Curve, CacheLines<Curve>> curves;  // one per twin pair (index h >> 1)
     std::vector<Face> faces;
     std::vector<int> free_verts, free_pairs;
     int vertex_at_infinity = -1;
@@ -106,14 +129,9 @@ public:
 
     // ---- per-insertion marks: a mark holds when it equals `epoch` (one per insertion)
     unsigned epoch = 0;
-    std::vector<unsigned> in_region_mark;    // per vertex: in the conflict region
-    std::vector<unsigned> margin_mark;       // per vertex: margin_cache holds this insertion's value
-    std::vector<double> margin_cache;        // per vertex: distance to the new site - clearance
-    std::vector<unsigned> conflict_mark;     // per pair: the end point edge is in conflict
-    std::vector<unsigned> removed_mark;      // per pair: removed by this insertion
+    // (the vertices' and edges' marks are in Vertex and HalfEdge)
     std::vector<unsigned> face_mark;         // per face: face_runs is this insertion's
     std::vector<int> face_runs;              // per face: region vertices on it (point insertion)
-    std::vector<int> new_face_edge;          // per vertex: the new face's half-edge leaving it
 
     // ---- the insertion in progress
     struct EndPin {  // an end point of the segment being inserted
@@ -152,9 +170,11 @@ public:
     // ---- topology basics
     int dest(int h) const { return edges[h ^ 1].origin; }
     int ccw_out(int h) const { return edges[h].prev ^ 1; }  // next half-edge out of the same origin, ccw
-    bool edge_in_conflict(int h) const { return conflict_mark[h >> 1] == epoch; }
-    bool in_region(int v) const { return in_region_mark[v] == epoch; }
-    bool pair_removed(int h) const { return removed_mark[h >> 1] == epoch; }
+    bool edge_in_conflict(int h) const { return edges[h | 1].mark == epoch; }
+    void mark_in_conflict(int h) { edges[h | 1].mark = epoch; }
+    bool pair_removed(int h) const { return edges[h & ~1].mark == epoch; }
+    void mark_removed(int h) { edges[h & ~1].mark = epoch; }
+    bool in_region(int v) const { return verts[v].region_epoch == epoch; }
     int turn(Vec2 p, Vec2 a, Vec2 b) const { return orient_tol(p, a, b, coord_eps); }
     bool is_endpoint_of(int pt, const Site& seg) const { return seg.pa == pt || seg.pb == pt; }
     Vec2 other_end(int seg, int pt) const { return sites[seg].pa == pt ? sites[seg].b : sites[seg].a; }
@@ -213,6 +233,7 @@ private:
     bool try_add_segment(int v);
     void accept(int v, const int (&pin)[2]);
     void queue_push(double m, int v);
+    void prefetch_edges_at(int h) const;
     std::pair<double, int> queue_pop();
     template <class Push>
     void drain(Push& push_neighbours);

@@ -25,14 +25,25 @@ std::pair<double, int> Builder::queue_pop() {
     return top;
 }
 
+// Asks the cache for the other edges at the destination of h (a queued vertex
+// whose rotation try_add walks next), while the growth does other work.
+void Builder::prefetch_edges_at(int h) const {
+#if defined(__GNUC__) || defined(__clang__)
+    __builtin_prefetch(&edges[edges[h].next & ~1]);
+    __builtin_prefetch(&edges[edges[h ^ 1].prev & ~1]);
+#else
+    (void)h;
+#endif
+}
+
 // Distance from vertex v to site s minus v's clearance (< 0: in conflict),
 // cached for the insertion.
 double Builder::margin(int v, const Site& s) {
-    if (margin_mark[v] == epoch) return margin_cache[v];
-    double h = verts[v].kind == VK_REGULAR ? site_distance(s, verts[v].p) - verts[v].clearance : INF;
-    margin_mark[v] = epoch;
-    margin_cache[v] = h;
-    return h;
+    Vertex& x = verts[v];
+    if (x.margin_epoch == epoch) return x.margin;
+    x.margin = x.kind == VK_REGULAR ? site_distance(s, x.p) - x.clearance : INF;
+    x.margin_epoch = epoch;
+    return x.margin;
 }
 
 // margin with a segment's slab widened by tol: a vertex just outside it by
@@ -271,7 +282,7 @@ bool Builder::try_add_point(int v) {
     bool full_ok = false;
     if (!face_runs_ok(v, full_ok) || !pin_runs_ok(v, pin, full_ok)) return false;
     if (cycle && !full_ok) return reject(v, "it would close a cycle");
-    in_region_mark[v] = epoch;
+    verts[v].region_epoch = epoch;
     region.push_back(v);
     int h0 = verts[v].edge, h = h0;
     do {
@@ -335,7 +346,7 @@ bool Builder::try_add_segment(int v) {
             return reject(v, "it would close a cycle");
         }
     }
-    in_region_mark[v] = epoch;
+    verts[v].region_epoch = epoch;
     region.push_back(v);
     for (int k = 0; k < 2; ++k)
         if (pin[k] > 0) pins[k].joined = true;
@@ -378,7 +389,10 @@ void Builder::grow(int si) {
             int u = dest(h);
             if (!in_region(u) && verts[u].kind == VK_REGULAR) {
                 double hu = margin(u, s);
-                if (hu < 0) queue_push(hu, u);
+                if (hu < 0) {
+                    queue_push(hu, u);
+                    prefetch_edges_at(h);
+                }
             }
             h = ccw_out(h);
         } while (h != h0);

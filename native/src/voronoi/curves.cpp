@@ -108,12 +108,12 @@ Curve Builder::point_segment_curve(int pi, const Site& g, Vec2 hint) const {
         c.c1 = 1;
         return c;
     }
-    Vec2 nn = delta > 0 ? g.n : -g.n;
-    delta = std::fabs(delta);
+    Vec2 nn = delta > 0 ? g.n : -g.n;  // = curve_normal(c): g.n is perp(g.d)
     c.kind = CURVE_PARABOLA;
+    c.side = delta > 0 ? 1 : -1;
+    delta = std::fabs(delta);
     c.o = p.a - nn * delta;
     c.d = g.d;
-    c.n = nn;
     c.a = delta;
     return c;
 }
@@ -243,7 +243,7 @@ void conflict_breaks(const Curve& c, const Site& s, double lo, double hi, std::v
         if (c.kind == CURVE_LINE) {
             quad_roots(0, 2 * wd, ww - A * A, lo, hi, out);
         } else if (c.kind == CURVE_PARABOLA) {
-            double wn = dot(w, c.n);
+            double wn = dot(w, curve_normal(c));
             quad_roots(1 + wn / A, 2 * wd, ww + A * wn, lo, hi, out);
         } else {
             quad_roots(1 - c.c1 * c.c1, 2 * (wd - c.c0 * c.c1), ww - c.c0 * c.c0, lo, hi, out);
@@ -256,7 +256,8 @@ void conflict_breaks(const Curve& c, const Site& s, double lo, double hi, std::v
         quad_roots(be * be - 1, 2 * al * be, al * al - A * A, lo, hi, out);
         for (double T : {0.0, s.len}) quad_roots(0, t1, t0 - T, lo, hi, out);
     } else if (c.kind == CURVE_PARABOLA) {
-        double ga = dot(c.n, s.n), t2 = dot(c.n, s.d);
+        Vec2 cn = curve_normal(c);
+        double ga = dot(cn, s.n), t2 = dot(cn, s.d);
         for (double sg : {-1.0, 1.0}) quad_roots(ga + sg, 2 * A * be, 2 * A * al + (ga + sg) * A * A, lo, hi, out);
         for (double T : {0.0, s.len}) quad_roots(t2, 2 * A * t1, 2 * A * (t0 - T) + t2 * A * A, lo, hi, out);
     } else {
@@ -284,54 +285,90 @@ struct CutFunction {
     }
 };
 
+// A bracket of a sign change of f: f(lo) < 0 <= f(hi) (lo > hi allowed).
+struct Bracket {
+    double lo, flo, hi, fhi;
+};
+
+// Below this width a bracket's middle is the vertex to within rounding: the
+// curve's base point is of the drawing's size, so a finer parameter would not
+// move the vertex's coordinates (on a parabola they move |u| / a times as far
+// as the parameter).
+double settled_width(const Curve& c, double lo, double hi, double scale) {
+    double w = 2.3e-16 * (std::fabs(lo) + std::fabs(hi)) + 1e-16 * scale;
+    if (c.kind == CURVE_PARABOLA) w /= 1 + std::max(std::fabs(lo), std::fabs(hi)) / c.a;
+    return w;
+}
+
+// The break r is the crossing to within its rounding: a bracket of r and a
+// point just past it on the side f(r) says, when the sign change holds there
+// (inside the bracket [lo, hi] found, in the direction dir from lo to hi).
+bool tight_bracket(const CutFunction& f, double r, double dir, double scale, Bracket& b) {
+    const double lo = b.lo, hi = b.hi;
+    const double fr = f(r);
+    for (double rel : {1e-14, 1e-9}) {
+        double dl = rel * (std::fabs(r) + scale) * dir;
+        double q = fr < 0 ? r + dl : r - dl;
+        if (!((q - lo) * (hi - q) > 0)) continue;
+        double fq = f(q);
+        if (fr < 0 && !(fq < 0)) {
+            b = {r, fr, q, fq};
+            return true;
+        }
+        if (!(fr < 0) && fq < 0) {
+            b = {q, fq, r, fr};
+            return true;
+        }
+    }
+    return false;
+}
+
 // Brackets the first sign change of f on [a, b] (a in conflict) between the
 // breaks of the conflict along c: f can change sign several times on one edge (a
 // parabola leaving and re-entering the segment's slab, a vertex that is exactly
 // undecided at the far end), and a plain bracketed solve may converge to a later
-// change, which puts the new vertex on the wrong side.
-void bracket_first_change(const CutFunction& f, double a, double b, double scale, std::vector<double>& breaks,
-                          double& lo, double& hi) {
+// change, which puts the new vertex on the wrong side. Values of f the bracket
+// has not evaluated are NaN.
+Bracket bracket_first_change(const CutFunction& f, double a, double b, double scale, std::vector<double>& breaks) {
     breaks.clear();
     conflict_breaks(f.c, f.s, std::min(a, b), std::max(a, b), breaks);
     std::sort(breaks.begin(), breaks.end());
     if (b < a) std::reverse(breaks.begin(), breaks.end());
     breaks.push_back(b);
-    double prev = a, prev_mid = a;
+    double prev = a, prev_mid = a, f_prev_mid = NAN;
     for (double r : breaks) {
         double m = 0.5 * (prev + r);
-        if (m != prev && m != r && !(f(m) < 0)) {
-            lo = prev_mid;
-            hi = m;
-            // the breakpoint prev is the crossing to within its rounding:
-            // refine from a tight bracket around it when that holds
-            if (prev != a) {
-                double dl = 1e-9 * (std::fabs(prev) + scale) * (r > prev ? 1.0 : -1.0);
-                double l2 = prev - dl, h2 = prev + dl;
-                if ((l2 - lo) * (h2 - l2) > 0 && (hi - h2) * (h2 - l2) > 0 && f(l2) < 0 && !(f(h2) < 0)) {
-                    lo = l2;
-                    hi = h2;
-                }
-            }
-            break;
+        if (m == prev || m == r) {  // no room between the breaks: nothing to test
+            prev_mid = m;
+            f_prev_mid = NAN;
+            prev = r;
+            continue;
+        }
+        double fm = f(m);
+        if (!(fm < 0)) {
+            Bracket br{prev_mid, f_prev_mid, m, fm};
+            if (prev != a) tight_bracket(f, prev, r > prev ? 1.0 : -1.0, scale, br);
+            return br;
         }
         prev_mid = m;
+        f_prev_mid = fm;
         prev = r;
     }
-    if (prev == b) lo = prev_mid;  // in conflict all along: the far end
+    return {prev_mid, f_prev_mid, b, NAN};  // in conflict all along: the far end
 }
 
 // Illinois regula falsi on the smooth part of f, bisection when it stalls or
 // meets the jump at a segment's slab boundary; f(lo) < 0 <= f(hi) expected.
-double refine_change(const CutFunction& f, double lo, double hi, double scale, std::size_t& steps) {
-    const double tol = 1e-18 * scale;
-    double flo = f(lo), fhi = f(hi);
+double refine_change(const CutFunction& f, Bracket br, double scale, std::size_t& steps) {
+    double lo = br.lo, hi = br.hi;
+    double flo = std::isnan(br.flo) ? f(lo) : br.flo, fhi = std::isnan(br.fhi) ? f(hi) : br.fhi;
     if (!(flo < 0)) flo = -1e-300;
     if (!(fhi >= 0)) fhi = 0;
     int side = 0;
     for (int it = 0; it < 200; ++it) {
-        ++steps;
         double w = std::fabs(hi - lo);
-        if (w <= 2.3e-16 * (std::fabs(lo) + std::fabs(hi)) + tol) break;
+        if (w <= settled_width(f.c, lo, hi, scale)) break;
+        ++steps;
         double m;
         if (std::isfinite(fhi) && (it % 4) != 3 && fhi - flo > 0) {
             m = lo + (hi - lo) * (-flo / (fhi - flo));
@@ -369,9 +406,10 @@ double Builder::solve_on_edge(int h, const Site& s) {
     double lo = edges[h].u, hi = edges[h ^ 1].u;
     int slab_end = -1;
     if (s.kind == SK_SEGMENT) {
-        int fa = faces[edges[h].face].site, fb = faces[edges[h ^ 1].face].site;
-        if (fa == s.pa || fb == s.pa) slab_end = 0;
-        else if (fa == s.pb || fb == s.pb) slab_end = 1;
+        // (by face number: the end points' faces are at hand, the edge's sites are not)
+        int fl = edges[h].face, fr = edges[h ^ 1].face, fa = sites[s.pa].face, fb = sites[s.pb].face;
+        if (fl == fa || fr == fa) slab_end = 0;
+        else if (fl == fb || fr == fb) slab_end = 1;
     }
     const CutFunction f{c, s, slab_end};
     if (!std::isfinite(hi)) {
@@ -392,9 +430,7 @@ double Builder::solve_on_edge(int h, const Site& s) {
         double u = (c.a * c.a - dot(w, w)) / den;
         if (std::isfinite(u) && u >= std::min(lo, hi) && u <= std::max(lo, hi)) return u;
     }
-    const double a = lo, b = hi;
-    bracket_first_change(f, a, b, scale, breaks, lo, hi);
-    return refine_change(f, lo, hi, scale, stats.solver_steps);
+    return refine_change(f, bracket_first_change(f, lo, hi, scale, breaks), scale, stats.solver_steps);
 }
 
 }  // namespace build

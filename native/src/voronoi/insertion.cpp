@@ -18,14 +18,8 @@ constexpr double kFarAngle = 1.2345678901234567;
 void Builder::reserve(std::size_t n_points, std::size_t n_segments) {
     std::size_t nv = 4 * n_points + 2 * n_segments + 16, npairs = 5 * n_points + 2 * n_segments + 16;
     verts.reserve(nv);
-    in_region_mark.reserve(nv);
-    margin_mark.reserve(nv);
-    margin_cache.reserve(nv);
-    new_face_edge.reserve(nv);
     edges.reserve(2 * npairs);
     curves.reserve(npairs);
-    removed_mark.reserve(npairs);
-    conflict_mark.reserve(npairs);
     faces.reserve(n_points + n_segments + 3);
     face_mark.reserve(n_points + n_segments + 3);
     face_runs.reserve(n_points + n_segments + 3);
@@ -39,14 +33,12 @@ int Builder::new_vertex(Vec2 p, double clearance, std::int8_t kind) {
     } else {
         v = int(verts.size());
         verts.emplace_back();
-        in_region_mark.push_back(0);
-        margin_mark.push_back(0);
-        margin_cache.push_back(0);
-        new_face_edge.push_back(-1);
     }
-    verts[v] = Vertex{p, clearance, -1, kind};
-    in_region_mark[v] = 0;
-    margin_mark[v] = 0;
+    Vertex& x = verts[v];
+    x = Vertex{};
+    x.p = p;
+    x.clearance = clearance;
+    x.kind = kind;
     return v;
 }
 
@@ -60,13 +52,9 @@ int Builder::new_pair() {
         edges.emplace_back();
         edges.emplace_back();
         curves.emplace_back();
-        removed_mark.push_back(0);
-        conflict_mark.push_back(0);
     }
     edges[h] = HalfEdge{};
     edges[h ^ 1] = HalfEdge{};
-    removed_mark[h >> 1] = 0;
-    conflict_mark[h >> 1] = 0;
     return h;
 }
 
@@ -131,7 +119,7 @@ void Builder::collect_cuts() {
             int u = dest(h);
             if (in_region(u) || (pin_index(u) >= 0 && edge_in_conflict(h))) {
                 if (!pair_removed(h)) {
-                    removed_mark[h >> 1] = epoch;
+                    mark_removed(h);
                     removed.push_back(h);
                 }
             } else {
@@ -246,8 +234,8 @@ void Builder::close_gap(const Gap& g, int fn, int si, int fresh_k) {
         edges[en].prev = n2;
         faces[f].edge = n1;
         verts[P].edge = n2;
-        new_face_edge[P] = n1 ^ 1;
-        new_face_edge[B] = n2 ^ 1;
+        verts[P].new_face_edge = n1 ^ 1;
+        verts[B].new_face_edge = n2 ^ 1;
         new_edges.push_back(n1 ^ 1);
         new_edges.push_back(n2 ^ 1);
     } else {
@@ -260,7 +248,7 @@ void Builder::close_gap(const Gap& g, int fn, int si, int fresh_k) {
         edges[ex].next = n;
         edges[en].prev = n;
         faces[f].edge = n;
-        new_face_edge[B] = n ^ 1;
+        verts[B].new_face_edge = n ^ 1;
         new_edges.push_back(n ^ 1);
     }
 }
@@ -271,7 +259,7 @@ void Builder::link_new_face(int si, int fn) {
     if (new_edges.empty()) internal("new site has an empty face");
     for (int t : new_edges) {
         if (edges[t].next >= 0) continue;  // inside the fresh end point chain
-        int nx = new_face_edge[dest(t)];
+        int nx = verts[dest(t)].new_face_edge;
         edges[t].next = nx;
         edges[nx].prev = t;
     }
@@ -286,7 +274,7 @@ void Builder::link_new_face(int si, int fn) {
         internal("new face of site " + std::to_string(si) + " is not one cycle (" + std::to_string(cnt) + " of " +
                  std::to_string(new_edges.size()) + ")");
     for (int k = 0; k < 2; ++k)
-        if (pins[k].active && !pins[k].fresh) verts[pins[k].vertex].edge = new_face_edge[pins[k].vertex];
+        if (pins[k].active && !pins[k].fresh) verts[pins[k].vertex].edge = verts[pins[k].vertex].new_face_edge;
     for (auto& g : gaps)
         if (g.via >= 0) verts[g.via].edge = edges[g.exit].next ^ 1;  // p -> A in the new face
     // a pinned end point must still have a live edge out of it (the new face's
@@ -475,7 +463,7 @@ void Builder::seed_end_point_edges(int k, int si, int pos) {
     if (tracing()) trace_end_point(k, p, end_s, le180, std::size_t(nic));
     for (int i = 0; i < nic; ++i) {
         int hc = ic[i];
-        conflict_mark[hc >> 1] = epoch;
+        mark_in_conflict(hc);
         int w = dest(hc);
         if (verts[w].kind != VK_REGULAR) continue;
         double hw = margin(w, s);
@@ -485,7 +473,7 @@ void Builder::seed_end_point_edges(int k, int si, int pos) {
         // the far end of a conflict edge within the segment's slab is in
         if (hw >= 0 && t > -(1e-9 * norm(r) + 1e-12 * scale) && t < s.len) {
             hw = -1e-300;
-            margin_cache[w] = hw;
+            verts[w].margin = hw;
         }
         seeds.push_back({hw, w});
     }
@@ -510,7 +498,7 @@ void Builder::seed_vanishing_face(int k, int si) {
     do {
         int w = edges[g].origin;
         if (verts[w].kind == VK_REGULAR && margin(w, s) >= 0) {
-            margin_cache[w] = -1e-300;
+            verts[w].margin = -1e-300;
             seeds.push_back({-1e-300, w});
         }
         g = edges[g].next;

@@ -61,7 +61,8 @@
 //   CURVE_PARABOLA (point-segment)          x(u) = o + u d + c(u) n,
 //                                           clearance c(u) = (u^2 + a^2) / (2a)
 //                                           (o: foot of the focus on the line, n: unit
-//                                           normal towards the focus, a: focus distance)
+//                                           normal towards the focus, side * perp(d)
+//                                           (curve_normal), a: focus distance)
 //   CURVE_LINEAR   (segment-segment bisector, separators at segment end points)
 //                                           x(u) = o + u d,  clearance c0 + c1 u
 // so the point of an edge at clearance t is found in closed form (edge_point).
@@ -83,11 +84,18 @@ enum : std::int8_t { CURVE_LINE = 0, CURVE_PARABOLA = 1, CURVE_LINEAR = 2 };
 enum : std::int8_t { VERTEX_REGULAR = 0, VERTEX_ENDPOINT = 1, VERTEX_APEX = 2 };
 enum : std::int8_t { SITE_POINT = 0, SITE_SEGMENT = 1, SITE_ENDPOINT = 2 };
 
+// 64 bytes: the builder keeps one per edge and reads it on every conflict test.
 struct Curve {
     std::int8_t kind = CURVE_LINE;
-    Vec2 o, d, n;
+    std::int8_t side = 0;  // CURVE_PARABOLA: the normal n towards the focus is side * perp(d), side +-1
+    Vec2 o, d;
     double a = 0, c0 = 0, c1 = 0;
 };
+// n of a CURVE_PARABOLA (zero for the other kinds)
+inline Vec2 curve_normal(const Curve& c) {
+    if (c.kind != CURVE_PARABOLA) return {0, 0};
+    return c.side > 0 ? Vec2(-c.d.y, c.d.x) : Vec2(c.d.y, -c.d.x);
+}
 
 inline double curve_clearance(const Curve& c, double u) {
     switch (c.kind) {
@@ -97,7 +105,7 @@ inline double curve_clearance(const Curve& c, double u) {
     }
 }
 inline Vec2 curve_point(const Curve& c, double u) {
-    if (c.kind == CURVE_PARABOLA) return c.o + c.d * u + c.n * curve_clearance(c, u);
+    if (c.kind == CURVE_PARABOLA) return c.o + c.d * u + curve_normal(c) * curve_clearance(c, u);
     return c.o + c.d * u;
 }
 // The parameter in [min(u0,u1), max(u0,u1)] where the curve has clearance t,
