@@ -360,7 +360,7 @@ Diagram Builder::output() const {
         if (vmap[dst] < 0) u1 = (u1 < u0) ? -INF : INF;
         d.e_u[2 * o] = u0;
         d.e_u[2 * o + 1] = u1;
-        d.e_curve[o] = curves[h >> 1];
+        d.e_curve[o] = edges.curve(h);
         d.e_face[o] = fmap[edges[h].face];
         // around infinity: skip the face's edges shared with the far sites
         int nx = edges[h].next, guard = 0;

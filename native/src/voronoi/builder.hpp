@@ -46,7 +46,7 @@ struct Site {
 // The per-insertion marks live with the vertex and the half-edge they mark (a
 // mark holds when it equals the builder's epoch): the conflict search visits a
 // vertex or an edge by one cache line, not one per array. A vertex is 64 bytes,
-// a twin pair of half-edges 64 bytes, both stored 64-byte aligned (CacheLines).
+// a twin pair of half-edges 64 bytes (with its curve 128, see HalfEdges).
 struct alignas(64) Vertex {
     Vec2 p;
     double clearance = 0;
@@ -62,20 +62,46 @@ struct alignas(32) HalfEdge {
     double u = 0;       // curve parameter at the origin
     unsigned mark = 0;  // even half: the pair is removed; odd half: an end point edge in conflict
 };
-static_assert(sizeof(Vertex) == 64 && sizeof(HalfEdge) == 32 && sizeof(Curve) == 64);
 
-// std::vector storage aligned to cache lines (64 bytes)
+// std::vector storage aligned to cache lines (64 bytes, or the type's own alignment)
 template <class T>
 struct CacheLines {
     using value_type = T;
     CacheLines() = default;
     template <class U>
     CacheLines(const CacheLines<U>&) {}
-    T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t(64))); }
-    void deallocate(T* p, std::size_t) { ::operator delete(p, std::align_val_t(64)); }
+    T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t(kAlign))); }
+    void deallocate(T* p, std::size_t) { ::operator delete(p, std::align_val_t(kAlign)); }
+    static constexpr std::size_t kAlign = alignof(T) > 64 ? alignof(T) : 64;
     template <class U>
     bool operator==(const CacheLines<U>&) const { return true; }
 };
+
+// The half-edges, indexed by half-edge (twin(h) = h ^ 1), stored as twin pairs
+// with their curve: 128 bytes, the two cache lines a fetch of an edge brings
+// together, so a conflict test on an edge finds its curve at hand.
+class HalfEdges {
+public:
+    HalfEdge& operator[](std::size_t h) { return pairs_[h >> 1].half[h & 1]; }
+    const HalfEdge& operator[](std::size_t h) const { return pairs_[h >> 1].half[h & 1]; }
+    Curve& curve(std::size_t h) { return pairs_[h >> 1].curve; }  // of h's pair
+    const Curve& curve(std::size_t h) const { return pairs_[h >> 1].curve; }
+    std::size_t size() const { return 2 * pairs_.size(); }  // half-edges
+    void reserve(std::size_t halves) { pairs_.reserve(halves / 2); }
+    int add_pair() {
+        pairs_.emplace_back();
+        return int(size()) - 2;
+    }
+
+private:
+    struct alignas(128) Pair {
+        HalfEdge half[2];
+        Curve curve;
+    };
+    static_assert(sizeof(Pair) == 128);
+    std::vector<Pair, CacheLines<Pair>> pairs_;
+};
+static_assert(sizeof(Vertex) == 64 && sizeof(HalfEdge) == 32 && sizeof(Curve) == 64);
 struct Face {
     int site = -1, edge = -1;  // edge -1: vanished
 };
@@ -120,8 +146,7 @@ public:
     // ---- the diagram being built
     std::vector<Site> sites;      // 3 far sites, the distinct points, the segments
     std::vector<Vertex, CacheLines<Vertex>> verts;
-    std::vector<HalfEdge, CacheLines<HalfEdge>> edges;  // twin pairs: twin(h) = h ^ 1
-    std::vector<Curve, CacheLines<Curve>> curves;  // one per twin pair (index h >> 1)
+    HalfEdges edges;  // twin(h) = h ^ 1; edges.curve(h): the pair's curve
     std::vector<Face> faces;
     std::vector<int> free_verts, free_pairs;
     int vertex_at_infinity = -1;

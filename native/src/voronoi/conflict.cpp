@@ -82,7 +82,7 @@ bool Builder::vanish_ok(int f) const {
 // Is the open edge between its vertices entirely in conflict with segment s?
 // If not, returns a parameter in a part that is not (else NaN).
 double Builder::edge_gap(int h, const Site& s) {
-    const Curve& c = curves[h >> 1];
+    const Curve& c = edges.curve(h);
     double lo = std::min(edges[h].u, edges[h ^ 1].u), hi = std::max(edges[h].u, edges[h ^ 1].u);
     if (!std::isfinite(lo) || !std::isfinite(hi)) return NAN;
     if (hi - lo <= 1e-12 * scale) return NAN;  // a (nearly) zero-length edge
@@ -121,12 +121,12 @@ double Builder::edge_gap(int h, const Site& s) {
 
 // inserts a degree-2 vertex on the edge of half-edge h at parameter u
 int Builder::split_edge(int h, double u, std::int8_t kind) {
-    const Curve c = curves[h >> 1];
+    const Curve c = edges.curve(h);
     int t = h ^ 1;
     int B = edges[t].origin;
     int M = new_vertex(curve_point(c, u), curve_clearance(c, u), kind);
     int h2 = new_pair(), t2 = h2 ^ 1;
-    curves[h2 >> 1] = c;
+    edges.curve(h2) = c;
     int hn = edges[h].next, tp = edges[t].prev;
     edges[h2] = HalfEdge{M, hn, h, edges[h].face, u};
     edges[t2] = HalfEdge{B, t, tp, edges[t].face, edges[t].u};

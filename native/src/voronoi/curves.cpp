@@ -402,7 +402,7 @@ double refine_change(const CutFunction& f, Bracket br, double scale, std::size_t
 // The parameter on the cut edge h (origin in the conflict region) where the
 // conflict with s ends: the new vertex.
 double Builder::solve_on_edge(int h, const Site& s) {
-    const Curve& c = curves[h >> 1];
+    const Curve& c = edges.curve(h);
     double lo = edges[h].u, hi = edges[h ^ 1].u;
     int slab_end = -1;
     if (s.kind == SK_SEGMENT) {

@@ -81,7 +81,7 @@ void Builder::validate(const char* when, int si) const {
         double u0 = edges[h].u, u1 = edges[h ^ 1].u;
         if (std::isfinite(u0) && std::isfinite(u1) && std::fabs(u1 - u0) > 1e-7 * scale &&
             sites[faces[edges[h].face].site].kind != SK_FAR && sites[faces[edges[h ^ 1].face].site].kind != SK_FAR) {
-            const Curve& c = curves[h >> 1];
+            const Curve& c = edges.curve(h);
             double um = 0.5 * (u0 + u1), du = 1e-3 * (u1 - u0);
             Vec2 x = curve_point(c, um), tg = curve_point(c, um + du) - curve_point(c, um - du);
             double off = 1e-4 * std::min(std::fabs(u1 - u0), curve_clearance(c, um));
@@ -132,7 +132,7 @@ void Builder::trace_end_point(int k, Vec2 p, Vec2 end_s, bool le180, std::size_t
     do {
         int w = dest(h);
         note("   out %d -> %d at %g %g faces %d/%d curve %d\n", h, w, verts[w].p.x, verts[w].p.y,
-             faces[edges[h].face].site, faces[edges[h ^ 1].face].site, curves[h >> 1].kind);
+             faces[edges[h].face].site, faces[edges[h ^ 1].face].site, edges.curve(h).kind);
         h = ccw_out(h);
     } while (h != h0);
 }

@@ -19,7 +19,6 @@ void Builder::reserve(std::size_t n_points, std::size_t n_segments) {
     std::size_t nv = 4 * n_points + 2 * n_segments + 16, npairs = 5 * n_points + 2 * n_segments + 16;
     verts.reserve(nv);
     edges.reserve(2 * npairs);
-    curves.reserve(npairs);
     faces.reserve(n_points + n_segments + 3);
     face_mark.reserve(n_points + n_segments + 3);
     face_runs.reserve(n_points + n_segments + 3);
@@ -48,10 +47,7 @@ int Builder::new_pair() {
         h = free_pairs.back();
         free_pairs.pop_back();
     } else {
-        h = int(edges.size());
-        edges.emplace_back();
-        edges.emplace_back();
-        curves.emplace_back();
+        h = edges.add_pair();
     }
     edges[h] = HalfEdge{};
     edges[h ^ 1] = HalfEdge{};
@@ -86,7 +82,7 @@ void Builder::init(Vec2 center, double radius) {
         in[k] = h ^ 1;
         int a = k, b = (k + 1) % 3;
         Curve c = make_curve(a, b, center);
-        curves[h >> 1] = c;
+        edges.curve(h) = c;
         double th = kFarAngle + (60.0 + 120.0 * k) * M_PI / 180.0;
         Vec2 dir(std::cos(th), std::sin(th));
         edges[h].origin = v0;
@@ -156,7 +152,7 @@ void Builder::place_cut_vertices(const Site& s) {
         ++stats.cut_edges;
     }
     for (auto& [h, u] : cut_params) {
-        const Curve& c = curves[h >> 1];
+        const Curve& c = edges.curve(h);
         int x = new_vertex(curve_point(c, u), curve_clearance(c, u), VK_REGULAR);
         edges[h].origin = x;
         edges[h].u = u;
@@ -224,12 +220,12 @@ void Builder::close_gap(const Gap& g, int fn, int si, int fresh_k) {
             P = g.via;
         }
         int n1 = new_pair(), n2 = new_pair();
-        curves[n1 >> 1] = make_curve(fsite, si, verts[A].p);
-        curves[n2 >> 1] = make_curve(fsite, si, verts[B].p);
-        edges[n1] = HalfEdge{A, n2, ex, f, param_of(curves[n1 >> 1], verts[A].p)};
-        edges[n1 ^ 1] = HalfEdge{P, -1, n2 ^ 1, fn, param_of(curves[n1 >> 1], verts[P].p)};
-        edges[n2] = HalfEdge{P, en, n1, f, param_of(curves[n2 >> 1], verts[P].p)};
-        edges[n2 ^ 1] = HalfEdge{B, n1 ^ 1, -1, fn, param_of(curves[n2 >> 1], verts[B].p)};
+        edges.curve(n1) = make_curve(fsite, si, verts[A].p);
+        edges.curve(n2) = make_curve(fsite, si, verts[B].p);
+        edges[n1] = HalfEdge{A, n2, ex, f, param_of(edges.curve(n1), verts[A].p)};
+        edges[n1 ^ 1] = HalfEdge{P, -1, n2 ^ 1, fn, param_of(edges.curve(n1), verts[P].p)};
+        edges[n2] = HalfEdge{P, en, n1, f, param_of(edges.curve(n2), verts[P].p)};
+        edges[n2 ^ 1] = HalfEdge{B, n1 ^ 1, -1, fn, param_of(edges.curve(n2), verts[B].p)};
         edges[ex].next = n1;
         edges[en].prev = n2;
         faces[f].edge = n1;
@@ -241,8 +237,8 @@ void Builder::close_gap(const Gap& g, int fn, int si, int fresh_k) {
     } else {
         int n = new_pair();
         Vec2 hint = verts[A].clearance >= verts[B].clearance ? verts[A].p : verts[B].p;
-        curves[n >> 1] = make_curve(fsite, si, hint);
-        const Curve& c = curves[n >> 1];
+        edges.curve(n) = make_curve(fsite, si, hint);
+        const Curve& c = edges.curve(n);
         edges[n] = HalfEdge{A, en, ex, f, param_of(c, verts[A].p)};
         edges[n ^ 1] = HalfEdge{B, -1, -1, fn, param_of(c, verts[B].p)};
         edges[ex].next = n;
@@ -569,7 +565,7 @@ void Builder::split_apexes() {
     for (std::size_t k = 0; k < npairs; ++k) {
         int h = int(2 * k);
         if (edges[h].face < 0) continue;
-        const Curve& c = curves[k];
+        const Curve& c = edges.curve(2 * k);
         if (c.kind == CURVE_LINEAR) continue;
         double u0 = edges[h].u, u1 = edges[h ^ 1].u;
         double lo = std::min(u0, u1), hi = std::max(u0, u1);
