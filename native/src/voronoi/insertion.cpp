@@ -18,14 +18,7 @@ constexpr double kFarAngle = 1.2345678901234567;
 void Builder::reserve(std::size_t n_points, std::size_t n_segments) {
     std::size_t nv = 4 * n_points + 2 * n_segments + 16, npairs = 5 * n_points + 2 * n_segments + 16;
     verts.reserve(nv);
-    in_region_mark.reserve(nv);
-    margin_mark.reserve(nv);
-    margin_cache.reserve(nv);
-    new_face_edge.reserve(nv);
     edges.reserve(2 * npairs);
-    curves.reserve(npairs);
-    removed_mark.reserve(npairs);
-    conflict_mark.reserve(npairs);
     faces.reserve(n_points + n_segments + 3);
     face_mark.reserve(n_points + n_segments + 3);
     face_runs.reserve(n_points + n_segments + 3);
@@ -39,14 +32,12 @@ int Builder::new_vertex(Vec2 p, double clearance, std::int8_t kind) {
     } else {
         v = int(verts.size());
         verts.emplace_back();
-        in_region_mark.push_back(0);
-        margin_mark.push_back(0);
-        margin_cache.push_back(0);
-        new_face_edge.push_back(-1);
     }
-    verts[v] = Vertex{p, clearance, -1, kind};
-    in_region_mark[v] = 0;
-    margin_mark[v] = 0;
+    Vertex& x = verts[v];
+    x = Vertex{};
+    x.p = p;
+    x.clearance = clearance;
+    x.kind = kind;
     return v;
 }
 
@@ -56,17 +47,10 @@ int Builder::new_pair() {
         h = free_pairs.back();
         free_pairs.pop_back();
     } else {
-        h = int(edges.size());
-        edges.emplace_back();
-        edges.emplace_back();
-        curves.emplace_back();
-        removed_mark.push_back(0);
-        conflict_mark.push_back(0);
+        h = edges.add_pair();
     }
     edges[h] = HalfEdge{};
     edges[h ^ 1] = HalfEdge{};
-    removed_mark[h >> 1] = 0;
-    conflict_mark[h >> 1] = 0;
     return h;
 }
 
@@ -98,7 +82,7 @@ void Builder::init(Vec2 center, double radius) {
         in[k] = h ^ 1;
         int a = k, b = (k + 1) % 3;
         Curve c = make_curve(a, b, center);
-        curves[h >> 1] = c;
+        edges.curve(h) = c;
         double th = kFarAngle + (60.0 + 120.0 * k) * M_PI / 180.0;
         Vec2 dir(std::cos(th), std::sin(th));
         edges[h].origin = v0;
@@ -131,7 +115,7 @@ void Builder::collect_cuts() {
             int u = dest(h);
             if (in_region(u) || (pin_index(u) >= 0 && edge_in_conflict(h))) {
                 if (!pair_removed(h)) {
-                    removed_mark[h >> 1] = epoch;
+                    mark_removed(h);
                     removed.push_back(h);
                 }
             } else {
@@ -168,7 +152,7 @@ void Builder::place_cut_vertices(const Site& s) {
         ++stats.cut_edges;
     }
     for (auto& [h, u] : cut_params) {
-        const Curve& c = curves[h >> 1];
+        const Curve& c = edges.curve(h);
         int x = new_vertex(curve_point(c, u), curve_clearance(c, u), VK_REGULAR);
         edges[h].origin = x;
         edges[h].u = u;
@@ -236,31 +220,31 @@ void Builder::close_gap(const Gap& g, int fn, int si, int fresh_k) {
             P = g.via;
         }
         int n1 = new_pair(), n2 = new_pair();
-        curves[n1 >> 1] = make_curve(fsite, si, verts[A].p);
-        curves[n2 >> 1] = make_curve(fsite, si, verts[B].p);
-        edges[n1] = HalfEdge{A, n2, ex, f, param_of(curves[n1 >> 1], verts[A].p)};
-        edges[n1 ^ 1] = HalfEdge{P, -1, n2 ^ 1, fn, param_of(curves[n1 >> 1], verts[P].p)};
-        edges[n2] = HalfEdge{P, en, n1, f, param_of(curves[n2 >> 1], verts[P].p)};
-        edges[n2 ^ 1] = HalfEdge{B, n1 ^ 1, -1, fn, param_of(curves[n2 >> 1], verts[B].p)};
+        edges.curve(n1) = make_curve(fsite, si, verts[A].p);
+        edges.curve(n2) = make_curve(fsite, si, verts[B].p);
+        edges[n1] = HalfEdge{A, n2, ex, f, param_of(edges.curve(n1), verts[A].p)};
+        edges[n1 ^ 1] = HalfEdge{P, -1, n2 ^ 1, fn, param_of(edges.curve(n1), verts[P].p)};
+        edges[n2] = HalfEdge{P, en, n1, f, param_of(edges.curve(n2), verts[P].p)};
+        edges[n2 ^ 1] = HalfEdge{B, n1 ^ 1, -1, fn, param_of(edges.curve(n2), verts[B].p)};
         edges[ex].next = n1;
         edges[en].prev = n2;
         faces[f].edge = n1;
         verts[P].edge = n2;
-        new_face_edge[P] = n1 ^ 1;
-        new_face_edge[B] = n2 ^ 1;
+        verts[P].new_face_edge = n1 ^ 1;
+        verts[B].new_face_edge = n2 ^ 1;
         new_edges.push_back(n1 ^ 1);
         new_edges.push_back(n2 ^ 1);
     } else {
         int n = new_pair();
         Vec2 hint = verts[A].clearance >= verts[B].clearance ? verts[A].p : verts[B].p;
-        curves[n >> 1] = make_curve(fsite, si, hint);
-        const Curve& c = curves[n >> 1];
+        edges.curve(n) = make_curve(fsite, si, hint);
+        const Curve& c = edges.curve(n);
         edges[n] = HalfEdge{A, en, ex, f, param_of(c, verts[A].p)};
         edges[n ^ 1] = HalfEdge{B, -1, -1, fn, param_of(c, verts[B].p)};
         edges[ex].next = n;
         edges[en].prev = n;
         faces[f].edge = n;
-        new_face_edge[B] = n ^ 1;
+        verts[B].new_face_edge = n ^ 1;
         new_edges.push_back(n ^ 1);
     }
 }
@@ -271,7 +255,7 @@ void Builder::link_new_face(int si, int fn) {
     if (new_edges.empty()) internal("new site has an empty face");
     for (int t : new_edges) {
         if (edges[t].next >= 0) continue;  // inside the fresh end point chain
-        int nx = new_face_edge[dest(t)];
+        int nx = verts[dest(t)].new_face_edge;
         edges[t].next = nx;
         edges[nx].prev = t;
     }
@@ -286,7 +270,7 @@ void Builder::link_new_face(int si, int fn) {
         internal("new face of site " + std::to_string(si) + " is not one cycle (" + std::to_string(cnt) + " of " +
                  std::to_string(new_edges.size()) + ")");
     for (int k = 0; k < 2; ++k)
-        if (pins[k].active && !pins[k].fresh) verts[pins[k].vertex].edge = new_face_edge[pins[k].vertex];
+        if (pins[k].active && !pins[k].fresh) verts[pins[k].vertex].edge = verts[pins[k].vertex].new_face_edge;
     for (auto& g : gaps)
         if (g.via >= 0) verts[g.via].edge = edges[g.exit].next ^ 1;  // p -> A in the new face
     // a pinned end point must still have a live edge out of it (the new face's
@@ -475,7 +459,7 @@ void Builder::seed_end_point_edges(int k, int si, int pos) {
     if (tracing()) trace_end_point(k, p, end_s, le180, std::size_t(nic));
     for (int i = 0; i < nic; ++i) {
         int hc = ic[i];
-        conflict_mark[hc >> 1] = epoch;
+        mark_in_conflict(hc);
         int w = dest(hc);
         if (verts[w].kind != VK_REGULAR) continue;
         double hw = margin(w, s);
@@ -485,7 +469,7 @@ void Builder::seed_end_point_edges(int k, int si, int pos) {
         // the far end of a conflict edge within the segment's slab is in
         if (hw >= 0 && t > -(1e-9 * norm(r) + 1e-12 * scale) && t < s.len) {
             hw = -1e-300;
-            margin_cache[w] = hw;
+            verts[w].margin = hw;
         }
         seeds.push_back({hw, w});
     }
@@ -510,7 +494,7 @@ void Builder::seed_vanishing_face(int k, int si) {
     do {
         int w = edges[g].origin;
         if (verts[w].kind == VK_REGULAR && margin(w, s) >= 0) {
-            margin_cache[w] = -1e-300;
+            verts[w].margin = -1e-300;
             seeds.push_back({-1e-300, w});
         }
         g = edges[g].next;
@@ -581,7 +565,7 @@ void Builder::split_apexes() {
     for (std::size_t k = 0; k < npairs; ++k) {
         int h = int(2 * k);
         if (edges[h].face < 0) continue;
-        const Curve& c = curves[k];
+        const Curve& c = edges.curve(2 * k);
         if (c.kind == CURVE_LINEAR) continue;
         double u0 = edges[h].u, u1 = edges[h ^ 1].u;
         double lo = std::min(u0, u1), hi = std::max(u0, u1);
