@@ -9,7 +9,6 @@
 #include "common/errors.hpp"
 
 namespace intaglio {
-
 namespace {
 
 const char* axis_name(int a) { return a == 0 ? "x" : (a == 1 ? "y" : "z"); }
@@ -345,7 +344,16 @@ void Stock::ball_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, i
     }
 }
 
-void Stock::cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t count, std::size_t chunk_end) {
+// Per worker: the lists cut_brick orders a brick's moves with.
+struct Stock::CutScratch {
+    std::vector<std::uint32_t> order;  // list positions in processing order
+    std::vector<std::uint32_t> pos;
+    std::vector<std::pair<double, std::uint32_t>> keyed;
+    std::vector<double> centre_slope;
+};
+
+void Stock::cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t count, std::size_t chunk_begin,
+                      std::size_t chunk_end, const BallSweep* sweeps, CutScratch& scratch) {
     int bi = int(b % std::size_t(nb_[0]));
     int bj = int((b / std::size_t(nb_[0])) % std::size_t(nb_[1]));
     int bk = int(b / (std::size_t(nb_[0]) * std::size_t(nb_[1])));
@@ -362,29 +370,34 @@ void Stock::cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t cou
         return k + 1 < moves_.size() && moves_[k].cutter == moves_[k + 1].cutter && moves_[k].b == moves_[k + 1].a;
     };
     auto descending = [&](std::size_t k) { return moves_[k].b.z < moves_[k].a.z; };
-    thread_local std::vector<std::uint32_t> order;  // list positions in processing order
-    thread_local std::vector<std::uint32_t> pos;
-    thread_local std::vector<std::pair<double, std::uint32_t>> keyed;
-    thread_local std::vector<BallSweep> sweeps;
-    thread_local std::vector<double> centre_slope;
+    std::vector<std::uint32_t>& order = scratch.order;
+    std::vector<std::uint32_t>& pos = scratch.pos;
+    std::vector<std::pair<double, std::uint32_t>>& keyed = scratch.keyed;
+    std::vector<double>& centre_slope = scratch.centre_slope;
     order.clear();
     pos.resize(count);
-    const SweepCutter& first_cutter = cutters_[moves_[moves[0]].cutter];
     static const BallSweep sweeps_none;
-    bool all_ball = first_cutter.is_ball();
-    for (std::size_t q = 1; q < count && all_ball; ++q) all_ball = moves_[moves[q]].cutter == moves_[moves[0]].cutter;
+    const bool all_ball = sweeps != nullptr;  // the moves of one cut call share its cutter
     if (all_ball) {
         // A move whose distance at the centre (less the half-diagonal, or its
         // tangent plane's fall over the brick) leaves the whole brick beyond the
         // band changes nothing here (so it counts as applied for the chain's
         // skips below): it is dropped, the others are sorted.
+        // A move whose sweep holds the whole brick deep inside (the shaft over
+        // the cut surface: most of the bricks a move reaches) gives every corner
+        // +band whatever the other moves do, and a corner's value is the largest
+        // over the moves: the brick ends all air, as the sorted pass would leave
+        // it (it applies that move first, then stops and collapses the brick).
         keyed.clear();
-        sweeps.resize(count);
         centre_slope.resize(count);
         for (std::size_t q = 0; q < count; ++q) {
-            const Move& m = moves_[moves[q]];
-            sweeps[q] = BallSweep(m.a, m.b, first_cutter.radius());
-            double d = ball_value_slope(sweeps[q], c, centre_slope[q]);
+            const BallSweep& sweep = sweeps[moves[q] - chunk_begin];
+            double d = ball_value_slope(sweep, c, centre_slope[q]);
+            if (d <= -(hd + band_)) {
+                air_[b] = 1;
+                bricks_[b].reset();
+                return;
+            }
             pos[q] = 0;
             if (d < hd + band_ && d - 3.5 * h_ * centre_slope[q] - kCullSlack < band_)
                 keyed.emplace_back(d, std::uint32_t(q));
@@ -411,7 +424,7 @@ void Stock::cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t cou
         std::uint32_t mi = moves[q];
         const Move& m = moves_[mi];
         const SweepCutter& cutter = cutters_[m.cutter];
-        const BallSweep& ball = all_ball ? sweeps[q] : sweeps_none;
+        const BallSweep& ball = all_ball ? sweeps[mi - chunk_begin] : sweeps_none;
         const double d_ball = all_ball ? keyed[o].first : 0.0;  // the ball's distance at the centre
         auto dist_general = [&](Vec3 p, double tau) { return cutter.sweep_distance(m.a, m.b, p, tau, nullptr); };
         Brick* br = bricks_[b].get();
@@ -499,10 +512,14 @@ void Stock::cut(const CutterShape& shape, const double* points, std::size_t n, i
     if (progress) progress->set_total(count);
 
     const double R = cutters_[ci].radius();
+    const bool ball = cutters_[ci].is_ball();
+    std::vector<BallSweep> sweeps;
     const std::size_t nbricks = bricks_.size();
-    std::vector<std::uint32_t> start(nbricks + 1);
-    std::vector<std::uint32_t> list;
-    std::vector<std::uint32_t> touched;
+    // Per chunk of moves: the (brick, move) pairs in move order, then the touched
+    // bricks (ascending) with their moves (a counting sort by brick, in move order).
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;
+    std::vector<std::uint32_t> touched, start, list;
+    std::vector<std::uint32_t> slot(nbricks, UINT32_MAX);  // a touched brick's place in `touched`
     constexpr std::size_t kMoveChunk = 8192;
     constexpr std::size_t kMaxPairs = std::size_t(1) << 24;
     std::vector<std::uint32_t> stamp(nbricks, UINT32_MAX);
@@ -544,33 +561,41 @@ void Stock::cut(const CutterShape& shape, const double* points, std::size_t n, i
     std::size_t c0 = first;
     while (c0 < first + count) {
         if (progress) progress->throw_if_cancelled();
-        // Bucket the moves by brick: count (and end the chunk when it grows large), then fill.
-        std::fill(start.begin(), start.end(), 0u);
-        std::size_t c1 = c0, pairs = 0;
-        while (c1 < first + count && c1 - c0 < kMoveChunk && pairs < kMaxPairs) {
-            for_bricks(c1, std::uint32_t(2 * c1), [&](std::size_t b) { ++start[b]; ++pairs; });
+        // Bucket the moves by brick (the chunk ends when the pairs grow many).
+        pairs.clear();
+        std::size_t c1 = c0;
+        while (c1 < first + count && c1 - c0 < kMoveChunk && pairs.size() < kMaxPairs) {
+            for_bricks(c1, std::uint32_t(c1), [&](std::size_t b) { pairs.emplace_back(std::uint32_t(b), std::uint32_t(c1)); });
             ++c1;
         }
-        std::uint32_t sum = 0;
-        for (std::size_t b = 0; b <= nbricks; ++b) {
-            std::uint32_t cnt = start[b];
-            start[b] = sum;
-            sum += cnt;
-        }
-        list.resize(sum);
+        touched.clear();
+        for (const auto& pr : pairs)
+            if (slot[pr.first] == UINT32_MAX) {
+                slot[pr.first] = 0;
+                touched.push_back(pr.first);
+            }
+        std::sort(touched.begin(), touched.end());
+        start.assign(touched.size() + 1, 0);
+        for (std::size_t t = 0; t < touched.size(); ++t) slot[touched[t]] = std::uint32_t(t);
+        for (const auto& pr : pairs) ++start[slot[pr.first] + 1];
+        for (std::size_t t = 0; t < touched.size(); ++t) start[t + 1] += start[t];
+        list.resize(pairs.size());
         {
             std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-            for (std::size_t mi = c0; mi < c1; ++mi)
-                for_bricks(mi, std::uint32_t(2 * mi + 1), [&](std::size_t b) { list[fill[b]++] = std::uint32_t(mi); });
+            for (const auto& pr : pairs) list[fill[slot[pr.first]]++] = pr.second;
         }
-        touched.clear();
-        for (std::size_t b = 0; b < nbricks; ++b)
-            if (start[b + 1] > start[b]) touched.push_back(std::uint32_t(b));
-        parallel_for(touched.size(), 4, threads, nullptr, [&](std::size_t begin, std::size_t end) {
+        for (std::uint32_t b : touched) slot[b] = UINT32_MAX;
+        // A ball's sweeps are set up once for all the bricks they reach.
+        if (ball) {
+            sweeps.resize(c1 - c0);
+            for (std::size_t mi = c0; mi < c1; ++mi) sweeps[mi - c0] = BallSweep(moves_[mi].a, moves_[mi].b, R);
+        }
+        parallel_for(touched.size(), 8, threads, nullptr, [&](std::size_t begin, std::size_t end) {
+            CutScratch scratch;
             for (std::size_t t = begin; t < end; ++t) {
                 if (progress) progress->throw_if_cancelled();
-                std::size_t b = touched[t];
-                cut_brick(b, list.data() + start[b], start[b + 1] - start[b], c1);
+                cut_brick(touched[t], list.data() + start[t], start[t + 1] - start[t], c0, c1,
+                          ball ? sweeps.data() : nullptr, scratch);
             }
         });
         if (progress) progress->advance(c1 - c0);

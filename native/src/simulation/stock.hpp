@@ -164,7 +164,11 @@ private:
         Vec3 a, b;
         std::uint32_t cutter;
     };
-    void cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t count, std::size_t chunk_end);
+    struct CutScratch;
+    // Applies the listed moves (all of one cut call: moves [chunk_begin, chunk_end) are
+    // being applied) to brick b; sweeps: a ball's, one per move of the chunk, else null.
+    void cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t count, std::size_t chunk_begin,
+                   std::size_t chunk_end, const BallSweep* sweeps, CutScratch& scratch);
     struct Skip {
         bool pred = false, succ = false;  // the chained previous / next move is applied
         Vec3 a{}, b{};
