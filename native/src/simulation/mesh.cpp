@@ -4,6 +4,8 @@
 // mesh_vertices.cpp and kept from folding in mesh_folds.cpp.
 #include "simulation/mesh_contour.hpp"
 
+#include <atomic>
+
 namespace intaglio::contour {
 
 void Contour::find_crossings() {
@@ -45,8 +47,14 @@ SimMesh Contour::dual(double simplify) {
     }
     std::vector<VertexHome>().swap(homes_);
     for (BrickCells& c : cells_) std::vector<std::int16_t>().swap(c.unmergeable);
+    // The fold checks left each brick's triangles; those made before the last
+    // renumbering of the vertices are made again.
     parallel_for(alloc_.size(), 2, threads_, progress_, [&](std::size_t begin, std::size_t end) {
-        for (std::size_t i = begin; i < end; ++i) quads_of(i, cells_[i].tris, nullptr);
+        for (std::size_t i = begin; i < end; ++i) {
+            if (tris_current_[i]) continue;
+            cells_[i].tris.clear();
+            quads_of(i, cells_[i].tris, nullptr);
+        }
     });
     return assemble(verts_, false);
 }
@@ -62,18 +70,22 @@ void Contour::gather_vertices(const std::vector<std::uint8_t>& fresh) {
     }
     verts_.resize(std::size_t(voff_.back()));
     homes_.resize(verts_.size());
-    for (std::size_t i = 0; i < alloc_.size(); ++i) {
-        BrickCells& c = cells_[i];
-        if (fresh[i]) {
-            std::copy(c.verts.begin(), c.verts.end(), verts_.begin() + voff_[i]);
-            std::copy(c.homes.begin(), c.homes.end(), homes_.begin() + voff_[i]);
-            std::vector<Vec3>().swap(c.verts);
-            std::vector<VertexHome>().swap(c.homes);
-        } else {
-            std::copy(old_verts.begin() + old_off[i], old_verts.begin() + old_off[i + 1], verts_.begin() + voff_[i]);
-            std::copy(old_homes.begin() + old_off[i], old_homes.begin() + old_off[i + 1], homes_.begin() + voff_[i]);
+    parallel_for(alloc_.size(), 256, threads_, nullptr, [&](std::size_t begin, std::size_t end) {
+        for (std::size_t i = begin; i < end; ++i) {
+            BrickCells& c = cells_[i];
+            if (fresh[i]) {
+                std::copy(c.verts.begin(), c.verts.end(), verts_.begin() + voff_[i]);
+                std::copy(c.homes.begin(), c.homes.end(), homes_.begin() + voff_[i]);
+                std::vector<Vec3>().swap(c.verts);
+                std::vector<VertexHome>().swap(c.homes);
+            } else {
+                std::copy(old_verts.begin() + old_off[i], old_verts.begin() + old_off[i + 1], verts_.begin() + voff_[i]);
+                std::copy(old_homes.begin() + old_off[i], old_homes.begin() + old_off[i + 1], homes_.begin() + voff_[i]);
+            }
         }
-    }
+    });
+    // every brick's triangles (from the vertex numbers before) are out of date
+    tris_current_.assign(alloc_.size(), 0);
 }
 
 SimMesh Contour::marching_cubes() {
@@ -307,26 +319,56 @@ SimMesh Contour::assemble(std::vector<Vec3>& verts, bool with_extra) {
                 if (t < 0) t = base + (-1 - t);
         }
     }
-    std::size_t nt = 0;
-    for (const auto& c : cells_) nt += c.tris.size();
-    std::vector<std::int32_t> remap(verts.size(), -1);
+    // Vertices are numbered in the order the triangles first use them (unused ones
+    // go): each vertex's first place in the triangle list (the least, whichever
+    // thread finds it), then the new numbers by runs of bricks, then the triangles.
+    std::vector<std::size_t> toff(cells_.size() + 1, 0);
+    for (std::size_t i = 0; i < cells_.size(); ++i) toff[i + 1] = toff[i] + cells_[i].tris.size();
+    if (toff.back() >= std::size_t(UINT32_MAX)) throw std::length_error("simulation: mesh too large");
+    std::vector<std::uint32_t> first(verts.size(), UINT32_MAX);
+    constexpr std::size_t kRun = 256;  // bricks
+    const std::size_t runs = (cells_.size() + kRun - 1) / kRun;
+    parallel_for(cells_.size(), kRun, threads_, nullptr, [&](std::size_t begin, std::size_t end) {
+        for (std::size_t i = begin; i < end; ++i)
+            for (std::size_t k = 0; k < cells_[i].tris.size(); ++k) {
+                std::atomic_ref<std::uint32_t> f(first[std::size_t(cells_[i].tris[k])]);
+                const auto at = std::uint32_t(toff[i] + k);
+                std::uint32_t cur = f.load(std::memory_order_relaxed);
+                while (at < cur && !f.compare_exchange_weak(cur, at, std::memory_order_relaxed)) {
+                }
+            }
+    });
+    std::vector<std::int32_t> fresh_in_run(runs + 1, 0);  // then: the first new number of each run
+    parallel_for(runs, 1, threads_, nullptr, [&](std::size_t r, std::size_t) {
+        std::int32_t n = 0;
+        for (std::size_t i = r * kRun; i < std::min(cells_.size(), (r + 1) * kRun); ++i)
+            for (std::size_t k = 0; k < cells_[i].tris.size(); ++k)
+                n += first[std::size_t(cells_[i].tris[k])] == toff[i] + k;
+        fresh_in_run[r + 1] = n;
+    });
+    for (std::size_t r = 0; r < runs; ++r) fresh_in_run[r + 1] += fresh_in_run[r];
     SimMesh out;
-    out.triangles.reserve(nt);
-    std::int32_t used = 0;
-    for (const auto& c : cells_)
-        for (std::int32_t t : c.tris) {
-            std::int32_t& r = remap[std::size_t(t)];
-            if (r < 0) r = used++;
-            out.triangles.push_back(r);
-        }
-    out.vertices.resize(3 * std::size_t(used));
-    for (std::size_t v = 0; v < verts.size(); ++v) {
-        std::int32_t r = remap[v];
-        if (r < 0) continue;
-        out.vertices[3 * std::size_t(r)] = verts[v].x;
-        out.vertices[3 * std::size_t(r) + 1] = verts[v].y;
-        out.vertices[3 * std::size_t(r) + 2] = verts[v].z;
-    }
+    out.vertices.resize(3 * std::size_t(fresh_in_run.back()));
+    std::vector<std::int32_t> remap(verts.size(), -1);
+    parallel_for(runs, 1, threads_, nullptr, [&](std::size_t r, std::size_t) {
+        std::int32_t next = fresh_in_run[r];
+        for (std::size_t i = r * kRun; i < std::min(cells_.size(), (r + 1) * kRun); ++i)
+            for (std::size_t k = 0; k < cells_[i].tris.size(); ++k) {
+                const auto v = std::size_t(cells_[i].tris[k]);
+                if (first[v] != toff[i] + k) continue;
+                remap[v] = next;
+                out.vertices[3 * std::size_t(next)] = verts[v].x;
+                out.vertices[3 * std::size_t(next) + 1] = verts[v].y;
+                out.vertices[3 * std::size_t(next) + 2] = verts[v].z;
+                ++next;
+            }
+    });
+    out.triangles.resize(toff.back());
+    parallel_for(cells_.size(), kRun, threads_, nullptr, [&](std::size_t begin, std::size_t end) {
+        for (std::size_t i = begin; i < end; ++i)
+            for (std::size_t k = 0; k < cells_[i].tris.size(); ++k)
+                out.triangles[toff[i] + k] = remap[std::size_t(cells_[i].tris[k])];
+    });
     return out;
 }
 

@@ -156,12 +156,25 @@ private:
     // its corner pattern is one unambiguous sheet, and the sign at the middle of
     // every edge, face and of the cube agrees with one of that feature's corners.
     bool safe_to_merge(int I, int J, int K, int S) const;
+
+public:
     static constexpr int kCellPrims = 128;
+
+private:
 
     // The primitives that decide the corners of the cube of S cells at (I, J, K) and of
     // the corners one step outside it along the grid (every corner for a cell; every
     // S/4-th one for a merged cube), with the box: the ones that shape the surface in it.
     int block_prims(int I, int J, int K, int S, std::int32_t* out) const;
+    // The same from a brick's copy of the primitives of its corners and the two
+    // layers around it (all that block_prims reaches from a cell or cube of it).
+    struct PrimHalo {
+        static constexpr int kLow = 2, kSide = B + 5;  // brick-local corners -2 .. 10
+        int I0 = 0, J0 = 0, K0 = 0;                   // the grid corner of prim[0]
+        std::int32_t prim[kSide * kSide * kSide];     // -2: none, or outside the grid
+    };
+    void load_prims(int bi, int bj, int bk, PrimHalo& halo) const;
+    int block_prims(const PrimHalo& halo, int I, int J, int K, int S, std::int32_t* out) const;
 
     // v moved onto the zero set of the field the primitives give (Newton steps along the
     // gradient, kept in [lo, hi]), as long as each step brings the field closer to zero: a
@@ -209,6 +222,8 @@ private:
     std::vector<std::int32_t> voff_, xoff_;
     std::vector<Vec3> verts_;
     std::vector<VertexHome> homes_;
+    // Per brick: its triangles (tris) were made from the current vertices and numbers.
+    std::vector<std::uint8_t> tris_current_;
 };
 
 }  // namespace intaglio::contour

@@ -60,8 +60,9 @@ std::vector<std::int32_t> Contour::unfold(std::vector<std::uint8_t> check) {
             for (std::size_t i = begin; i < end; ++i) {
                 bad[i].clear();
                 if (!check[i]) continue;
-                quads_of(i, cells_[i].tris, &bad[i]);
                 cells_[i].tris.clear();
+                quads_of(i, cells_[i].tris, &bad[i]);
+                tris_current_[i] = 1;
             }
         });
         std::vector<std::int32_t> move;

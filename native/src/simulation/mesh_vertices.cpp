@@ -79,7 +79,12 @@ bool Contour::safe_to_merge(int I, int J, int K, int S) const {
     return true;
 }
 
-int Contour::block_prims(int I, int J, int K, int S, std::int32_t* out) const {
+namespace {
+
+// The primitives in out (the box first), each once, in the order first met;
+// prim_at(I, J, K) gives a corner's (negative: none, or outside the grid).
+template <class PrimAt>
+int collect_block_prims(const PrimAt& prim_at, int I, int J, int K, int S, std::int32_t* out) {
     int n = 0;
     out[n++] = -1;
     const int step = std::max(1, S / 4);
@@ -87,16 +92,76 @@ int Contour::block_prims(int I, int J, int K, int S, std::int32_t* out) const {
         for (int y = -step; y <= S + step; y += step)
             for (int x = -step; x <= S + step; x += step) {
                 int outside = (x < 0 || x > S) + (y < 0 || y > S) + (z < 0 || z > S);
-                if (outside > 1 || n == kCellPrims) continue;
-                int a = I + x, b = J + y, c = K + z;
-                if (a < 0 || b < 0 || c < 0 || a >= s_.corners(0) || b >= s_.corners(1) || c >= s_.corners(2))
-                    continue;
-                std::int32_t pr = s_.prim(a, b, c);
-                if (pr < 0) continue;
+                if (outside > 1 || n == Contour::kCellPrims) continue;
+                std::int32_t pr = prim_at(I + x, J + y, K + z);
+                if (pr < 0 || out[n - 1] == pr) continue;  // neighbours mostly share theirs
                 bool seen = false;
                 for (int k = 1; k < n && !seen; ++k) seen = out[k] == pr;
                 if (!seen) out[n++] = pr;
             }
+    return n;
+}
+
+}  // namespace
+
+int Contour::block_prims(int I, int J, int K, int S, std::int32_t* out) const {
+    auto prim_at = [&](int a, int b, int c) {
+        if (a < 0 || b < 0 || c < 0 || a >= s_.corners(0) || b >= s_.corners(1) || c >= s_.corners(2)) return -2;
+        return int(s_.prim(a, b, c));
+    };
+    return collect_block_prims(prim_at, I, J, K, S, out);
+}
+
+void Contour::load_prims(int bi, int bj, int bk, PrimHalo& halo) const {
+    constexpr int W = PrimHalo::kSide, L = PrimHalo::kLow;
+    halo.I0 = bi * B - L;
+    halo.J0 = bj * B - L;
+    halo.K0 = bk * B - L;
+    for (int z = 0; z < W; ++z)
+        for (int y = 0; y < W; ++y) {
+            std::int32_t* row = halo.prim + (z * W + y) * W;
+            const int J = halo.J0 + y, K = halo.K0 + z;
+            if (J < 0 || K < 0 || J >= s_.corners(1) || K >= s_.corners(2)) {
+                std::fill(row, row + W, -2);
+                continue;
+            }
+            for (int x = 0; x < W;) {  // runs of the row inside one brick
+                const int I = halo.I0 + x;
+                const int run = I < 0 ? -I : std::min(W - x, B - (I & 7));
+                const Stock::Brick* br =
+                    I < 0 || I >= s_.corners(0) ? nullptr : s_.brick(s_.brick_index(I >> 3, J >> 3, K >> 3));
+                if (!br) std::fill(row + x, row + x + run, -2);
+                else std::copy_n(br->prim + Stock::local(I & 7, J & 7, K & 7), run, row + x);
+                x += run;
+            }
+        }
+}
+
+int Contour::block_prims(const PrimHalo& halo, int I, int J, int K, int S, std::int32_t* out) const {
+    constexpr int W = PrimHalo::kSide;
+    const std::int32_t* at = halo.prim + ((K - halo.K0) * W + (J - halo.J0)) * W + (I - halo.I0);
+    if (S > 1) return collect_block_prims([&](int a, int b, int c) { return int(at[((c - K) * W + (b - J)) * W + (a - I)]); },
+                                          I, J, K, S, out);
+    // A cell (the most common call): the same corners in the same order, from a table of their offsets.
+    struct Offsets {
+        int n = 0, at[64];
+        Offsets() {
+            for (int z = -1; z <= 2; ++z)
+                for (int y = -1; y <= 2; ++y)
+                    for (int x = -1; x <= 2; ++x)
+                        if ((x < 0 || x > 1) + (y < 0 || y > 1) + (z < 0 || z > 1) <= 1) at[n++] = (z * W + y) * W + x;
+        }
+    };
+    static const Offsets cell;
+    int n = 0;
+    out[n++] = -1;
+    for (int q = 0; q < cell.n; ++q) {  // fewer than kCellPrims corners
+        std::int32_t pr = at[cell.at[q]];
+        if (pr < 0 || out[n - 1] == pr) continue;
+        bool seen = false;
+        for (int k = 1; k < n && !seen; ++k) seen = out[k] == pr;
+        if (!seen) out[n++] = pr;
+    }
     return n;
 }
 
@@ -142,9 +207,7 @@ void Contour::cells_of(std::size_t i, double simplify) {
     out.homes.clear();
     std::uint8_t signs[9][9][9];
     load_signs(bi, bj, bk, signs);
-    std::vector<Qef> loop_qef;  // 4 per cell slot
-    std::vector<std::int16_t> at(512, -1);
-    loop_qef.reserve(256);
+    std::vector<Qef> cell_qef;  // simplifying: the one-sheet cells' QEFs, by cell (the others' stay empty)
     std::vector<Vec3> leaf_pos;
     std::vector<VertexHome> leaf_home;
     for (int k = 0; k < B; ++k)
@@ -180,8 +243,7 @@ void Contour::cells_of(std::size_t i, double simplify) {
                     leaf_home.push_back({lo + origin, lo + Vec3{h, h, h} + origin, q[lp].mass() + origin,
                                          q[lp].min_nz >= kUpward, -1, p.loop_count == 1});
                 }
-                at[c.local] = std::int16_t(out.cells.size());
-                for (int lp = 0; lp < 4; ++lp) loop_qef.push_back(q[lp]);
+                if (simplify > 0) cell_qef.push_back(q[0]);
                 out.cells.push_back(c);
             }
     // Octree simplification inside the brick: levels 1..3 (2, 4, 8 cells a side).
@@ -190,16 +252,16 @@ void Contour::cells_of(std::size_t i, double simplify) {
     std::vector<Qef> nq[4];
     std::vector<Vec3> npos[4];
     std::vector<std::int32_t> nvid[4];
-    state[0].assign(512, 0);
-    nq[0].resize(512);
-    for (std::size_t ci = 0; ci < out.cells.size(); ++ci) {
-        const Cell& c = out.cells[ci];
-        int lc = cube::pattern(c.mask).loop_count;
-        state[0][c.local] = lc == 1 ? 1 : 2;
-        nq[0][c.local] = loop_qef[4 * ci];
-    }
     int top = 0;
     if (simplify > 0) {
+        state[0].assign(512, 0);
+        nq[0].resize(512);
+        for (std::size_t ci = 0; ci < out.cells.size(); ++ci) {
+            const Cell& c = out.cells[ci];
+            int lc = cube::pattern(c.mask).loop_count;
+            state[0][c.local] = lc == 1 ? 1 : 2;
+            nq[0][c.local] = cell_qef[ci];
+        }
         for (int L = 1; L <= 3; ++L) {
             int n = B >> L, nc = B >> (L - 1), S = 1 << L;
             state[L].assign(std::size_t(n * n * n), 0);
@@ -244,6 +306,8 @@ void Contour::cells_of(std::size_t i, double simplify) {
         }
     }
     for (int L = 1; L <= top; ++L) nvid[L].assign(state[L].size(), -1);
+    PrimHalo halo;
+    load_prims(bi, bj, bk, halo);
     // Emit vertices: a cell uses the coarsest merged node above it, else its own.
     for (Cell& c : out.cells) {
         int lx = c.local & 7, ly = (c.local >> 3) & 7, lz = c.local >> 6;
@@ -261,7 +325,7 @@ void Contour::cells_of(std::size_t i, double simplify) {
                 int x = repId % n, y = (repId / n) % n, z = repId / (n * n);
                 Vec3 lo = s_.corner_position(I0 + x * S, J0 + y * S, K0 + z * S);
                 std::int32_t prims[kCellPrims];
-                int np = block_prims(I0 + x * S, J0 + y * S, K0 + z * S, S, prims);
+                int np = block_prims(halo, I0 + x * S, J0 + y * S, K0 + z * S, S, prims);
                 out.verts.push_back(onto_surface(npos[repL][std::size_t(repId)] + origin, prims, np, lo,
                                                  lo + Vec3{S * h, S * h, S * h}));
                 const Qef& mq = nq[repL][std::size_t(repId)];
@@ -275,7 +339,7 @@ void Contour::cells_of(std::size_t i, double simplify) {
                 Vec3 v = leaf_pos[std::size_t(c.vert[lp])] + origin;
                 if (lc == 1) {  // onto the surface, where the QEF minimiser may be (half a cell around it)
                     std::int32_t prims[kCellPrims];
-                    int np = block_prims(I0 + lx, J0 + ly, K0 + lz, 1, prims);
+                    int np = block_prims(halo, I0 + lx, J0 + ly, K0 + lz, 1, prims);
                     Vec3 lo = s_.corner_position(I0 + lx, J0 + ly, K0 + lz);
                     const Vec3 margin{0.5 * h, 0.5 * h, 0.5 * h};
                     v = onto_surface(v, prims, np, lo - margin, lo + Vec3{h, h, h} + margin);
