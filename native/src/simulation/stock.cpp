@@ -195,16 +195,22 @@ void Stock::fill_air(Brick& br, int i0, int j0, int k0, int size, std::uint32_t 
 }
 
 // The largest negated value of the 4 x 4 x 4 corners at (i0, j0, k0): a move
-// that comes no nearer than that to any of them changes none.
-float Stock::largest_need_4(const Brick& br, int i0, int j0, int k0) {
-    float low = br.value[local(i0, j0, k0)];
-    for (int k = k0; k < k0 + 4; ++k)
-        for (int j = j0; j < j0 + 4; ++j) {
-            const float* row = br.value + local(i0, j, k);
-            float r = std::min(std::min(row[0], row[1]), std::min(row[2], row[3]));
-            low = std::min(low, r);
-        }
-    return -low;
+// that comes no nearer than that to any of them changes none. need2[c]: the
+// same of its eight 2 x 2 x 2 blocks (c = x + 2 y + 4 z), at least -band.
+float Stock::largest_need_4(const Brick& br, int i0, int j0, int k0, float* need2) const {
+    float low[8];
+    for (int c = 0; c < 8; ++c) {
+        const float* v = br.value + local(i0 + 2 * (c & 1), j0 + 2 * ((c >> 1) & 1), k0 + 2 * (c >> 2));
+        low[c] = std::min(std::min(std::min(v[0], v[1]), std::min(v[kBrick], v[kBrick + 1])),
+                          std::min(std::min(v[kBrick * kBrick], v[kBrick * kBrick + 1]),
+                                   std::min(v[kBrick * kBrick + kBrick], v[kBrick * kBrick + kBrick + 1])));
+    }
+    float lowest = low[0];
+    for (int c = 0; c < 8; ++c) {
+        lowest = std::min(lowest, low[c]);
+        need2[c] = std::max(-float(band_), -low[c]);
+    }
+    return -lowest;
 }
 
 void Stock::note_air_2(Brick& br, int i0, int j0, int k0) const {
@@ -297,7 +303,8 @@ void Stock::ball_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, i
         fill_air(br, i0, j0, k0, size, mi);
         return;
     }
-    if (size == 4 && near >= double(largest_need_4(br, i0, j0, k0))) return;
+    float need2[8];
+    if (size == 4 && near >= double(largest_need_4(br, i0, j0, k0, need2))) return;
     double x[8], y[8], z[8], out[8], slopes[8];
     if (size == 2) {
         int l[8];
@@ -340,6 +347,8 @@ void Stock::ball_block(Brick& br, const Vec3& corner0, int i0, int j0, int k0, i
         int a = i0 + s * (c & 1), b = j0 + s * ((c >> 1) & 1), e = k0 + s * (c >> 2);
         std::uint64_t bits = block_bits(a, b, e, s);
         if ((br.air_mask & bits) == bits) continue;
+        // and the call's test against its corners' values (which returns before any other effect)
+        if (s == 2 && out[c] - child_e * slopes[c] - kCullSlack >= double(need2[c])) continue;
         ball_block(br, corner0, a, b, e, s, mi, ball, out[c], slopes[c], skip);
     }
 }

@@ -181,7 +181,7 @@ private:
                     const BallSweep& ball, double d_centre, double slope, const Skip& skip);
     void fill_air(Brick& br, int i0, int j0, int k0, int size, std::uint32_t m) const;
     void note_air_2(Brick& br, int i0, int j0, int k0) const;
-    static float largest_need_4(const Brick& br, int i0, int j0, int k0);
+    float largest_need_4(const Brick& br, int i0, int j0, int k0, float* need2) const;
     bool collapse_if_uniform(std::size_t b);
     // removed_volume (volume.cpp)
     void column_moves(int i0, int i1, int j0, int j1, std::vector<std::int32_t>& out) const;
