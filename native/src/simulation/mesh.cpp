@@ -157,7 +157,7 @@ Crossing Contour::make_crossing(int I, int J, int K, int axis, double f0, double
         double best = -INFINITY;
         for (int q = 0; q < use; ++q) {
             Vec3 gq;
-            double v = s_.primitive_field(prims[q], x, &gq);
+            double v = field(prims[q], x, &gq);
             if (v > best) { best = v; grad = gq; }
         }
         return best;
@@ -188,7 +188,7 @@ Crossing Contour::make_crossing(int I, int J, int K, int axis, double f0, double
         // Does a neighbouring corner's move cut deeper at the point found? Then solve on all.
         Vec3 x = p0 + dir * t;
         bool deeper = !found;
-        for (int q = n_base; q < np && !deeper; ++q) deeper = s_.primitive_field(prims[q], x, nullptr) > 1e-12;
+        for (int q = n_base; q < np && !deeper; ++q) deeper = field(prims[q], x, nullptr) > 1e-12;
         if (deeper) {
             use = np;
             found = solve(t, n);

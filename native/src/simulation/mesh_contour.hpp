@@ -130,6 +130,12 @@ public:
         for (std::size_t i = 0; i < alloc_.size(); ++i) slot_[alloc_[i]] = std::int32_t(i);
         edges_.resize(alloc_.size());
         cells_.resize(alloc_.size());
+        balls_.resize(s.move_count());
+        is_ball_.resize(s.move_count());
+        parallel_for(s.move_count(), 4096, threads, nullptr, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t m = begin; m < end; ++m)
+                if ((is_ball_[m] = s.is_ball_move(std::int32_t(m)))) balls_[m] = s.ball_move_sweep(std::int32_t(m));
+        });
         if (progress_) progress_->set_total(3 * alloc_.size());
     }
 
@@ -142,6 +148,15 @@ public:
     SimMesh marching_cubes();
 
 private:
+    // Stock::primitive_field, a ball's move through its sweep set up once (the same bits).
+    double field(std::int32_t prim, Vec3 p, Vec3* grad) const {
+        if (prim >= 0 && is_ball_[std::size_t(prim)]) {
+            double d = balls_[std::size_t(prim)](p, grad);
+            if (grad) *grad = -*grad;
+            return -d;
+        }
+        return s_.primitive_field(prim, p, grad);
+    }
     void brick_coords(std::size_t b, int& bi, int& bj, int& bk) const;
     const Crossing* crossing(int I, int J, int K, int axis, std::int32_t* global = nullptr) const;
     Crossing make_crossing(int I, int J, int K, int axis, double f0, double f1) const;
@@ -224,6 +239,8 @@ private:
     std::vector<VertexHome> homes_;
     // Per brick: its triangles (tris) were made from the current vertices and numbers.
     std::vector<std::uint8_t> tris_current_;
+    std::vector<BallSweep> balls_;       // per move: a ball's sweep (is_ball_), else unused
+    std::vector<std::uint8_t> is_ball_;
 };
 
 }  // namespace intaglio::contour

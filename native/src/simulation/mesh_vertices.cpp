@@ -166,25 +166,25 @@ int Contour::block_prims(const PrimHalo& halo, int I, int J, int K, int S, std::
 }
 
 Vec3 Contour::onto_surface(Vec3 v, const std::int32_t* prims, int n, Vec3 lo, Vec3 hi, double* residual) const {
-    auto field = [&](Vec3 x, Vec3& grad) {
+    auto field_at = [&](Vec3 x, Vec3& grad) {
         double best = -INFINITY;
         for (int q = 0; q < n; ++q) {
             Vec3 gq;
-            double f = s_.primitive_field(prims[q], x, &gq);
+            double f = field(prims[q], x, &gq);
             if (f > best) { best = f; grad = gq; }
         }
         return best;
     };
     const double eps = 1e-9 * s_.resolution();
     Vec3 g;
-    double f = field(v, g);
+    double f = field_at(v, g);
     for (int it = 0; it < 4 && std::fabs(f) > eps; ++it) {
         double gg = dot(g, g);
         if (!(gg > 0)) break;
         Vec3 t = v - g * (f / gg);
         t = {std::clamp(t.x, lo.x, hi.x), std::clamp(t.y, lo.y, hi.y), std::clamp(t.z, lo.z, hi.z)};
         Vec3 gt;
-        double ft = field(t, gt);
+        double ft = field_at(t, gt);
         if (!(std::fabs(ft) < std::fabs(f))) break;
         v = t;
         f = ft;

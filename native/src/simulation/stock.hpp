@@ -158,6 +158,12 @@ public:
     // The primitives' own signed distance (positive = air side of the primitive,
     // i.e. the field value that primitive alone gives) and its gradient.
     double primitive_field(std::int32_t prim, Vec3 p, Vec3* grad) const;
+    // A move of a ball: its primitive_field is -ball_move_sweep(prim)(p, grad) (grad negated), the same bits.
+    bool is_ball_move(std::int32_t prim) const { return prim >= 0 && cutters_[moves_[std::size_t(prim)].cutter].is_ball(); }
+    BallSweep ball_move_sweep(std::int32_t prim) const {
+        const Move& m = moves_[std::size_t(prim)];
+        return cutters_[m.cutter].ball_sweep_of(m.a, m.b);
+    }
 
 private:
     struct Move {

@@ -144,6 +144,8 @@ double SweepCutter::ball_sweep(Vec3 a, Vec3 v, Vec3 p, Vec3* grad) const {
     return BallSweep(a, a + v, r_)(p, grad);
 }
 
+BallSweep SweepCutter::ball_sweep_of(Vec3 a, Vec3 b) const { return BallSweep(a, a + (b - a), r_); }
+
 double SweepCutter::sweep_distance(Vec3 a, Vec3 b, Vec3 p, double tau, Vec3* grad) const {
     Vec3 v = b - a;
     if (ball_) return ball_sweep(a, v, p, grad);

@@ -53,6 +53,8 @@ inline void root8(const double* in, double* out) {
 #endif
 }
 
+struct BallSweep;
+
 class SweepCutter {
 public:
     SweepCutter() = default;
@@ -67,6 +69,10 @@ public:
     // exit); otherwise it is the value to about 1e-12 mm. grad (if not null)
     // receives the gradient (unit vector outwards) when the value is below tau.
     double sweep_distance(Vec3 a, Vec3 b, Vec3 p, double tau, Vec3* grad = nullptr) const;
+
+    // A ball's (is_ball) sweep along a..b set up for repeated queries: the same
+    // bits as sweep_distance(a, b, p, INFINITY, grad).
+    BallSweep ball_sweep_of(Vec3 a, Vec3 b) const;
 
     // Half-width of the footprint and the height of the cutting part.
     double radius() const { return R_; }
