@@ -158,13 +158,23 @@ public:
     // The primitives' own signed distance (positive = air side of the primitive,
     // i.e. the field value that primitive alone gives) and its gradient.
     double primitive_field(std::int32_t prim, Vec3 p, Vec3* grad) const;
+    // A move of a ball: its primitive_field is -ball_move_sweep(prim)(p, grad) (grad negated), the same bits.
+    bool is_ball_move(std::int32_t prim) const { return prim >= 0 && cutters_[moves_[std::size_t(prim)].cutter].is_ball(); }
+    BallSweep ball_move_sweep(std::int32_t prim) const {
+        const Move& m = moves_[std::size_t(prim)];
+        return cutters_[m.cutter].ball_sweep_of(m.a, m.b);
+    }
 
 private:
     struct Move {
         Vec3 a, b;
         std::uint32_t cutter;
     };
-    void cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t count, std::size_t chunk_end);
+    struct CutScratch;
+    // Applies the listed moves (all of one cut call: moves [chunk_begin, chunk_end) are
+    // being applied) to brick b; sweeps: a ball's, one per move of the chunk, else null.
+    void cut_brick(std::size_t b, const std::uint32_t* moves, std::size_t count, std::size_t chunk_begin,
+                   std::size_t chunk_end, const BallSweep* sweeps, CutScratch& scratch);
     struct Skip {
         bool pred = false, succ = false;  // the chained previous / next move is applied
         Vec3 a{}, b{};
@@ -177,7 +187,7 @@ private:
                     const BallSweep& ball, double d_centre, double slope, const Skip& skip);
     void fill_air(Brick& br, int i0, int j0, int k0, int size, std::uint32_t m) const;
     void note_air_2(Brick& br, int i0, int j0, int k0) const;
-    static float largest_need_4(const Brick& br, int i0, int j0, int k0);
+    float largest_need_4(const Brick& br, int i0, int j0, int k0, float* need2) const;
     bool collapse_if_uniform(std::size_t b);
     // removed_volume (volume.cpp)
     void column_moves(int i0, int i1, int j0, int j1, std::vector<std::int32_t>& out) const;
