@@ -9,8 +9,10 @@
 // (else its crossings' mass point), a merged cube's within the cube and under the
 // `simplify` QEF error; a vertex moves onto the surface only while that brings the field
 // closer to zero (to 1e-9 of a cell); the fold repair runs at most 4 rounds per pass and
-// 9 passes of splitting merged cubes. Everything is per brick, so the result is the same
-// at any thread count.
+// 9 passes of splitting merged cubes. Everything is per brick (the final numbering of the
+// vertices, by their first use in the triangles, is found in parallel but is that of the
+// serial scan), so the result is the same at any thread count. The contouring keeps a copy
+// of each ball move's sweep set up (about 100 bytes a move) besides the crossings and cells.
 #pragma once
 
 #include <algorithm>

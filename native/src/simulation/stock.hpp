@@ -17,8 +17,10 @@
 // bricks are then processed in parallel, each applying its own moves: a
 // ball's nearest first (by the sweep's distance at the brick's centre, then
 // by move; those that cannot reach the brick are dropped), so its corners
-// soon hold about their final values; other cutters' in path order (a run
-// of chained descending moves backwards). Within a brick a move descends an
+// soon hold about their final values (a brick that one ball's sweep holds
+// whole, as the shaft over the cut surface holds most bricks a move reaches,
+// becomes air at once: the sorted pass would end so too); other cutters' in
+// path order (a run of chained descending moves backwards). Within a brick a move descends an
 // implicit octree (8^3 -> 4^3 -> 2^3 -> corners), skipping a block when a
 // lower bound of the sweep's distance over it proves it can change no
 // corner, or filling it with air when the block is entirely inside. The
