@@ -9,7 +9,8 @@ refuses such a kind: no placeholder toolpaths.
 
 compute(kind_id, inputs, tool, params, progress, cancel, name) -> list[Toolpath]
     The operation's toolpaths in cutting order, one per tool (cam.strategies):
-    named after the operation (cam.toolpath.part_name), kind set.
+    named after the operation (cam.toolpath.part_name), kind set; a part that came
+    out empty (a floor with nothing to clear) is left out, the own one never.
 """
 from __future__ import annotations
 
@@ -165,6 +166,9 @@ def compute(
         if message.startswith(where):
             raise
         raise ValueError(f"{where}: {message}") from None
+    # a part that came out empty (a floor with nothing to clear) is no toolpath; the operation's
+    # own toolpath stays, empty or not, with its empty_reason
+    toolpaths = [tp for tp in toolpaths if tp.passes or not tp.part]
     for tp in toolpaths:
         tp.kind = kind_id
         if name:

@@ -25,8 +25,6 @@ import numpy as np
 
 from .loops2d import inside_even_odd, xy_loops
 from .params import MAX_LEVELS, within_budget
-# The 2D strategies' shared helpers, reached as ol.<name> by cam.pocket and cam.vcarve; their
-# homes are cam.progress and cam.params.
 
 
 def engine():

@@ -197,7 +197,6 @@ def axis_cleanup(region, distances, loops, level, comp, radius: float, tolerance
     Returns {component: [chain (K, 2)]}, each chain assigned to the smallest level-k region
     that contains it. progress, cancel: checked at every level (cam.progress.checkpoint).
     """
-
     out: dict[int, list[np.ndarray]] = {}
     level = np.asarray(level)
     comp = np.asarray(comp)

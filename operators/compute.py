@@ -33,13 +33,11 @@ class _ComputeBase(BackgroundOperator):
             if own.is_empty():
                 why = f": {own.empty_reason}" if own.empty_reason else ""
                 self.report({"WARNING"}, f"operation '{prepared.name}' produced no toolpath{why}")
-            written = set()
             for tp in toolpaths:
-                if tp.passes or tp is own:  # an empty floor is no toolpath; the empty own one is kept, reported
-                    writers.write_toolpath(context.scene, tp.name, [p.points for p in tp.passes],
-                                           [p.linked for p in tp.passes], [p.entry_top for p in tp.passes],
-                                           made_from=prepared.made_from, digest=prepared.digest)
-                    written.add(tp.name)
+                writers.write_toolpath(context.scene, tp.name, [p.points for p in tp.passes],
+                                       [p.linked for p in tp.passes], [p.entry_top for p in tp.passes],
+                                       made_from=prepared.made_from, digest=prepared.digest)
+            written = {tp.name for tp in toolpaths}
             for part in PARTS:  # a part this run did not make (the floor tool was removed) goes
                 if part_name(prepared.name, part) not in written:
                     writers.remove_toolpath(context.scene, part_name(prepared.name, part))

@@ -54,8 +54,7 @@ def compute_all(prepared, progress=None, cancel: CancelFlag | None = None):
                                        cancel.token if cancel is not None else None, name=p.name)
         for tp in toolpaths:
             tp.safe_z = p.safe_z
-            if tp.passes or not tp.part:  # an empty floor is no toolpath; an empty operation is reported
-                fresh[tp.name] = tp
+            fresh[tp.name] = tp
         results.append((p, toolpaths))
     if progress is not None:
         progress(1.0)
