@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <numbers>
 #include <string>
 
 #include "bind_support.hpp"
@@ -318,6 +319,20 @@ void bind_voronoi(py::module_& m) {
                 return std::make_shared<off::Region>(raw, &progress);
             });
         };
+        constexpr double kDegree = std::numbers::pi / 180.0;
+        // OutlineRegion.vcarve and the module-level vcarve: (paths, closed, r0)
+        auto vcarve_result = [check_tol, to_array3](const off::Region& r, double angle, double max_depth,
+                                                    double tolerance, double filter_angle) {
+            check_tol(tolerance, "vcarve");
+            off::VCarvePaths v;
+            {
+                py::gil_scoped_release release;
+                v = r.vcarve(0.5 * angle * kDegree, max_depth, tolerance, filter_angle * kDegree);
+            }
+            py::list paths;
+            for (const auto& p : v.paths) paths.append(to_array3(p));
+            return py::make_tuple(paths, py::cast(v.closed), v.floor_clearance);
+        };
         m.def("prepare_outlines",
               [parse_loops, to_array2](const py::object& loops) {
                   off::PreparedOutlines p;
@@ -433,7 +448,7 @@ void bind_voronoi(py::module_& m) {
                      off::VCarvePaths v;
                      {
                          py::gil_scoped_release release;
-                         v = r.axis_chains(lo, hi, 1.0, tolerance, std::cos(filter_angle * 3.14159265358979323846 / 180.0),
+                         v = r.axis_chains(lo, hi, 1.0, tolerance, std::cos(filter_angle * kDegree),
                                            std::numeric_limits<double>::quiet_NaN());
                      }
                      py::list paths;
@@ -446,18 +461,9 @@ void bind_voronoi(py::module_& m) {
                  "(L, 3) of (x, y, clearance), closed ones repeating their first point; returns (paths, closed).\n"
                  "Axis edges between segments turning by less than filter_angle degrees are left out.")
             .def("vcarve",
-                 [check_tol, to_array3](const off::Region& r, double angle, double max_depth, double tolerance,
-                                        double filter_angle) {
-                     check_tol(tolerance, "vcarve");
-                     const double deg = 3.14159265358979323846 / 180.0;
-                     off::VCarvePaths v;
-                     {
-                         py::gil_scoped_release release;
-                         v = r.vcarve(0.5 * angle * deg, max_depth, tolerance, filter_angle * deg);
-                     }
-                     py::list paths;
-                     for (const auto& p : v.paths) paths.append(to_array3(p));
-                     return py::make_tuple(paths, py::cast(v.closed), v.floor_clearance);
+                 [vcarve_result](const off::Region& r, double angle, double max_depth, double tolerance,
+                                 double filter_angle) {
+                     return vcarve_result(r, angle, max_depth, tolerance, filter_angle);
                  },
                  py::arg("angle"), py::arg("max_depth") = INFINITY, py::arg("tolerance") = 0.01,
                  py::arg("filter_angle") = 30.0,
@@ -499,50 +505,16 @@ void bind_voronoi(py::module_& m) {
               py::arg("loops"), py::arg("distance"),
               "Like offset(), as lines and arcs: per loop an (M, 8) array (kind, x0, y0, x1, y1, cx, cy, ccw).");
         m.def("vcarve",
-              [build_region, check_tol, to_array3, to_array2](const py::object& loops, double angle, double max_depth,
-                                                              double tolerance, double floor_tool_diameter,
-                                                              double floor_stepover, double filter_angle,
-                                                              const py::object& progress, const py::object& cancel) {
-                  check_tol(tolerance, "vcarve");
-                  if (!(angle > 0 && angle < 180))
-                      throw InputError("vcarve: the V-bit included angle must be between 0 and 180 degrees");
-                  if (!(floor_tool_diameter >= 0)) throw InputError("vcarve: floor_tool_diameter must be >= 0");
+              [build_region, vcarve_result](const py::object& loops, double angle, double max_depth, double tolerance,
+                                            double filter_angle, const py::object& progress,
+                                            const py::object& cancel) {
                   auto r = build_region(loops, progress, cancel, "vcarve");
-                  const double deg = 3.14159265358979323846 / 180.0;
-                  off::VCarvePaths v;
-                  std::vector<off::LevelLoop> floor;
-                  {
-                      py::gil_scoped_release release;
-                      v = r->vcarve(0.5 * angle * deg, max_depth, tolerance, filter_angle * deg);
-                      if (std::isfinite(v.floor_clearance)) {
-                          double step = floor_stepover > 0 ? floor_stepover
-                                                           : std::max(floor_tool_diameter * 0.4, 4 * tolerance);
-                          std::vector<double> ds;
-                          for (double d = v.floor_clearance + 0.5 * floor_tool_diameter;
-                               d < r->max_clearance() && ds.size() < 100000; d += step)
-                              ds.push_back(d);
-                          if (floor_tool_diameter == 0 && !ds.empty()) ds.erase(ds.begin());  // r0 is the V-bit's own pass
-                          floor = r->levels(ds, tolerance);
-                      }
-                  }
-                  py::list paths, floor_out;
-                  for (const auto& p : v.paths) paths.append(to_array3(p));
-                  for (const auto& L : floor) {
-                      std::vector<Vec3> p3;
-                      for (Vec2 q : L.points) p3.push_back({q.x, q.y, -max_depth});
-                      if (!L.points.empty()) p3.push_back({L.points[0].x, L.points[0].y, -max_depth});
-                      floor_out.append(to_array3(p3));
-                  }
-                  return py::make_tuple(paths, floor_out);
+                  return vcarve_result(*r, angle, max_depth, tolerance, filter_angle);
               },
               py::arg("loops"), py::arg("angle"), py::arg("max_depth") = INFINITY, py::arg("tolerance") = 0.01,
-              py::arg("floor_tool_diameter") = 0.0, py::arg("floor_stepover") = 0.0, py::arg("filter_angle") = 30.0,
-              py::arg("progress") = py::none(), py::arg("cancel") = py::none(),
-              "V-carve closed loops [(K, 2) mm] with a V-bit of included `angle` degrees: returns (paths, floor).\n"
-              "paths: (L, 3) V-bit chains along the medial axis at z = -clearance / tan(angle / 2), cut off at\n"
-              "max_depth where the V-bit instead follows the floor's edge (the offset at max_depth *\n"
-              "tan(angle / 2)). floor: closed (L, 3) loops at z = -max_depth clearing the flat floor with a\n"
-              "flat tool of floor_tool_diameter (0: the V-bit's tip) at floor_stepover (0: 40% of the tool\n"
-              "diameter); empty when nothing is deeper than max_depth.");
+              py::arg("filter_angle") = 30.0, py::arg("progress") = py::none(), py::arg("cancel") = py::none(),
+              "OutlineRegion(loops, progress, cancel).vcarve(angle, max_depth, tolerance, filter_angle): the\n"
+              "V-bit chains of closed loops [(K, 2) mm], returns (paths, closed, r0). The floor deeper than\n"
+              "max_depth (clearance over r0) is left to plan: cam.vcarve clears it.");
     }
 }

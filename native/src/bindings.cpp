@@ -20,6 +20,7 @@
 #include <future>
 #include <limits>
 #include <memory>
+#include <numbers>
 #include <string>
 #include <thread>
 
@@ -152,14 +153,14 @@ PYBIND11_MODULE(intaglio_native, m) {
         .def_property_readonly("radius", [](const CutterShape& c) { return c.radius; })
         .def_property_readonly("corner_radius", [](const CutterShape& c) { return c.corner_radius; },
                                "Corner radius (BALL: the radius; TAPERED: the tip radius).")
-        .def_property_readonly("angle", [](const CutterShape& c) { return c.half_angle * 360.0 / 3.14159265358979323846; },
+        .def_property_readonly("angle", [](const CutterShape& c) { return c.half_angle * 360.0 / std::numbers::pi; },
                                "Included angle in degrees (V; TAPERED: twice the taper per side; 0 otherwise).")
         .def_property_readonly("tip_radius",
                                [](const CutterShape& c) { return c.kind == CutterKind::TaperedBall ? c.corner_radius : 0.0; },
                                "TAPERED: radius of the tip ball (0 otherwise).")
         .def_property_readonly("taper_angle",
                                [](const CutterShape& c) {
-                                   return c.kind == CutterKind::TaperedBall ? c.half_angle * 180.0 / 3.14159265358979323846
+                                   return c.kind == CutterKind::TaperedBall ? c.half_angle * 180.0 / std::numbers::pi
                                                                             : 0.0;
                                },
                                "TAPERED: taper per side in degrees, flank to tool axis (0 otherwise).")

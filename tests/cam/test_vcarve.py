@@ -72,7 +72,7 @@ def test_rapids_are_ordered(words):
     ours = ordering.rapid_length(starts, ends, list(range(n)), [False] * n)
     # the same chains in the engine's order are much worse
     import intaglio_native
-    raw, _ = intaglio_native.vcarve(loops, 90.0, 10.0, TOL)
+    raw, _, _ = intaglio_native.vcarve(loops, 90.0, 10.0, TOL)
     rs = np.array([p[0, :2] for p in raw])
     re = np.array([p[-1, :2] for p in raw])
     assert ours < 0.5 * ordering.rapid_length(rs, re, list(range(len(raw))), [False] * len(raw))

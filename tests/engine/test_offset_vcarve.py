@@ -117,7 +117,7 @@ def test_clamped_vcarve_follows_the_floor_edge_and_leaves_a_floor(words):
     _, loops, region, poly = words
     angle, max_depth = 60.0, 0.25
     tan_half = math.tan(math.radians(angle) / 2)
-    paths, _, r0 = region.vcarve(angle, max_depth, TOL)
+    paths, closed, r0 = region.vcarve(angle, max_depth, TOL)
     assert r0 == pytest.approx(max_depth * tan_half)
     boundary = poly.boundary
     z = np.concatenate([P[:, 2] for P in paths])
@@ -129,15 +129,10 @@ def test_clamped_vcarve_follows_the_floor_edge_and_leaves_a_floor(words):
     # the walls plus the floor (clearance > r0) cover the letters
     cleared = unary_union([cone_footprint(paths, tan_half), poly.buffer(-r0)])
     assert cleared.intersection(poly).area / poly.area >= 0.97
-    # the module-level call gives the same V-bit paths plus the floor loops
-    p2, floor = intaglio_native.vcarve(loops, angle, max_depth, TOL, floor_tool_diameter=0.2, floor_stepover=0.08)
-    assert len(p2) == len(paths)
-    assert floor
-    for F in floor:
-        assert np.all(F[:, 2] == -max_depth)
-        for p in F[:: max(1, len(F) // 10)]:
-            assert boundary.distance(Point(p[:2])) >= r0 + 0.1 - 1e-3  # tool centre: r0 + its radius or more
-            assert poly.contains(Point(p[:2]))
+    # the module-level call is the region's, bit for bit (the floor is cam.vcarve's to plan)
+    p2, c2, r2 = intaglio_native.vcarve(loops, angle, max_depth, TOL)
+    assert r2 == r0 and c2 == closed and len(p2) == len(paths)
+    assert all(np.array_equal(a, b) for a, b in zip(p2, paths))
 
 
 def test_vcarve_chains_are_maximal(words):
@@ -160,7 +155,7 @@ def test_vcarve_chains_are_maximal(words):
 def test_sharp_corner_filter():
     # a square: the four corner bisectors are the whole medial axis (they meet at the centre)
     sq = [np.array([[0, 0], [4, 0], [4, 4], [0, 4]], float)]
-    paths, _ = intaglio_native.vcarve(sq, 90.0)
+    paths, _, _ = intaglio_native.vcarve(sq, 90.0)
     pts = np.concatenate(paths)
     corners = {(0, 0), (4, 0), (4, 4), (0, 4)}
     assert corners <= {tuple(np.round(p[:2], 9)) for p in pts}
@@ -168,7 +163,7 @@ def test_sharp_corner_filter():
     # a polygon close to a circle: no spikes to its vertices, only the centre region remains
     t = np.linspace(0, 2 * np.pi, 90, endpoint=False)
     circle = [np.stack([5 * np.cos(t), 5 * np.sin(t)], axis=1)]
-    paths, _ = intaglio_native.vcarve(circle, 90.0)
+    paths, _, _ = intaglio_native.vcarve(circle, 90.0)
     pts = np.concatenate(paths)
     assert np.all(np.hypot(pts[:, 0], pts[:, 1]) < 0.5)
     assert np.all(pts[:, 2] < -4.9)
@@ -218,7 +213,7 @@ def star_polygons():
 def test_random_polygons_vcarve(loops, angle):
     poly = even_odd(loops)
     tan_half = math.tan(math.radians(angle) / 2)
-    paths, _ = intaglio_native.vcarve(loops, angle, tolerance=0.01)
+    paths, _, _ = intaglio_native.vcarve(loops, angle, tolerance=0.01)
     a, b = segments_of(loops)
     for P in paths:
         for p in P:

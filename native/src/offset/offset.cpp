@@ -5,6 +5,7 @@
 #include <tuple>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <numeric>
 #include <string>
 #include <utility>
@@ -15,7 +16,7 @@ namespace intaglio::offset {
 
 namespace {
 
-constexpr double PI = 3.14159265358979323846;
+using std::numbers::pi;
 
 Vec2 vertex_xy(const voronoi::Diagram& d, std::int64_t v) { return {d.vxy[2 * v], d.vxy[2 * v + 1]}; }
 
@@ -30,8 +31,8 @@ Vec2 unit(Vec2 v) {
 
 // Angle step that keeps the chord of an arc of radius r within tol of it.
 double arc_step(double r, double tol) {
-    if (!(r > tol)) return PI / 2;
-    return std::min(PI / 8, 2 * std::acos(1 - tol / r));
+    if (!(r > tol)) return pi / 2;
+    return std::min(pi / 8, 2 * std::acos(1 - tol / r));
 }
 
 }  // namespace
@@ -178,9 +179,9 @@ std::vector<OffsetLoop> Region::offset(double t) const {
                 double a0 = std::atan2(q.y - site.a.y, q.x - site.a.x);
                 double a1 = std::atan2(pt.y - site.a.y, pt.x - site.a.x);
                 double sweep = a0 - a1;
-                while (sweep < 0) sweep += 2 * PI;
-                while (sweep >= 2 * PI) sweep -= 2 * PI;
-                if (sweep > 0 && sweep < 1.5 * PI) {
+                while (sweep < 0) sweep += 2 * pi;
+                while (sweep >= 2 * pi) sweep -= 2 * pi;
+                if (sweep > 0 && sweep < 1.5 * pi) {
                     piece.kind = 1;
                     piece.c = site.a;
                     piece.r = d;
@@ -229,7 +230,7 @@ std::vector<Vec2> Region::sample(const OffsetLoop& loop, double tolerance) {
             double a0 = std::atan2(p.p0.y - p.c.y, p.p0.x - p.c.x);
             double a1 = std::atan2(p.p1.y - p.c.y, p.p1.x - p.c.x);
             double sweep = p.ccw ? a1 - a0 : a0 - a1;
-            while (sweep < 0) sweep += 2 * PI;
+            while (sweep < 0) sweep += 2 * pi;
             int n = int(std::ceil(sweep / arc_step(p.r, tolerance)));
             for (int i = 1; i < n; ++i) {
                 double a = a0 + (p.ccw ? 1 : -1) * sweep * double(i) / double(n);
@@ -404,10 +405,10 @@ bool Region::half_edge_on_axis(std::int64_t e, double cos_filter) const {
 }
 
 VCarvePaths Region::vcarve(double half_angle, double max_depth, double tolerance, double filter_angle) const {
-    if (!(half_angle > 0 && half_angle < PI / 2))
+    if (!(half_angle > 0 && half_angle < pi / 2))
         throw InputError("vcarve: the V-bit angle must be between 0 and 180 degrees");
     if (!(tolerance > 0)) throw InputError("vcarve: tolerance must be positive");
-    if (!(filter_angle >= 0 && filter_angle < PI / 2))
+    if (!(filter_angle >= 0 && filter_angle < pi / 2))
         throw InputError("vcarve: the filter angle must be between 0 and 90 degrees");
     const double tanh = std::tan(half_angle);
     const bool clamp = std::isfinite(max_depth) && max_depth > 0;

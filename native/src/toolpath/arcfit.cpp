@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <numbers>
 #include <cstdlib>
 #include <limits>
 #include <optional>
@@ -16,7 +17,7 @@ namespace intaglio::toolpath {
 namespace {
 
 constexpr double kTiny = 1e-12;
-constexpr double kPi = 3.14159265358979323846;
+using std::numbers::pi;
 
 // A float as Python's repr() writes it, so messages read the same from the
 // engine as they did from Python ("got 0.0", "got 1e-05", "got nan").
@@ -52,7 +53,7 @@ void check_settings(const ArcFitSettings& s) {
     if (!(0 < s.min_radius && s.min_radius <= s.max_radius))
         throw InputError("arc radius limits must satisfy 0 < min_radius <= max_radius, got " +
                          py_float(s.min_radius) + ", " + py_float(s.max_radius));
-    if (!(0 < s.max_sweep && s.max_sweep < 2 * kPi))
+    if (!(0 < s.max_sweep && s.max_sweep < 2 * pi))
         throw InputError("max_sweep must be between 0 and 2*pi radians, got " + py_float(s.max_sweep));
 }
 
@@ -199,7 +200,7 @@ std::optional<Arc> ArcTester::fit(std::size_t i, std::size_t j) {
     const double sign = total > 0 ? 1.0 : -1.0;
     for (std::size_t k = 1; k < phi_.size(); ++k) {
         const double step = phi_[k] * sign;
-        if (step <= 1e-12 || step >= kPi - 1e-9) return std::nullopt;
+        if (step <= 1e-12 || step >= pi - 1e-9) return std::nullopt;
         phi_[k] = phi_[k - 1] + step;
     }
     const double sweep = phi_.back();

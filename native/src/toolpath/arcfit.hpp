@@ -57,13 +57,14 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <numbers>
 #include <vector>
 
 #include "geometry/vec.hpp"
 
 namespace intaglio::toolpath {
 
-inline constexpr double kDefaultMaxSweep = 350.0 * 3.14159265358979323846 / 180.0;
+inline constexpr double kDefaultMaxSweep = 350.0 * std::numbers::pi / 180.0;
 inline constexpr double kDedupeDistance = 1e-7;
 
 struct ArcFitSettings {

@@ -3,6 +3,7 @@
 // the apex split at the end and the output arrays.
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "voronoi/builder.hpp"
 
@@ -66,7 +67,7 @@ int Builder::new_face(int site) {
 // and three edges to the vertex at infinity
 void Builder::init(Vec2 center, double radius) {
     for (int k = 0; k < 3; ++k) {
-        double th = kFarAngle + (120.0 * k) * M_PI / 180.0;
+        double th = kFarAngle + (120.0 * k) * std::numbers::pi / 180.0;
         Site s;
         s.kind = SK_FAR;
         s.a = center + Vec2(std::cos(th), std::sin(th)) * radius;
@@ -83,7 +84,7 @@ void Builder::init(Vec2 center, double radius) {
         int a = k, b = (k + 1) % 3;
         Curve c = make_curve(a, b, center);
         edges.curve(h) = c;
-        double th = kFarAngle + (60.0 + 120.0 * k) * M_PI / 180.0;
+        double th = kFarAngle + (60.0 + 120.0 * k) * std::numbers::pi / 180.0;
         Vec2 dir(std::cos(th), std::sin(th));
         edges[h].origin = v0;
         edges[h].u = param_of(c, center);
