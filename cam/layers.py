@@ -35,12 +35,18 @@ one column spacing around it, because a wall left by an earlier tool (a flat
 end mill's terrace) may stand anywhere between two columns; so the depth of
 cut is bounded for any material consistent with the map. The spacing is
 chosen (layer_resolution) so that this allowance is at most half the max
-depth of cut, which keeps every layer at least max_depth / 2 deeper than the
-one before where it is held above the finish; the next layer is also never
-less than max_depth / 2 deeper than the last, because the spread drop can
-hold a point on columns just beyond its own rim that only other passes cut.
-So a finish after a roughing that left little is one layer, and layers never
-visit cleared ground. A segment whose midpoint would cut deeper than
+depth of cut, down to columns 0.1 mm apart, which keeps every layer at least
+max_depth / 2 deeper than the one before where it is held above the finish.
+The next layer is also never less than max_depth / 2 deeper than the last
+(safe: the layer before ran the same point, so no material above it is left
+under the tool there), because the spread drop can hold a point on columns
+just beyond its own rim that only other passes cut, and because the 0.1 mm
+floor on the spacing lets a round tool's near-vertical rim see a wall beside
+it higher than it is: beside a wall deeper than about the tool's radius a
+layer may cut only max_depth / 2 (a 6 mm ball at 1 mm over a 20 mm bump:
+passes of the same length at a 1.5 mm stepover, 13% shorter at a 7 mm one,
+which leaves walls beside every pass, in a tenth of the time). So a finish after a roughing
+that left little is one layer, and layers never visit cleared ground. A segment whose midpoint would cut deeper than
 max_depth + tolerance (h is not linear between points) gets the midpoint
 inserted, up to min(0.05 mm, tolerance)-short segments. A linked pass stays
 linked only when the straight feed from the previous pass's end also cuts no
@@ -82,6 +88,10 @@ _MAX_LAYERS = 500  # deeper than 500 depths of cut is a slip (0.001 typed for 1)
 # its pass. (The replay's limits are 45 degrees and 0.5 mm; the margins are for its own grid.)
 _PLUNGE_ANGLE = 40.0
 _PLUNGE_DEPTH = 0.3
+# The finest column spacing layering uses (mm): the spread drop's allowance at a round tool's
+# vertical rim would want columns 0.03 mm apart for a 6 mm ball at 1 mm (450,000 on a 20 mm
+# square, 24 s of drops), where 0.1 mm gives the same passes at a tenth of the time.
+_FINEST_SPACING = 0.1
 
 
 def max_depth_of(params: dict[str, Any], tool, where: str) -> float:
@@ -186,8 +196,8 @@ def _set_entry_tops(stock, cutter, passes: list[Pass], threads) -> None:
 def layer_resolution(tool, max_depth: float) -> float:
     """Column spacing for layering with `tool` at `max_depth`: cam.rest_stock.resolution_for(tool),
     or finer where the tool's profile rises more than max_depth / 2 over the diagonal of a spacing
-    at its rim (the spread drop's allowance), so that every layer gets at least max_depth / 2
-    deeper where it is held above the finish (no stalling)."""
+    at its rim (the spread drop's allowance), but never finer than _FINEST_SPACING (or the tool's
+    own resolution, if finer). See the module docstring for what the allowance costs beyond that."""
     cutter = engine_cutter(tool)
     R = cutter.radius
 
@@ -195,13 +205,14 @@ def layer_resolution(tool, max_depth: float) -> float:
         return cutter.profile_height(R) - cutter.profile_height(max(0.0, R - math.sqrt(2.0) * dx))
 
     dx = resolution_for(tool)
-    if rise(dx) <= 0.5 * max_depth:
-        return dx
-    lo, hi = 0.0, dx
+    finest = min(dx, _FINEST_SPACING)
+    if rise(dx) <= 0.5 * max_depth or rise(finest) > 0.5 * max_depth:
+        return dx if rise(dx) <= 0.5 * max_depth else finest
+    lo, hi = finest, dx
     for _ in range(40):
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if rise(mid) <= 0.5 * max_depth else (lo, mid)
-    return max(lo, 0.01)
+    return lo
 
 
 def stock_spacing(stock: ig.HeightMap) -> float:
