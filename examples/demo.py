@@ -155,6 +155,8 @@ def setup_job(bpy, relief, lettering, plaque):
 
 
 def render(bpy, out_png: Path):
+    import time
+
     import numpy as np
 
     scene = bpy.context.scene
@@ -191,7 +193,9 @@ def render(bpy, out_png: Path):
     scene.display.shading.color_type = "OBJECT"
     scene.render.resolution_x, scene.render.resolution_y = 1200, 900
     scene.render.filepath = str(out_png)
+    start = time.perf_counter()
     bpy.ops.render.render(write_still=True)
+    print(f"demo: the render took {time.perf_counter() - start:.1f} s")
 
 
 def simulate(bpy, method: str, stock_out: Path | None, kinds: set[str] | None = None):
