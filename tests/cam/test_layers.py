@@ -18,6 +18,7 @@ import pytest
 import intaglio_native as ig
 from intaglio.cam import operations
 from intaglio.cam.operations import OperationInputs
+from intaglio.cam.layers import layer_resolution
 from intaglio.cam.pencil import pencil_finish
 from intaglio.cam.raster import raster_finish
 from intaglio.cam.toolpath import Pass, Toolpath
@@ -166,6 +167,23 @@ def test_raster_layers_from_the_stock_box(max_depth):
     assert tp.cutting_length() > 1.1 * finish.cutting_length()
     [again] = operations.compute("RASTER", inputs(), BALL3, params)
     assert all(np.array_equal(p.points, q.points) for p, q in zip(tp.passes, again.passes))
+
+
+def test_a_big_ball_at_a_small_depth_of_cut_layers_on_the_spacing_floor():
+    # A 6 mm ball at 1 mm would want columns 0.03 mm apart for the spread drop's allowance at
+    # its vertical rim (cam.layers.layer_resolution); it layers on 0.1 mm columns: each layer
+    # at most 1 mm into what the layers above left, and the last where one layer ends.
+    ball6 = Tool(name="Ball 6", kind="BALL", diameter=6.0, corner_radius=3.0, flute_length=20.0)
+    assert layer_resolution(ball6, 1.0) == pytest.approx(0.1)
+    params = dict(RASTER, stepover=1.5, max_depth_of_cut=1.0)
+    [tp] = operations.compute("RASTER", inputs(), ball6, params)
+    assert Replay().cut(tp) <= 1.0 + 0.01 + SLACK
+    assert_no_gouge(tp, "raster")
+    [one] = operations.compute("RASTER", inputs(), ball6, dict(params, max_depth_of_cut=100.0))
+    a, b = Replay(), Replay()
+    a.cut(tp)
+    b.cut(one)
+    assert np.abs(a.H - b.H).max() <= 0.02
 
 
 def test_raster_after_a_roughing_is_one_layer_where_little_is_left():
