@@ -266,6 +266,45 @@ int Contour::cube_mask(const std::uint8_t (&m)[9][9][9], int i, int j, int k) {
     return mask;
 }
 
+int Contour::joined_faces(int I, int J, int K, int mask) const {
+    const int amb = cube::ambiguous_faces(mask);
+    int joined = 0;
+    for (int f = 0; f < 6; ++f) {
+        if (!((amb >> f) & 1)) continue;
+        const int axis = f >> 1, side = f & 1;
+        if (face_joins(I + (axis == 0) * side, J + (axis == 1) * side, K + (axis == 2) * side, axis)) joined |= 1 << f;
+    }
+    return joined;
+}
+
+bool Contour::face_joins(int I, int J, int K, int axis) const {
+    const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+    std::int32_t prims[1 + 3 * 12] = {-1};
+    int np = 1;
+    const auto moves = std::int32_t(s_.move_count());
+    for (int d = -1; d <= 1; ++d)
+        for (int c = 0; c < 4; ++c) {
+            int g[3] = {I, J, K};
+            g[axis] += d;
+            g[a1] += c & 1;
+            g[a2] += c >> 1;
+            if (g[0] < 0 || g[1] < 0 || g[2] < 0 || g[0] >= s_.corners(0) || g[1] >= s_.corners(1) ||
+                g[2] >= s_.corners(2))
+                continue;
+            const std::int32_t pr = s_.prim(g[0], g[1], g[2]);
+            if (pr < 0) continue;
+            for (std::int32_t m : {pr, pr - 1, pr + 1})  // and its pass's moves before and after it
+                if (m >= 0 && m < moves && std::find(prims, prims + np, m) == prims + np) prims[np++] = m;
+        }
+    const double h = s_.resolution();
+    Vec3 centre = s_.corner_position(I, J, K);
+    const Vec3 step[3] = {{0.5 * h, 0, 0}, {0, 0.5 * h, 0}, {0, 0, 0.5 * h}};
+    centre = centre + step[a1] + step[a2];
+    double f = -INFINITY;
+    for (int q = 0; q < np; ++q) f = std::max(f, field(prims[q], centre, nullptr));
+    return f < 0;
+}
+
 bool Contour::in_grid_cell(int I, int J, int K) const {
     return I >= 0 && J >= 0 && K >= 0 && I + 1 < s_.corners(0) && J + 1 < s_.corners(1) && K + 1 < s_.corners(2);
 }
@@ -284,7 +323,7 @@ void Contour::mc_of(std::size_t i) {
                 if (!in_grid_cell(I, J, K)) continue;
                 int mask = cube_mask(signs, ii, j, k);
                 if (mask == 0 || mask == 255) continue;
-                const cube::Pattern& p = cube::pattern(mask);
+                const cube::Pattern& p = cube::pattern_at(cube::pattern_index(mask, joined_faces(I, J, K, mask)));
                 for (int lp = 0; lp < p.loop_count; ++lp) {
                     int n = p.loop_size[lp];
                     std::int32_t ids[12];

@@ -1,7 +1,8 @@
 // Private to the stock's contouring (mesh.cpp, mesh_vertices.cpp, mesh_folds.cpp): the
-// exact crossings of the field's sign changes on the grid edges, the cells' dual
-// contouring vertices with their octree simplification, and the fold repair that keeps
-// every face facing the air side of its edge.
+// exact crossings of the field's sign changes on the grid edges, the cells' surface
+// components (cube_table.hpp; an ambiguous face resolved once by the field at its centre,
+// so both cells sharing it agree), their dual contouring vertices with the octree
+// simplification, and the fold repair that keeps every face facing the air side of its edge.
 //
 // The contract of the two meshes (Stock::mesh_dual, Stock::mesh_marching_cubes) is in
 // stock.hpp. Numerical limits: a crossing is solved by Newton steps to |field| <= 1e-12
@@ -94,7 +95,7 @@ struct Qef {
 
 struct Cell {
     std::uint16_t local;
-    std::uint8_t mask;
+    std::uint16_t pattern;  // cube::pattern_index of its corner signs and joined faces
     std::int32_t vert[4];
 };
 
@@ -167,6 +168,15 @@ private:
     // Material flags of the brick's 9 x 9 x 9 corners (its own and the next bricks' first layer).
     void load_signs(int bi, int bj, int bk, std::uint8_t (&m)[9][9][9]) const;
     static int cube_mask(const std::uint8_t (&m)[9][9][9], int i, int j, int k);
+    // The ambiguous faces (cube::ambiguous_faces) of the cell at (I, J, K) with corner signs
+    // `mask` that join its material corners (face_joins), as cube::pattern_index takes them.
+    int joined_faces(int I, int J, int K, int mask) const;
+    // Whether the material joins across the face of the grid with low corner (I, J, K) normal
+    // to `axis`: the field at its centre is material, from the box, the primitives of the
+    // corners of the two cells sharing it and the moves before and after those (a move
+    // that cuts between corners is often its pass's neighbour of one that decides a corner):
+    // the same answer from either cell.
+    bool face_joins(int I, int J, int K, int axis) const;
     bool in_grid_cell(int I, int J, int K) const;
 
     // Topology safety of merging the cube [G, G + S]^3 into one vertex (Ju et al.):

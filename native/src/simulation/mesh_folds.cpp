@@ -135,7 +135,7 @@ void Contour::quads_of(std::size_t i, std::vector<std::int32_t>& tris, std::vect
             std::int32_t sl;
             const Cell& cell = cell_at(c[0], c[1], c[2], sl);
             int edge = 4 * axis + (off[r][0] == -1 ? 1 : 0) + 2 * (off[r][1] == -1 ? 1 : 0);
-            int lp = cube::pattern(cell.mask).edge_loop[edge];
+            int lp = cube::pattern_at(cell.pattern).edge_loop[edge];
             if (lp < 0) throw std::logic_error("simulation: cell without the shared crossing");
             q[r] = voff_[std::size_t(sl)] + cell.vert[lp];
         }

@@ -217,10 +217,10 @@ void Contour::cells_of(std::size_t i, double simplify) {
                 if (!in_grid_cell(I, J, K)) continue;
                 int mask = cube_mask(signs, ii, j, k);
                 if (mask == 0 || mask == 255) continue;
-                const cube::Pattern& p = cube::pattern(mask);
                 Cell c;
                 c.local = std::uint16_t(Stock::local(ii, j, k));
-                c.mask = std::uint8_t(mask);
+                c.pattern = std::uint16_t(cube::pattern_index(mask, joined_faces(I, J, K, mask)));
+                const cube::Pattern& p = cube::pattern_at(c.pattern);
                 Qef q[4];
                 for (int e = 0; e < 12; ++e) {
                     int lp = p.edge_loop[e];
@@ -258,8 +258,9 @@ void Contour::cells_of(std::size_t i, double simplify) {
         nq[0].resize(512);
         for (std::size_t ci = 0; ci < out.cells.size(); ++ci) {
             const Cell& c = out.cells[ci];
-            int lc = cube::pattern(c.mask).loop_count;
-            state[0][c.local] = lc == 1 ? 1 : 2;
+            // A cell with a joined face is not merged: the merge's topology test knows the signs only.
+            int lc = cube::pattern_at(c.pattern).loop_count;
+            state[0][c.local] = lc == 1 && c.pattern < 256 ? 1 : 2;
             nq[0][c.local] = cell_qef[ci];
         }
         for (int L = 1; L <= 3; ++L) {
@@ -326,15 +327,15 @@ void Contour::cells_of(std::size_t i, double simplify) {
                 Vec3 lo = s_.corner_position(I0 + x * S, J0 + y * S, K0 + z * S);
                 std::int32_t prims[kCellPrims];
                 int np = block_prims(halo, I0 + x * S, J0 + y * S, K0 + z * S, S, prims);
+                const Qef& mq = nq[repL][std::size_t(repId)];
                 out.verts.push_back(onto_surface(npos[repL][std::size_t(repId)] + origin, prims, np, lo,
                                                  lo + Vec3{S * h, S * h, S * h}));
-                const Qef& mq = nq[repL][std::size_t(repId)];
                 out.homes.push_back({lo, lo + Vec3{S * h, S * h, S * h}, mq.mass() + origin, mq.min_nz >= kUpward,
                                      std::int16_t(repL * 512 + repId)});
             }
             c.vert[0] = vid;
         } else {
-            int lc = cube::pattern(c.mask).loop_count;
+            int lc = cube::pattern_at(c.pattern).loop_count;
             for (int lp = 0; lp < lc; ++lp) {
                 Vec3 v = leaf_pos[std::size_t(c.vert[lp])] + origin;
                 if (lc == 1) {  // onto the surface, where the QEF minimiser may be (half a cell around it)

@@ -33,12 +33,14 @@
 // the one applied first. The result does not depend on the thread count.
 //
 // Meshing. Dual contouring with one vertex per connected surface component
-// of a cell (so cells with several sheets stay manifold), placed at the
+// of a cell (so cells with several sheets stay manifold; on a cell face with
+// two diagonal material corners the field at the face's centre decides whether
+// they join, as a ridge between two passes does, or the air does), placed at the
 // minimiser of the component's quadratic error function (kept within half a
 // cell of the cell, else the crossings' mean); optional octree simplification
 // merges the eight children's QEFs inside a brick (2^3, 4^3, 8^3 cells) while
 // the QEF residual stays under `simplify` (mm^2) and the topology-safety tests
-// of Ju et al. hold. A vertex of a one-sheet cell (or a merged cube) then
+// of Ju et al. hold (a cell whose face joins its material corners is not merged). A vertex of a one-sheet cell (or a merged cube) then
 // moves onto the exact surface: Newton steps on the field of the primitives
 // deciding the corners around it, each kept only if it brings the field
 // nearer zero and stays where the QEF minimiser may be (a QEF minimiser on a
@@ -59,7 +61,7 @@
 // at its angle, a tapered ball's flanks), which the corners cannot sample; a
 // few per cent of random jobs still have a vertex 0.1 to 0.3 h off (sub-cell
 // flat-end-mill steps, spikes between tapered passes); the demo relief has no
-// downward face and, at 0.25 mm simplified, 5 vertices 0.02 to 0.036 mm below
+// downward face and, at 0.25 mm simplified, 2 vertices 0.02 to 0.036 mm below
 // the model (none at 0.1 mm; issue 14, open). Marching cubes on the same field
 // and crossings is available for comparison.
 #pragma once
