@@ -904,26 +904,21 @@ def test_demo_relief_has_no_folds(demo_job, h, simplify):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("h,simplify", [
-    pytest.param(0.25, 1e-3, marks=pytest.mark.xfail(strict=True, reason="2 vertices 0.02 to 0.036 mm below the model "
-                                                                        "(the exact cut is not; issue 14, open)")),
-    (0.1, 0.0)])
+@pytest.mark.parametrize("h,simplify", [(0.25, 1e-3), (0.1, 0.0)])
 def test_demo_relief_vertices_are_not_below_the_model(demo_job, h, simplify):
     assert demo_counts(demo_job, h, simplify)["below_002"] == 0
 
 
 # Drawn while building the test above (seeds 0 to 15 of every kind at every resolution; the
-# V seed 556334 one hypothesis drew with 24 examples). Still off, for the contouring to fix
-# (issue 14): a flat end mill's terraces with steps lower than a cell (0.11 h); V seeds 11
-# and 556334 (0.15 h). Fixed by resolving ambiguous faces by the field at their centres: a
-# merged vertex of a V groove 0.32 h off; a thin spike of material a tapered ball nose
-# leaves between passes, with a downward face beside it.
-@pytest.mark.parametrize("kind,seed,h,simplify", [
-    pytest.param("FLAT", 0, 0.2, 0.0, marks=pytest.mark.xfail(strict=True, reason="issue 14, open")),
-    pytest.param("FLAT", 7, 0.2, 0.0, marks=pytest.mark.xfail(strict=True, reason="issue 14, open")),
-    pytest.param("V", 11, 0.25, 0.0, marks=pytest.mark.xfail(strict=True, reason="issue 14, open")),
-    ("V", 13, 0.2, 1e-3),
-    pytest.param("V", 556334, 0.25, 0.0, marks=pytest.mark.xfail(strict=True, reason="issue 14, open")),
-    ("TAPERED", 8, 0.1, 0.0)])
+# V seed 556334 one hypothesis drew with 24 examples), off until issue 14's fixes in the
+# contouring. The flat end mill's terraces (steps lower than a cell) and the V seeds 11 and
+# 556334: a vertex placed on the surface of the moves that decide the corners around it,
+# above a move that decides none (a swath's edge, a groove between corners; its pass's
+# neighbouring move decides one, so the chained moves are asked too). The V seed 13 (a
+# merged vertex 0.32 h off) and the tapered ball nose's thin spike with a downward face
+# beside it: ambiguous faces, now resolved by the field at their centres.
+@pytest.mark.parametrize("kind,seed,h,simplify", [("FLAT", 0, 0.2, 0.0), ("FLAT", 7, 0.2, 0.0), ("V", 11, 0.25, 0.0),
+                                                  ("V", 13, 0.2, 1e-3), ("V", 556334, 0.25, 0.0),
+                                                  ("TAPERED", 8, 0.1, 0.0)])
 def test_random_terrain_rasters_former_misses(kind, seed, h, simplify):
     test_random_terrain_rasters_match_the_exact_swept_surface.hypothesis.inner_test(kind, seed, h, simplify)

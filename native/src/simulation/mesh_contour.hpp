@@ -9,7 +9,11 @@
 // (else the linear estimate stays); a cell's vertex stays within half a cell of the cell
 // (else its crossings' mass point), a merged cube's within the cube and under the
 // `simplify` QEF error; a vertex moves onto the surface only while that brings the field
-// closer to zero (to 1e-9 of a cell); the fold repair runs at most 4 rounds per pass and
+// closer to zero (to kSurface = 1e-9 of a cell), from its crossings' mean instead where
+// that ends nearer and the first try stayed kStuck = 1e-3 of a cell off, and on the field
+// of more moves where a move before or after one of its primitives on their passes cuts
+// deeper at the point found (a move that decides no corner and whose pass's neighbours do
+// not either stays unseen); the fold repair runs at most 4 rounds per pass and
 // 9 passes of splitting merged cubes. Everything is per brick (the final numbering of the
 // vertices, by their first use in the triangles, is found in parallel but is that of the
 // serial scan), so the result is the same at any thread count. The contouring keeps a copy
@@ -208,6 +212,15 @@ private:
     // QEF minimiser on a surface curved within the cell sits off it (the tangent planes meet
     // outside a groove), a vertex on a crease (where the field is zero) stays.
     Vec3 onto_surface(Vec3 v, const std::int32_t* prims, int n, Vec3 lo, Vec3 hi, double* residual = nullptr) const;
+    // onto_surface from v; where that stays off the surface by more than kStuck cells (the
+    // steps left [lo, hi], as from a QEF minimiser far along tangent planes that meet away
+    // from a curved surface) and `from_mass`, from `mass` (its crossings' mean) instead if
+    // that gets nearer. Then, if a move chained to one of the primitives (the one before or
+    // after it on its pass) cuts deeper at the point found, again with those moves too.
+    static constexpr double kSurface = 1e-9;  // cells: |field| on the surface
+    static constexpr double kStuck = 1e-3;    // cells
+    Vec3 onto_surface_from(Vec3 v, Vec3 mass, const std::int32_t* prims, int n, Vec3 lo, Vec3 hi,
+                           double* residual = nullptr, bool from_mass = true) const;
     void cells_of(std::size_t i, double simplify);
     const Cell& cell_at(int I, int J, int K, std::int32_t& slot) const;
 

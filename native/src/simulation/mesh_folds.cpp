@@ -84,12 +84,8 @@ std::vector<std::int32_t> Contour::unfold(std::vector<std::uint8_t> check) {
                 int np = block_prims(int(std::lround((home.lo.x - o.x) / h)), int(std::lround((home.lo.y - o.y) / h)),
                                      int(std::lround((home.lo.z - o.z) / h)),
                                      int(std::lround((home.hi.x - home.lo.x) / h)), prims);
-                double fv, fm;
-                v = onto_surface(v, prims, np, home.lo, home.hi, &fv);
-                if (round == 0 && fv > 1e-3 * h) {  // stuck off the surface (a corner of the cell): from the mean?
-                    Vec3 m = onto_surface(home.mass, prims, np, home.lo, home.hi, &fm);
-                    if (fm < fv) v = m;
-                }
+                // round 0: from the mean when stuck off the surface (at a corner of the cell)
+                v = onto_surface_from(v, home.mass, prims, np, home.lo, home.hi, nullptr, round == 0);
             }
             mark_around(slot_of_vertex(id), check);
         }

@@ -175,7 +175,7 @@ Vec3 Contour::onto_surface(Vec3 v, const std::int32_t* prims, int n, Vec3 lo, Ve
         }
         return best;
     };
-    const double eps = 1e-9 * s_.resolution();
+    const double eps = kSurface * s_.resolution();
     Vec3 g;
     double f = field_at(v, g);
     for (int it = 0; it < 4 && std::fabs(f) > eps; ++it) {
@@ -192,6 +192,41 @@ Vec3 Contour::onto_surface(Vec3 v, const std::int32_t* prims, int n, Vec3 lo, Ve
     }
     if (residual) *residual = std::fabs(f);
     return v;
+}
+
+Vec3 Contour::onto_surface_from(Vec3 v, Vec3 mass, const std::int32_t* prims, int n, Vec3 lo, Vec3 hi,
+                                double* residual, bool from_mass) const {
+    const double h = s_.resolution();
+    auto place = [&](const std::int32_t* p, int np, double& f) {
+        Vec3 r = onto_surface(v, p, np, lo, hi, &f);
+        if (from_mass && f > kStuck * h) {
+            double fm;
+            Vec3 m = onto_surface(mass, p, np, lo, hi, &fm);
+            if (fm < f) {
+                r = m;
+                f = fm;
+            }
+        }
+        return r;
+    };
+    double f;
+    Vec3 r = place(prims, n, f);
+    // The moves chained to the ones found (the same pass's neighbours): one may cut the
+    // surface here without deciding a corner (a groove or a swath's edge between corners).
+    std::int32_t more[3 * kCellPrims];
+    std::copy(prims, prims + n, more);
+    int m = n;
+    const auto moves = std::int32_t(s_.move_count());
+    for (int q = 0; q < n; ++q) {
+        if (prims[q] < 0) continue;
+        for (std::int32_t c : {prims[q] - 1, prims[q] + 1})
+            if (c >= 0 && c < moves && std::find(more, more + m, c) == more + m) more[m++] = c;
+    }
+    bool deeper = false;
+    for (int q = n; q < m && !deeper; ++q) deeper = field(more[q], r, nullptr) > kSurface * h;
+    if (deeper) r = place(more, m, f);
+    if (residual) *residual = f;
+    return r;
 }
 
 void Contour::cells_of(std::size_t i, double simplify) {
@@ -328,8 +363,8 @@ void Contour::cells_of(std::size_t i, double simplify) {
                 std::int32_t prims[kCellPrims];
                 int np = block_prims(halo, I0 + x * S, J0 + y * S, K0 + z * S, S, prims);
                 const Qef& mq = nq[repL][std::size_t(repId)];
-                out.verts.push_back(onto_surface(npos[repL][std::size_t(repId)] + origin, prims, np, lo,
-                                                 lo + Vec3{S * h, S * h, S * h}));
+                out.verts.push_back(onto_surface_from(npos[repL][std::size_t(repId)] + origin, mq.mass() + origin,
+                                                      prims, np, lo, lo + Vec3{S * h, S * h, S * h}));
                 out.homes.push_back({lo, lo + Vec3{S * h, S * h, S * h}, mq.mass() + origin, mq.min_nz >= kUpward,
                                      std::int16_t(repL * 512 + repId)});
             }
@@ -343,7 +378,8 @@ void Contour::cells_of(std::size_t i, double simplify) {
                     int np = block_prims(halo, I0 + lx, J0 + ly, K0 + lz, 1, prims);
                     Vec3 lo = s_.corner_position(I0 + lx, J0 + ly, K0 + lz);
                     const Vec3 margin{0.5 * h, 0.5 * h, 0.5 * h};
-                    v = onto_surface(v, prims, np, lo - margin, lo + Vec3{h, h, h} + margin);
+                    v = onto_surface_from(v, leaf_home[std::size_t(c.vert[lp])].mass, prims, np, lo - margin,
+                                          lo + Vec3{h, h, h} + margin);
                 }
                 out.homes.push_back(leaf_home[std::size_t(c.vert[lp])]);
                 c.vert[lp] = std::int32_t(out.verts.size());

@@ -32,38 +32,43 @@
 // whatever the order; of moves that give it the same value, it remembers
 // the one applied first. The result does not depend on the thread count.
 //
-// Meshing. Dual contouring with one vertex per connected surface component
-// of a cell (so cells with several sheets stay manifold; on a cell face with
-// two diagonal material corners the field at the face's centre decides whether
-// they join, as a ridge between two passes does, or the air does), placed at the
-// minimiser of the component's quadratic error function (kept within half a
-// cell of the cell, else the crossings' mean); optional octree simplification
-// merges the eight children's QEFs inside a brick (2^3, 4^3, 8^3 cells) while
-// the QEF residual stays under `simplify` (mm^2) and the topology-safety tests
-// of Ju et al. hold (a cell whose face joins its material corners is not merged). A vertex of a one-sheet cell (or a merged cube) then
-// moves onto the exact surface: Newton steps on the field of the primitives
-// deciding the corners around it, each kept only if it brings the field
-// nearer zero and stays where the QEF minimiser may be (a QEF minimiser on a
-// surface curved within a cell sits off it; one on a crease, where the field
-// is zero, stays). Then no triangle may fold: none may face the material side
-// of its grid edge, and none whose three vertices have no downward crossing
-// normal (n_z >= -1e-6: a height field, as every 3-axis cut surface, vertical
-// walls included) may lean down past the vertical (n_z < -1e-6 |n|). Each quad
-// takes the diagonal that keeps its triangles facing the edge's air side; a
-// vertex of a folding triangle moves into its cell and onto the surface there
-// (from its crossings' mean when that gets nearer), then to the mean moved onto
-// the surface, then to the mean itself; a merged vertex that still folds has
-// its cube split again.
-// Accuracy (tests/engine/test_simulation.py against a numpy oracle of the
-// exact swept surface, random terrain rasters with every cutter): vertices
-// within 0.1 h of the exact surface (0.1 h + sqrt(simplify) when simplified),
-// except inside ridges and grooves narrower than a cell (V-bit passes meeting
-// at its angle, a tapered ball's flanks), which the corners cannot sample; a
-// few per cent of random jobs still have a vertex 0.1 to 0.3 h off (sub-cell
-// flat-end-mill steps, spikes between tapered passes); the demo relief has no
-// downward face and, at 0.25 mm simplified, 2 vertices 0.02 to 0.036 mm below
-// the model (none at 0.1 mm; issue 14, open). Marching cubes on the same field
-// and crossings is available for comparison.
+// Meshing. Dual contouring with one vertex per connected surface component of a
+// cell (so cells with several sheets stay manifold; on a cell face with two
+// diagonal material corners the field at the face's centre decides whether they
+// join, as a ridge between two passes does, or the air does), placed at the
+// minimiser of the component's quadratic error function (kept within half a cell
+// of the cell, else the crossings' mean); optional octree simplification merges
+// the eight children's QEFs inside a brick (2^3, 4^3, 8^3 cells) while the QEF
+// residual stays under `simplify` (mm^2) and the topology-safety tests of Ju et
+// al. hold (a cell whose face joins its material corners is not merged). A
+// vertex of a one-sheet cell (or a merged cube) then moves onto the exact
+// surface: Newton steps on the field of the primitives deciding the corners
+// around it, each kept only if it brings the field nearer zero and stays where
+// the QEF minimiser may be (a QEF minimiser on a surface curved within a cell
+// sits off it; one on a crease, where the field is zero, stays); from the
+// crossings' mean instead where the minimiser's steps stall off the surface
+// (tangent planes meeting far along a curved flank) and the mean's get nearer;
+// and again with the moves before and after those primitives on their passes
+// where one of them cuts deeper at the point found (a swath's edge or a groove
+// between the corners, decided by no corner). Then no triangle may fold: none
+// may face the material side of its grid edge, and none whose three vertices
+// have no downward crossing normal (n_z >= -1e-6: a height field, as every
+// 3-axis cut surface, vertical walls included) may lean down past the vertical
+// (n_z < -1e-6 |n|). Each quad takes the diagonal that keeps its triangles
+// facing the edge's air side; a vertex of a folding triangle moves into its cell
+// and onto the surface there (from its crossings' mean when that gets nearer),
+// then to the mean moved onto the surface, then to the mean itself; a merged
+// vertex that still folds has its cube split again.
+// Accuracy (tests/engine/test_simulation.py against a numpy oracle of the exact
+// swept surface, random terrain rasters with every cutter): vertices within 0.1
+// h of the exact surface (0.1 h + sqrt(simplify) when simplified), except inside
+// ridges and grooves narrower than a cell (V-bit passes meeting at its angle, a
+// tapered ball's flanks), which the corners cannot sample; a few per cent of
+// random jobs still have a vertex 0.1 to 0.3 h off (sub-cell flat-end-mill
+// steps, spikes between tapered passes); the demo relief has no downward face
+// and no vertex more than 0.02 mm below the model, at 0.25 mm simplified (1e-3)
+// and at 0.1 mm (issue 14). Marching cubes on the same field and crossings is
+// available for comparison.
 #pragma once
 #include <cstdint>
 #include <memory>
