@@ -218,6 +218,9 @@ private:
     // that gets nearer. Then, if a move chained to one of the primitives (the one before or
     // after it on its pass) cuts deeper at the point found, again with those moves too.
     static constexpr double kSurface = 1e-9;  // cells: |field| on the surface
+    // prims (n of them) into out, then the moves before and after each on its pass not
+    // among them (at most 3 n in all).
+    int with_chained(const std::int32_t* prims, int n, std::int32_t* out) const;
     static constexpr double kStuck = 1e-3;    // cells
     Vec3 onto_surface_from(Vec3 v, Vec3 mass, const std::int32_t* prims, int n, Vec3 lo, Vec3 hi,
                            double* residual = nullptr, bool from_mass = true) const;
@@ -235,11 +238,13 @@ private:
     // two vertices on one crease, faces neither way).
     bool folds(const std::int32_t* t, int axis, double side) const;
 
-    // Vertices whose QEF position folds a triangle move into their cell, then (if
-    // that is not enough) to their cells' mass point; a few rounds settle it.
-    // Returns the vertices of triangles that still fold.
-    // Only bricks flagged in `check` are examined; each round then examines the
-    // bricks around the vertices it moved.
+    // Vertices whose QEF position folds a triangle move into their cell and onto the
+    // surface, then (if that is not enough) from their cells' mass point onto the surface,
+    // then to the mass point itself (not a merged vertex: the mean would leave it off the
+    // surface); a few rounds settle it. Returns the vertices of triangles that still fold
+    // and the merged vertices it moved that end off the surface by more than kStuck (the
+    // caller splits those vertices' cubes). Only bricks flagged in `check` are examined;
+    // each round then examines the bricks around the vertices it moved.
     std::vector<std::int32_t> unfold(std::vector<std::uint8_t> check);
     std::size_t slot_of_vertex(std::int32_t id) const;
 

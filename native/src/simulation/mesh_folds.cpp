@@ -55,6 +55,14 @@ bool Contour::folds(const std::int32_t* t, int axis, double side) const {
 
 std::vector<std::int32_t> Contour::unfold(std::vector<std::uint8_t> check) {
     std::vector<std::vector<std::int32_t>> bad(alloc_.size());
+    const double h = s_.resolution();
+    const Vec3 o = s_.corner_position(0, 0, 0);
+    auto home_prims = [&](const VertexHome& home, std::int32_t* prims) {
+        return block_prims(int(std::lround((home.lo.x - o.x) / h)), int(std::lround((home.lo.y - o.y) / h)),
+                           int(std::lround((home.lo.z - o.z) / h)), int(std::lround((home.hi.x - home.lo.x) / h)),
+                           prims);
+    };
+    std::vector<std::int32_t> moved_merged;
     for (int round = 0;; ++round) {
         parallel_for(alloc_.size(), 16, threads_, nullptr, [&](std::size_t begin, std::size_t end) {
             for (std::size_t i = begin; i < end; ++i) {
@@ -69,25 +77,40 @@ std::vector<std::int32_t> Contour::unfold(std::vector<std::uint8_t> check) {
         for (const auto& b : bad) move.insert(move.end(), b.begin(), b.end());
         std::sort(move.begin(), move.end());
         move.erase(std::unique(move.begin(), move.end()), move.end());
-        if (move.empty() || round == 3) return move;
+        if (move.empty() || round == 3) {
+            // and the merged vertices the repair moved that end off the surface
+            std::sort(moved_merged.begin(), moved_merged.end());
+            moved_merged.erase(std::unique(moved_merged.begin(), moved_merged.end()), moved_merged.end());
+            for (std::int32_t id : moved_merged) {
+                std::int32_t prims[kCellPrims], more[3 * kCellPrims];
+                const int np = with_chained(prims, home_prims(homes_[std::size_t(id)], prims), more);
+                double f = -INFINITY;  // as onto_surface_from sees it
+                for (int q = 0; q < np; ++q) f = std::max(f, field(more[q], verts_[std::size_t(id)], nullptr));
+                if (std::fabs(f) > kStuck * h) move.push_back(id);
+            }
+            std::sort(move.begin(), move.end());
+            move.erase(std::unique(move.begin(), move.end()), move.end());
+            return move;
+        }
         std::fill(check.begin(), check.end(), 0);
-        const double h = s_.resolution();
-        const Vec3 o = s_.corner_position(0, 0, 0);
         for (std::int32_t id : move) {
             Vec3& v = verts_[std::size_t(id)];
             const VertexHome& home = homes_[std::size_t(id)];
+            mark_around(slot_of_vertex(id), check);
+            if (home.node >= 0) {
+                // The mean would leave a merged vertex off the surface: it stays, and is split if it still folds.
+                if (round == 2) continue;
+                moved_merged.push_back(id);
+            }
             Vec3 target = round == 0 ? v : home.mass;
             v = {std::clamp(target.x, home.lo.x, home.hi.x), std::clamp(target.y, home.lo.y, home.hi.y),
                  std::clamp(target.z, home.lo.z, home.hi.z)};
             if (round < 2 && home.single) {  // onto the surface, in its cell (the last round: the mass point)
                 std::int32_t prims[kCellPrims];
-                int np = block_prims(int(std::lround((home.lo.x - o.x) / h)), int(std::lround((home.lo.y - o.y) / h)),
-                                     int(std::lround((home.lo.z - o.z) / h)),
-                                     int(std::lround((home.hi.x - home.lo.x) / h)), prims);
+                const int np = home_prims(home, prims);
                 // round 0: from the mean when stuck off the surface (at a corner of the cell)
                 v = onto_surface_from(v, home.mass, prims, np, home.lo, home.hi, nullptr, round == 0);
             }
-            mark_around(slot_of_vertex(id), check);
         }
     }
 }

@@ -3,6 +3,8 @@
 // whose QEF error stays under `simplify` and whose topology allows it.
 #include "simulation/mesh_contour.hpp"
 
+#include <array>
+
 namespace intaglio::contour {
 
 Vec3 Qef::solve() const {
@@ -194,6 +196,18 @@ Vec3 Contour::onto_surface(Vec3 v, const std::int32_t* prims, int n, Vec3 lo, Ve
     return v;
 }
 
+int Contour::with_chained(const std::int32_t* prims, int n, std::int32_t* out) const {
+    std::copy(prims, prims + n, out);
+    int m = n;
+    const auto moves = std::int32_t(s_.move_count());
+    for (int q = 0; q < n; ++q) {
+        if (prims[q] < 0) continue;
+        for (std::int32_t c : {prims[q] - 1, prims[q] + 1})
+            if (c >= 0 && c < moves && std::find(out, out + m, c) == out + m) out[m++] = c;
+    }
+    return m;
+}
+
 Vec3 Contour::onto_surface_from(Vec3 v, Vec3 mass, const std::int32_t* prims, int n, Vec3 lo, Vec3 hi,
                                 double* residual, bool from_mass) const {
     const double h = s_.resolution();
@@ -214,14 +228,7 @@ Vec3 Contour::onto_surface_from(Vec3 v, Vec3 mass, const std::int32_t* prims, in
     // The moves chained to the ones found (the same pass's neighbours): one may cut the
     // surface here without deciding a corner (a groove or a swath's edge between corners).
     std::int32_t more[3 * kCellPrims];
-    std::copy(prims, prims + n, more);
-    int m = n;
-    const auto moves = std::int32_t(s_.move_count());
-    for (int q = 0; q < n; ++q) {
-        if (prims[q] < 0) continue;
-        for (std::int32_t c : {prims[q] - 1, prims[q] + 1})
-            if (c >= 0 && c < moves && std::find(more, more + m, c) == more + m) more[m++] = c;
-    }
+    const int m = with_chained(prims, n, more);
     bool deeper = false;
     for (int q = n; q < m && !deeper; ++q) deeper = field(more[q], r, nullptr) > kSurface * h;
     if (deeper) r = place(more, m, f);
@@ -281,110 +288,132 @@ void Contour::cells_of(std::size_t i, double simplify) {
                 if (simplify > 0) cell_qef.push_back(q[0]);
                 out.cells.push_back(c);
             }
-    // Octree simplification inside the brick: levels 1..3 (2, 4, 8 cells a side).
-    // state: 0 no surface, 1 one vertex (mergeable), 2 not mergeable.
-    std::vector<std::uint8_t> state[4];
-    std::vector<Qef> nq[4];
-    std::vector<Vec3> npos[4];
-    std::vector<std::int32_t> nvid[4];
-    int top = 0;
-    if (simplify > 0) {
-        state[0].assign(512, 0);
-        nq[0].resize(512);
-        for (std::size_t ci = 0; ci < out.cells.size(); ++ci) {
-            const Cell& c = out.cells[ci];
-            // A cell with a joined face is not merged: the merge's topology test knows the signs only.
-            int lc = cube::pattern_at(c.pattern).loop_count;
-            state[0][c.local] = lc == 1 && c.pattern < 256 ? 1 : 2;
-            nq[0][c.local] = cell_qef[ci];
-        }
-        for (int L = 1; L <= 3; ++L) {
-            int n = B >> L, nc = B >> (L - 1), S = 1 << L;
-            state[L].assign(std::size_t(n * n * n), 0);
-            nq[L].resize(std::size_t(n * n * n));
-            npos[L].resize(std::size_t(n * n * n));
-            bool any = false;
-            for (int z = 0; z < n; ++z)
-                for (int y = 0; y < n; ++y)
-                    for (int x = 0; x < n; ++x) {
-                        int id = (z * n + y) * n + x;
-                        bool bad = false, some = false;
-                        Qef merged;
-                        for (int c = 0; c < 8; ++c) {
-                            int cx = 2 * x + (c & 1), cy = 2 * y + ((c >> 1) & 1), cz = 2 * z + (c >> 2);
-                            int cid = L == 1 ? Stock::local(cx, cy, cz) : (cz * nc + cy) * nc + cx;
-                            std::uint8_t st = state[L - 1][std::size_t(cid)];
-                            if (st == 2) bad = true;
-                            if (st == 1) { some = true; merged.merge(nq[L - 1][std::size_t(cid)]); }
-                        }
-                        if (bad) { state[L][std::size_t(id)] = 2; continue; }
-                        if (!some) continue;
-                        int I = I0 + x * S, J = J0 + y * S, K = K0 + z * S;
-                        const auto node = std::int16_t(L * 512 + id);
-                        if (std::binary_search(out.unmergeable.begin(), out.unmergeable.end(), node) ||
-                            !safe_to_merge(I, J, K, S)) {
-                            state[L][std::size_t(id)] = 2;
-                            continue;
-                        }
-                        Vec3 v = merged.solve();
-                        Vec3 lo = s_.corner_position(I, J, K) - origin;
-                        double ext = S * h, tol = 1e-9 * h;
-                        bool inside = v.x >= lo.x - tol && v.x <= lo.x + ext + tol && v.y >= lo.y - tol &&
-                                      v.y <= lo.y + ext + tol && v.z >= lo.z - tol && v.z <= lo.z + ext + tol;
-                        if (!inside || merged.error(v) > simplify) { state[L][std::size_t(id)] = 2; continue; }
-                        state[L][std::size_t(id)] = 1;
-                        nq[L][std::size_t(id)] = merged;
-                        npos[L][std::size_t(id)] = v;
-                        any = true;
-                    }
-            if (!any) break;
-            top = L;
-        }
-    }
-    for (int L = 1; L <= top; ++L) nvid[L].assign(state[L].size(), -1);
     PrimHalo halo;
     load_prims(bi, bj, bk, halo);
-    // Emit vertices: a cell uses the coarsest merged node above it, else its own.
-    for (Cell& c : out.cells) {
-        int lx = c.local & 7, ly = (c.local >> 3) & 7, lz = c.local >> 6;
-        int repL = 0, repId = 0;
-        for (int L = top; L >= 1; --L) {
-            int n = B >> L;
-            int id = ((lz >> L) * n + (ly >> L)) * n + (lx >> L);
-            if (state[L][std::size_t(id)] == 1) { repL = L; repId = id; break; }
+    std::vector<std::array<std::int32_t, 4>> leaf_vert;  // simplifying: the cells' leaf vertices
+    if (simplify > 0)
+        for (const Cell& c : out.cells) leaf_vert.push_back({c.vert[0], c.vert[1], c.vert[2], c.vert[3]});
+    for (bool refused = true; refused;) {
+        refused = false;
+        // Octree simplification inside the brick: levels 1..3 (2, 4, 8 cells a side).
+        // state: 0 no surface, 1 one vertex (mergeable), 2 not mergeable.
+        std::vector<std::uint8_t> state[4];
+        std::vector<Qef> nq[4];
+        std::vector<Vec3> npos[4];
+        std::vector<std::int32_t> nvid[4];
+        int top = 0;
+        if (simplify > 0) {
+            state[0].assign(512, 0);
+            nq[0].resize(512);
+            for (std::size_t ci = 0; ci < out.cells.size(); ++ci) {
+                const Cell& c = out.cells[ci];
+                // A cell with a joined face is not merged: the merge's topology test knows the signs only.
+                int lc = cube::pattern_at(c.pattern).loop_count;
+                state[0][c.local] = lc == 1 && c.pattern < 256 ? 1 : 2;
+                nq[0][c.local] = cell_qef[ci];
+            }
+            for (int L = 1; L <= 3; ++L) {
+                int n = B >> L, nc = B >> (L - 1), S = 1 << L;
+                state[L].assign(std::size_t(n * n * n), 0);
+                nq[L].resize(std::size_t(n * n * n));
+                npos[L].resize(std::size_t(n * n * n));
+                bool any = false;
+                for (int z = 0; z < n; ++z)
+                    for (int y = 0; y < n; ++y)
+                        for (int x = 0; x < n; ++x) {
+                            int id = (z * n + y) * n + x;
+                            bool bad = false, some = false;
+                            Qef merged;
+                            for (int c = 0; c < 8; ++c) {
+                                int cx = 2 * x + (c & 1), cy = 2 * y + ((c >> 1) & 1), cz = 2 * z + (c >> 2);
+                                int cid = L == 1 ? Stock::local(cx, cy, cz) : (cz * nc + cy) * nc + cx;
+                                std::uint8_t st = state[L - 1][std::size_t(cid)];
+                                if (st == 2) bad = true;
+                                if (st == 1) { some = true; merged.merge(nq[L - 1][std::size_t(cid)]); }
+                            }
+                            if (bad) { state[L][std::size_t(id)] = 2; continue; }
+                            if (!some) continue;
+                            int I = I0 + x * S, J = J0 + y * S, K = K0 + z * S;
+                            const auto node = std::int16_t(L * 512 + id);
+                            if (std::binary_search(out.unmergeable.begin(), out.unmergeable.end(), node) ||
+                                !safe_to_merge(I, J, K, S)) {
+                                state[L][std::size_t(id)] = 2;
+                                continue;
+                            }
+                            Vec3 v = merged.solve();
+                            Vec3 lo = s_.corner_position(I, J, K) - origin;
+                            double ext = S * h, tol = 1e-9 * h;
+                            bool inside = v.x >= lo.x - tol && v.x <= lo.x + ext + tol && v.y >= lo.y - tol &&
+                                          v.y <= lo.y + ext + tol && v.z >= lo.z - tol && v.z <= lo.z + ext + tol;
+                            if (!inside || merged.error(v) > simplify) { state[L][std::size_t(id)] = 2; continue; }
+                            state[L][std::size_t(id)] = 1;
+                            nq[L][std::size_t(id)] = merged;
+                            npos[L][std::size_t(id)] = v;
+                            any = true;
+                        }
+                if (!any) break;
+                top = L;
+            }
         }
-        if (repL > 0) {
-            std::int32_t& vid = nvid[repL][std::size_t(repId)];
-            if (vid < 0) {
-                vid = std::int32_t(out.verts.size());
-                const int S = 1 << repL, n = B >> repL;
-                int x = repId % n, y = (repId / n) % n, z = repId / (n * n);
-                Vec3 lo = s_.corner_position(I0 + x * S, J0 + y * S, K0 + z * S);
-                std::int32_t prims[kCellPrims];
-                int np = block_prims(halo, I0 + x * S, J0 + y * S, K0 + z * S, S, prims);
-                const Qef& mq = nq[repL][std::size_t(repId)];
-                out.verts.push_back(onto_surface_from(npos[repL][std::size_t(repId)] + origin, mq.mass() + origin,
-                                                      prims, np, lo, lo + Vec3{S * h, S * h, S * h}));
-                out.homes.push_back({lo, lo + Vec3{S * h, S * h, S * h}, mq.mass() + origin, mq.min_nz >= kUpward,
-                                     std::int16_t(repL * 512 + repId)});
+        for (int L = 1; L <= top; ++L) nvid[L].assign(state[L].size(), -1);
+        // Emit vertices: a cell uses the coarsest merged node above it, else its own. A merged
+        // vertex that does not reach the surface (kStuck) is refused: its node is not merged
+        // again, and the brick's vertices are emitted anew (bounded error: a merged vertex is on
+        // the surface, or the finer cells' vertices stand).
+        for (Cell& c : out.cells) {
+            int lx = c.local & 7, ly = (c.local >> 3) & 7, lz = c.local >> 6;
+            int repL = 0, repId = 0;
+            for (int L = top; L >= 1; --L) {
+                int n = B >> L;
+                int id = ((lz >> L) * n + (ly >> L)) * n + (lx >> L);
+                if (state[L][std::size_t(id)] == 1) { repL = L; repId = id; break; }
             }
-            c.vert[0] = vid;
-        } else {
-            int lc = cube::pattern_at(c.pattern).loop_count;
-            for (int lp = 0; lp < lc; ++lp) {
-                Vec3 v = leaf_pos[std::size_t(c.vert[lp])] + origin;
-                if (lc == 1) {  // onto the surface, where the QEF minimiser may be (half a cell around it)
+            if (repL > 0) {
+                std::int32_t& vid = nvid[repL][std::size_t(repId)];
+                if (vid < 0) {
+                    vid = std::int32_t(out.verts.size());
+                    const int S = 1 << repL, n = B >> repL;
+                    int x = repId % n, y = (repId / n) % n, z = repId / (n * n);
+                    Vec3 lo = s_.corner_position(I0 + x * S, J0 + y * S, K0 + z * S);
                     std::int32_t prims[kCellPrims];
-                    int np = block_prims(halo, I0 + lx, J0 + ly, K0 + lz, 1, prims);
-                    Vec3 lo = s_.corner_position(I0 + lx, J0 + ly, K0 + lz);
-                    const Vec3 margin{0.5 * h, 0.5 * h, 0.5 * h};
-                    v = onto_surface_from(v, leaf_home[std::size_t(c.vert[lp])].mass, prims, np, lo - margin,
-                                          lo + Vec3{h, h, h} + margin);
+                    int np = block_prims(halo, I0 + x * S, J0 + y * S, K0 + z * S, S, prims);
+                    const Qef& mq = nq[repL][std::size_t(repId)];
+                    double off;
+                    out.verts.push_back(onto_surface_from(npos[repL][std::size_t(repId)] + origin, mq.mass() + origin,
+                                                          prims, np, lo, lo + Vec3{S * h, S * h, S * h}, &off));
+                    if (off > kStuck * h) {
+                        const auto node = std::int16_t(repL * 512 + repId);
+                        auto& un = out.unmergeable;
+                        un.insert(std::lower_bound(un.begin(), un.end(), node), node);
+                        refused = true;
+                    }
+                    out.homes.push_back({lo, lo + Vec3{S * h, S * h, S * h}, mq.mass() + origin, mq.min_nz >= kUpward,
+                                         std::int16_t(repL * 512 + repId)});
                 }
-                out.homes.push_back(leaf_home[std::size_t(c.vert[lp])]);
-                c.vert[lp] = std::int32_t(out.verts.size());
-                out.verts.push_back(v);
+                c.vert[0] = vid;
+            } else {
+                int lc = cube::pattern_at(c.pattern).loop_count;
+                for (int lp = 0; lp < lc; ++lp) {
+                    Vec3 v = leaf_pos[std::size_t(c.vert[lp])] + origin;
+                    if (lc == 1) {  // onto the surface, where the QEF minimiser may be (half a cell around it)
+                        std::int32_t prims[kCellPrims];
+                        int np = block_prims(halo, I0 + lx, J0 + ly, K0 + lz, 1, prims);
+                        Vec3 lo = s_.corner_position(I0 + lx, J0 + ly, K0 + lz);
+                        const Vec3 margin{0.5 * h, 0.5 * h, 0.5 * h};
+                        v = onto_surface_from(v, leaf_home[std::size_t(c.vert[lp])].mass, prims, np, lo - margin,
+                                              lo + Vec3{h, h, h} + margin);
+                    }
+                    out.homes.push_back(leaf_home[std::size_t(c.vert[lp])]);
+                    c.vert[lp] = std::int32_t(out.verts.size());
+                    out.verts.push_back(v);
+                }
             }
+        }
+        if (refused) {
+            out.verts.clear();
+            out.homes.clear();
+            for (std::size_t ci = 0; ci < out.cells.size(); ++ci)
+                std::copy_n(leaf_vert[ci].data(), 4, out.cells[ci].vert);
         }
     }
 }
