@@ -57,18 +57,26 @@
 // (n_z < -1e-6 |n|). Each quad takes the diagonal that keeps its triangles
 // facing the edge's air side; a vertex of a folding triangle moves into its cell
 // and onto the surface there (from its crossings' mean when that gets nearer),
-// then to the mean moved onto the surface, then to the mean itself; a merged
-// vertex that still folds has its cube split again.
+// then to the mean moved onto the surface, then (not a merged vertex) to the
+// mean itself; a merged vertex that still folds has its cube split again.
+// Simplification's error is bounded: a merged vertex that the Newton steps do
+// not bring within 1e-3 h of the surface of the primitives around it (at its
+// placing or after the fold repair moved it) has its cube split, so every merged
+// vertex lies on that surface (the cells' own vertices: see Accuracy).
 // Accuracy (tests/engine/test_simulation.py against a numpy oracle of the exact
 // swept surface, random terrain rasters with every cutter): vertices within 0.1
 // h of the exact surface (0.1 h + sqrt(simplify) when simplified), except inside
 // ridges and grooves narrower than a cell (V-bit passes meeting at its angle, a
-// tapered ball's flanks), which the corners cannot sample; a few per cent of
-// random jobs still have a vertex 0.1 to 0.3 h off (sub-cell flat-end-mill
-// steps, spikes between tapered passes); the demo relief has no downward face
-// and no vertex more than 0.02 mm below the model, at 0.25 mm simplified (1e-3)
-// and at 0.1 mm (issue 14). Marching cubes on the same field and crossings is
-// available for comparison.
+// tapered ball's flanks), which the corners cannot sample, and beside a pass
+// that decides no corner near the vertex while its neighbours on the pass do
+// not either (a ball pass shaving 0.1 h off the crest between two others: 1 of
+// 240 random jobs explored, 0.103 h off). A cell's vertex the fold repair had to
+// leave at its crossings' mean is off the surface (by the field) by up to 0.38 h
+// measured: on the demo relief at 0.25 mm simplified, 109 of 177,000 vertices
+// more than 0.1 h off. The demo relief has no downward face and no vertex more
+// than 0.02 mm below the model, at 0.25 mm simplified (1e-3; deepest 0.0093 mm)
+// and at 0.1 mm (deepest 0.0094 mm; issue 14). Marching cubes on the same field
+// and crossings (and the same faces' resolution) is available for comparison.
 #pragma once
 #include <cstdint>
 #include <memory>
