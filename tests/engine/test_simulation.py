@@ -922,3 +922,16 @@ def test_demo_relief_vertices_are_not_below_the_model(demo_job, h, simplify):
                                                   ("TAPERED", 8, 0.1, 0.0)])
 def test_random_terrain_rasters_former_misses(kind, seed, h, simplify):
     test_random_terrain_rasters_match_the_exact_swept_surface.hypothesis.inner_test(kind, seed, h, simplify)
+
+
+# Drawn exploring seeds 16 to 29 of every kind at every resolution (420 jobs), off before
+# and after issue 14's fixes: a vertex 0.103 h over a ball pass that shaves the crest
+# between its neighbours and decides no corner near it (nor do its moves' neighbours on
+# the pass); a face of a simplified tapered-ball flank leaning 1.4 degrees past the vertical.
+@pytest.mark.parametrize("kind,seed,h,simplify", [
+    pytest.param("BALL", 21, 0.25, 0.0, marks=pytest.mark.xfail(
+        strict=True, reason="a vertex 0.103 h over a pass that decides no corner near it (issue 14, open)")),
+    pytest.param("TAPERED", 24, 0.1, 1e-3, marks=pytest.mark.xfail(
+        strict=True, reason="a downward face on a simplified tapered flank (issue 14, open)"))])
+def test_random_terrain_rasters_known_misses(kind, seed, h, simplify):
+    test_random_terrain_rasters_match_the_exact_swept_surface.hypothesis.inner_test(kind, seed, h, simplify)
