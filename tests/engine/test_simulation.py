@@ -925,13 +925,13 @@ def test_random_terrain_rasters_former_misses(kind, seed, h, simplify):
 
 
 # Drawn exploring seeds 16 to 29 of every kind at every resolution (420 jobs), off before
-# and after issue 14's fixes: a vertex 0.103 h over a ball pass that shaves the crest
-# between its neighbours and decides no corner near it (nor do its moves' neighbours on
-# the pass); a face of a simplified tapered-ball flank leaning 1.4 degrees past the vertical.
+# issue 14's fixes: a vertex 0.103 h over a ball pass that shaves the crest between its
+# neighbours and decides no corner near it (nor do its moves' neighbours on the pass), still
+# off; a face of a simplified tapered-ball flank leaning 1.4 degrees past the vertical (cells'
+# vertices the fold repair could not unfold beside a merged one: that one's cube is split now).
 @pytest.mark.parametrize("kind,seed,h,simplify", [
     pytest.param("BALL", 21, 0.25, 0.0, marks=pytest.mark.xfail(
         strict=True, reason="a vertex 0.103 h over a pass that decides no corner near it (issue 14, open)")),
-    pytest.param("TAPERED", 24, 0.1, 1e-3, marks=pytest.mark.xfail(
-        strict=True, reason="a downward face on a simplified tapered flank (issue 14, open)"))])
+    ("TAPERED", 24, 0.1, 1e-3)])
 def test_random_terrain_rasters_known_misses(kind, seed, h, simplify):
     test_random_terrain_rasters_match_the_exact_swept_surface.hypothesis.inner_test(kind, seed, h, simplify)

@@ -23,7 +23,37 @@ SimMesh Contour::dual(double simplify) {
     std::vector<std::uint8_t> check(alloc_.size(), 1);
     for (int pass = 0;; ++pass) {
         std::vector<std::int32_t> still = unfold(check);
-        // A merged vertex that no position unfolds: split its cube and mesh the brick again.
+        // A cell's vertex that no position unfolds: the merged vertices it shares a triangle
+        // with are split too (finer vertices around it may let it unfold).
+        std::vector<std::int32_t> leaves;
+        for (std::int32_t id : still)
+            if (homes_[std::size_t(id)].node < 0) leaves.push_back(id);
+        if (!leaves.empty()) {
+            std::vector<std::uint8_t> near(alloc_.size(), 0);
+            for (std::int32_t id : leaves) mark_around(slot_of_vertex(id), near);
+            std::vector<std::int32_t> tmp;
+            for (std::size_t i = 0; i < alloc_.size(); ++i) {
+                if (!near[i]) continue;
+                const std::vector<std::int32_t>* tris = &cells_[i].tris;
+                if (!tris_current_[i]) {  // made before the last renumbering
+                    tmp.clear();
+                    quads_of(i, tmp, nullptr);
+                    tris = &tmp;
+                }
+                for (std::size_t t = 0; t < tris->size(); t += 3) {
+                    const std::int32_t* tri = tris->data() + t;
+                    bool has = false;
+                    for (int k = 0; k < 3 && !has; ++k) has = std::binary_search(leaves.begin(), leaves.end(), tri[k]);
+                    if (!has) continue;
+                    for (int k = 0; k < 3; ++k)
+                        if (homes_[std::size_t(tri[k])].node >= 0) still.push_back(tri[k]);
+                }
+            }
+            std::sort(still.begin(), still.end());
+            still.erase(std::unique(still.begin(), still.end()), still.end());
+        }
+        // A merged vertex that no position unfolds (or that ends off the surface): split its
+        // cube and mesh the brick again.
         std::vector<std::size_t> redo;
         for (std::int32_t id : still) {
             const VertexHome& home = homes_[std::size_t(id)];

@@ -14,10 +14,11 @@
 // of more moves where a move before or after one of its primitives on their passes cuts
 // deeper at the point found (a move that decides no corner and whose pass's neighbours do
 // not either stays unseen); a merged vertex left more than kStuck = 1e-3 of a cell off
-// that surface (placed, or moved by the fold repair) has its cube split; the fold repair
-// runs at most 4 rounds per pass and 9 passes of splitting merged cubes (a merged vertex
-// still folding or off the surface after the last pass stays). Everything is per brick
-// (the final numbering of the vertices, by their first use in the triangles, is found in
+// that surface (placed, or moved by the fold repair) has its cube split, as has one that
+// still folds or shares a triangle with a cell's vertex that does; the fold repair runs at
+// most 4 rounds per pass and 9 passes of splitting merged cubes (a merged vertex still
+// folding or off the surface after the last pass stays). Everything is per brick (the
+// final numbering of the vertices, by their first use in the triangles, is found in
 // parallel but is that of the serial scan), so the result is the same at any thread count.
 // The contouring keeps a copy of each ball move's sweep set up (about 100 bytes a move)
 // besides the crossings and cells.

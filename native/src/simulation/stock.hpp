@@ -58,7 +58,8 @@
 // facing the edge's air side; a vertex of a folding triangle moves into its cell
 // and onto the surface there (from its crossings' mean when that gets nearer),
 // then to the mean moved onto the surface, then (not a merged vertex) to the
-// mean itself; a merged vertex that still folds has its cube split again.
+// mean itself; a merged vertex that still folds, or shares a triangle with a
+// cell's vertex that does, has its cube split again.
 // Simplification's error is bounded: a merged vertex that the Newton steps do
 // not bring within 1e-3 h of the surface of the primitives around it (at its
 // placing or after the fold repair moved it) has its cube split, so every merged
