@@ -73,8 +73,8 @@
 // not either (a ball pass shaving 0.1 h off the crest between two others: 1 of
 // 240 random jobs explored, 0.103 h off). A cell's vertex the fold repair had to
 // leave at its crossings' mean is off the surface (by the field) by up to 0.38 h
-// measured: on the demo relief at 0.25 mm simplified, 109 of 177,000 vertices
-// more than 0.1 h off. The demo relief has no downward face and no vertex more
+// measured: on the demo relief, 168 of about 178,000 vertices more than 0.1 h
+// off at 0.25 mm simplified, 431 of 3.6 million at 0.1 mm. The demo relief has no downward face and no vertex more
 // than 0.02 mm below the model, at 0.25 mm simplified (1e-3; deepest 0.0093 mm)
 // and at 0.1 mm (deepest 0.0094 mm; issue 14). Marching cubes on the same field
 // and crossings (and the same faces' resolution) is available for comparison.
