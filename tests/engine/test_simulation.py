@@ -867,10 +867,7 @@ def test_demo_relief_window_has_no_folds(demo_window_job, h, simplify):
     assert r["down"] == 0
 
 
-@pytest.mark.parametrize("h,simplify", [
-    pytest.param(0.25, 1e-3, marks=pytest.mark.xfail(strict=True, reason="2 vertices 0.02 to 0.04 mm below the model "
-                                                                        "(issue 14, open)")),
-    (0.1, 0.0)])
+@pytest.mark.parametrize("h,simplify", [(0.25, 1e-3), (0.1, 0.0)])
 def test_demo_relief_window_vertices_are_not_below_the_model(demo_window_job, h, simplify):
     # No vertex more than 0.02 mm below the model (the exact cut is within 0.01 mm of it).
     assert demo_window_counts(demo_window_job, h, simplify)["below_002"] == 0
@@ -907,23 +904,34 @@ def test_demo_relief_has_no_folds(demo_job, h, simplify):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("h,simplify", [
-    pytest.param(0.25, 1e-3, marks=pytest.mark.xfail(strict=True, reason="5 vertices 0.02 to 0.036 mm below the model "
-                                                                        "(the exact cut is not; issue 14, open)")),
-    (0.1, 0.0)])
+@pytest.mark.parametrize("h,simplify", [(0.25, 1e-3), (0.1, 0.0)])
 def test_demo_relief_vertices_are_not_below_the_model(demo_job, h, simplify):
     assert demo_counts(demo_job, h, simplify)["below_002"] == 0
 
 
-# Drawn while building the test above (seeds 0 to 15 of every kind at every resolution):
-# still off, for mesh.cpp to fix (issue 14); the V seed 556334 one hypothesis drew with 24
-# examples. A flat end mill's terraces with steps lower than
-# a cell (0.11 h); a V ridge the tangent planes of which meet 0.15 h over it; a merged vertex
-# of a V groove 0.32 h off; a thin spike of material a tapered ball nose leaves between
-# passes, with a downward face beside it.
-@pytest.mark.xfail(strict=True, reason="known vertex placement limits (issue 14, open)")
+# Drawn while building the test above (seeds 0 to 15 of every kind at every resolution; the
+# V seed 556334 one hypothesis drew with 24 examples), off until issue 14's fixes in the
+# contouring. The flat end mill's terraces (steps lower than a cell) and the V seeds 11 and
+# 556334: a vertex placed on the surface of the moves that decide the corners around it,
+# above a move that decides none (a swath's edge, a groove between corners; its pass's
+# neighbouring move decides one, so the chained moves are asked too). The V seed 13 (a
+# merged vertex 0.32 h off) and the tapered ball nose's thin spike with a downward face
+# beside it: ambiguous faces, now resolved by the field at their centres.
 @pytest.mark.parametrize("kind,seed,h,simplify", [("FLAT", 0, 0.2, 0.0), ("FLAT", 7, 0.2, 0.0), ("V", 11, 0.25, 0.0),
                                                   ("V", 13, 0.2, 1e-3), ("V", 556334, 0.25, 0.0),
                                                   ("TAPERED", 8, 0.1, 0.0)])
+def test_random_terrain_rasters_former_misses(kind, seed, h, simplify):
+    test_random_terrain_rasters_match_the_exact_swept_surface.hypothesis.inner_test(kind, seed, h, simplify)
+
+
+# Drawn exploring seeds 16 to 29 of every kind at every resolution (420 jobs), off before
+# issue 14's fixes: a vertex 0.103 h over a ball pass that shaves the crest between its
+# neighbours and decides no corner near it (nor do its moves' neighbours on the pass), still
+# off; a face of a simplified tapered-ball flank leaning 1.4 degrees past the vertical (cells'
+# vertices the fold repair could not unfold beside a merged one: that one's cube is split now).
+@pytest.mark.parametrize("kind,seed,h,simplify", [
+    pytest.param("BALL", 21, 0.25, 0.0, marks=pytest.mark.xfail(
+        strict=True, reason="a vertex 0.103 h over a pass that decides no corner near it (issue 14, open)")),
+    ("TAPERED", 24, 0.1, 1e-3)])
 def test_random_terrain_rasters_known_misses(kind, seed, h, simplify):
     test_random_terrain_rasters_match_the_exact_swept_surface.hypothesis.inner_test(kind, seed, h, simplify)

@@ -1,18 +1,27 @@
 // Private to the stock's contouring (mesh.cpp, mesh_vertices.cpp, mesh_folds.cpp): the
-// exact crossings of the field's sign changes on the grid edges, the cells' dual
-// contouring vertices with their octree simplification, and the fold repair that keeps
-// every face facing the air side of its edge.
+// exact crossings of the field's sign changes on the grid edges, the cells' surface
+// components (cube_table.hpp; an ambiguous face resolved once by the field at its centre,
+// so both cells sharing it agree), their dual contouring vertices with the octree
+// simplification, and the fold repair that keeps every face facing the air side of its edge.
 //
 // The contract of the two meshes (Stock::mesh_dual, Stock::mesh_marching_cubes) is in
 // stock.hpp. Numerical limits: a crossing is solved by Newton steps to |field| <= 1e-12
 // (else the linear estimate stays); a cell's vertex stays within half a cell of the cell
 // (else its crossings' mass point), a merged cube's within the cube and under the
 // `simplify` QEF error; a vertex moves onto the surface only while that brings the field
-// closer to zero (to 1e-9 of a cell); the fold repair runs at most 4 rounds per pass and
-// 9 passes of splitting merged cubes. Everything is per brick (the final numbering of the
-// vertices, by their first use in the triangles, is found in parallel but is that of the
-// serial scan), so the result is the same at any thread count. The contouring keeps a copy
-// of each ball move's sweep set up (about 100 bytes a move) besides the crossings and cells.
+// closer to zero (to kSurface = 1e-9 of a cell), from its crossings' mean instead where
+// that ends nearer and the first try stayed kStuck = 1e-3 of a cell off, and on the field
+// of more moves where a move before or after one of its primitives on their passes cuts
+// deeper at the point found (a move that decides no corner and whose pass's neighbours do
+// not either stays unseen); a merged vertex left more than kStuck = 1e-3 of a cell off
+// that surface (placed, or moved by the fold repair) has its cube split, as has one that
+// still folds or shares a triangle with a cell's vertex that does; the fold repair runs at
+// most 4 rounds per pass and 9 passes of splitting merged cubes (a merged vertex still
+// folding or off the surface after the last pass stays). Everything is per brick (the
+// final numbering of the vertices, by their first use in the triangles, is found in
+// parallel but is that of the serial scan), so the result is the same at any thread count.
+// The contouring keeps a copy of each ball move's sweep set up (about 100 bytes a move)
+// besides the crossings and cells.
 #pragma once
 
 #include <algorithm>
@@ -94,7 +103,7 @@ struct Qef {
 
 struct Cell {
     std::uint16_t local;
-    std::uint8_t mask;
+    std::uint16_t pattern;  // cube::pattern_index of its corner signs and joined faces
     std::int32_t vert[4];
 };
 
@@ -167,6 +176,15 @@ private:
     // Material flags of the brick's 9 x 9 x 9 corners (its own and the next bricks' first layer).
     void load_signs(int bi, int bj, int bk, std::uint8_t (&m)[9][9][9]) const;
     static int cube_mask(const std::uint8_t (&m)[9][9][9], int i, int j, int k);
+    // The ambiguous faces (cube::ambiguous_faces) of the cell at (I, J, K) with corner signs
+    // `mask` that join its material corners (face_joins), as cube::pattern_index takes them.
+    int joined_faces(int I, int J, int K, int mask) const;
+    // Whether the material joins across the face of the grid with low corner (I, J, K) normal
+    // to `axis`: the field at its centre is material, from the box, the primitives of the
+    // corners of the two cells sharing it and the moves before and after those (a move
+    // that cuts between corners is often its pass's neighbour of one that decides a corner):
+    // the same answer from either cell.
+    bool face_joins(int I, int J, int K, int axis) const;
     bool in_grid_cell(int I, int J, int K) const;
 
     // Topology safety of merging the cube [G, G + S]^3 into one vertex (Ju et al.):
@@ -198,6 +216,18 @@ private:
     // QEF minimiser on a surface curved within the cell sits off it (the tangent planes meet
     // outside a groove), a vertex on a crease (where the field is zero) stays.
     Vec3 onto_surface(Vec3 v, const std::int32_t* prims, int n, Vec3 lo, Vec3 hi, double* residual = nullptr) const;
+    // onto_surface from v; where that stays off the surface by more than kStuck cells (the
+    // steps left [lo, hi], as from a QEF minimiser far along tangent planes that meet away
+    // from a curved surface) and `from_mass`, from `mass` (its crossings' mean) instead if
+    // that gets nearer. Then, if a move chained to one of the primitives (the one before or
+    // after it on its pass) cuts deeper at the point found, again with those moves too.
+    static constexpr double kSurface = 1e-9;  // cells: |field| on the surface
+    // prims (n of them) into out, then the moves before and after each on its pass not
+    // among them (at most 3 n in all).
+    int with_chained(const std::int32_t* prims, int n, std::int32_t* out) const;
+    static constexpr double kStuck = 1e-3;    // cells
+    Vec3 onto_surface_from(Vec3 v, Vec3 mass, const std::int32_t* prims, int n, Vec3 lo, Vec3 hi,
+                           double* residual = nullptr, bool from_mass = true) const;
     void cells_of(std::size_t i, double simplify);
     const Cell& cell_at(int I, int J, int K, std::int32_t& slot) const;
 
@@ -212,11 +242,13 @@ private:
     // two vertices on one crease, faces neither way).
     bool folds(const std::int32_t* t, int axis, double side) const;
 
-    // Vertices whose QEF position folds a triangle move into their cell, then (if
-    // that is not enough) to their cells' mass point; a few rounds settle it.
-    // Returns the vertices of triangles that still fold.
-    // Only bricks flagged in `check` are examined; each round then examines the
-    // bricks around the vertices it moved.
+    // Vertices whose QEF position folds a triangle move into their cell and onto the
+    // surface, then (if that is not enough) from their cells' mass point onto the surface,
+    // then to the mass point itself (not a merged vertex: the mean would leave it off the
+    // surface); a few rounds settle it. Returns the vertices of triangles that still fold
+    // and the merged vertices it moved that end off the surface by more than kStuck (the
+    // caller splits those vertices' cubes). Only bricks flagged in `check` are examined;
+    // each round then examines the bricks around the vertices it moved.
     std::vector<std::int32_t> unfold(std::vector<std::uint8_t> check);
     std::size_t slot_of_vertex(std::int32_t id) const;
 
