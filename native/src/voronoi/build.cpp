@@ -267,6 +267,7 @@ Diagram build_local(const double* pts, std::size_t np, const double* segs, std::
     if (all.empty()) return Diagram{};
     const Extent box = extent_of(all);
     Builder B(opt, box.size, coord_eps);
+    B.sites.reserve(3 + all.size() + ns);  // the far sites, at most one per point record, the segments
     B.init(Vec2((box.xmin + box.xmax) / 2, (box.ymin + box.ymax) / 2), 1e4 * box.size);
     // points closer than 1e-12 of the extent to an earlier one merge into it
     const double merge_tol = 1e-12 * box.size;
@@ -296,11 +297,14 @@ Diagram build_local(const double* pts, std::size_t np, const double* segs, std::
 
 }  // namespace
 
-// the output arrays: the real faces (not the far sites'), their edges and vertices
+// the output arrays: the real faces (not the far sites'), their edges and
+// vertices. (The maps from the builder's slots are int like the slots; the
+// arrays filled in order are appended, so each is written once.)
 Diagram Builder::output() const {
     Diagram d;
     std::vector<char> far(verts.size(), 0);
     auto real_face = [&](int f) { return f >= 0 && faces[f].edge >= 0 && sites[faces[f].site].kind != SK_FAR; };
+    const std::size_t npairs = edges.size() / 2;
     for (std::size_t h = 0; h < edges.size(); ++h) {
         if (edges[h].face < 0) continue;
         if (!real_face(edges[h].face)) {
@@ -309,69 +313,76 @@ Diagram Builder::output() const {
         }
     }
     far[vertex_at_infinity] = 1;
-    std::vector<std::int64_t> vmap(verts.size(), -1);
+    std::vector<int> vmap(verts.size(), -1);
     d.vxy.reserve(2 * verts.size());
     d.vclear.reserve(verts.size());
     d.vkind.reserve(verts.size());
     for (std::size_t v = 0; v < verts.size(); ++v) {
         if (verts[v].kind == VK_DEAD || verts[v].kind == VK_INFINITY || far[v]) continue;
-        vmap[v] = std::int64_t(d.vclear.size());
+        vmap[v] = int(d.vclear.size());
         d.vxy.push_back(verts[v].p.x);
         d.vxy.push_back(verts[v].p.y);
         d.vclear.push_back(verts[v].clearance);
         d.vkind.push_back(verts[v].kind == VK_END ? VERTEX_ENDPOINT
                                                   : (verts[v].kind == VK_APEX ? VERTEX_APEX : VERTEX_REGULAR));
     }
-    std::vector<std::int64_t> fmap(faces.size(), -1);
+    std::vector<int> fmap(faces.size(), -1);
     d.f_kind.reserve(faces.size());
     d.f_index.reserve(faces.size());
     d.f_end.reserve(faces.size());
-    d.f_edge.reserve(faces.size());
     for (std::size_t f = 0; f < faces.size(); ++f) {
         if (!real_face(int(f))) continue;
-        fmap[f] = std::int64_t(d.f_kind.size());
+        fmap[f] = int(d.f_kind.size());
         const Site& s = sites[faces[f].site];
         d.f_kind.push_back(s.out_kind);
         d.f_index.push_back(s.out_index);
         d.f_end.push_back(s.out_end);
-        d.f_edge.push_back(-1);
     }
-    std::vector<std::int64_t> emap(edges.size(), -1);
-    std::int64_t ne = 0;
-    for (std::size_t h = 0; h < edges.size(); h += 2) {
+    d.f_edge.assign(d.f_kind.size(), -1);
+    // per twin pair: its number in the output (half-edge h is 2 * pmap[h / 2] + h % 2)
+    std::vector<int> pmap(npairs, -1);
+    int kept = 0;
+    for (std::size_t k = 0; k < npairs; ++k) {
+        std::size_t h = 2 * k;
         if (edges[h].face < 0) continue;
         if (!real_face(edges[h].face) || !real_face(edges[h + 1].face)) continue;
-        emap[h] = ne++;
-        emap[h + 1] = ne++;
+        pmap[k] = kept++;
     }
-    d.e_origin.resize(ne);
+    auto out_edge = [&](int h) -> std::int64_t {
+        int k = pmap[std::size_t(h) >> 1];
+        return k < 0 ? -1 : 2 * std::int64_t(k) + (h & 1);
+    };
+    const std::size_t ne = 2 * std::size_t(kept);
+    d.e_origin.reserve(ne);
+    d.e_face.reserve(ne);
+    d.e_curve.reserve(ne);
+    d.e_u.reserve(2 * ne);
     d.e_next.resize(ne);
     d.e_prev.resize(ne);
-    d.e_face.resize(ne);
-    d.e_curve.resize(ne);
-    d.e_u.resize(2 * ne);
     for (std::size_t h = 0; h < edges.size(); ++h) {
-        std::int64_t o = emap[h];
+        std::int64_t o = out_edge(int(h));
         if (o < 0) continue;
         int org = edges[h].origin, dst = edges[h ^ 1].origin;
-        d.e_origin[o] = vmap[org];
+        d.e_origin.push_back(vmap[org]);
         double u0 = edges[h].u, u1 = edges[h ^ 1].u;
         if (vmap[org] < 0) u0 = (u0 < u1) ? -INF : INF;
         if (vmap[dst] < 0) u1 = (u1 < u0) ? -INF : INF;
-        d.e_u[2 * o] = u0;
-        d.e_u[2 * o + 1] = u1;
-        d.e_curve[o] = edges.curve(h);
-        d.e_face[o] = fmap[edges[h].face];
+        d.e_u.push_back(u0);
+        d.e_u.push_back(u1);
+        d.e_curve.push_back(edges.curve(h));
+        const int fo = fmap[edges[h].face];
+        d.e_face.push_back(fo);
         // around infinity: skip the face's edges shared with the far sites
         int nx = edges[h].next, guard = 0;
-        while (emap[nx] < 0) {
+        while (pmap[std::size_t(nx) >> 1] < 0) {
             nx = edges[nx].next;
             if (++guard > 100000000) internal("face chain does not close");
         }
-        d.e_next[o] = emap[nx];
-        if (d.f_edge[fmap[edges[h].face]] < 0) d.f_edge[fmap[edges[h].face]] = o;
+        const std::int64_t on = out_edge(nx);
+        d.e_next[o] = on;
+        d.e_prev[on] = o;
+        if (d.f_edge[fo] < 0) d.f_edge[fo] = o;
     }
-    for (std::int64_t o = 0; o < ne; ++o) d.e_prev[d.e_next[o]] = o;
     return d;
 }
 
