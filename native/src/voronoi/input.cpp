@@ -86,24 +86,29 @@ void check_segments(const std::vector<SegRec>& segs, const std::vector<std::pair
         if (a.p.y != b.p.y) return a.p.y < b.p.y;
         return a.type < b.type;
     });
-    // a below b at the current sweep position (both in the status)
-    auto below = [&](int ia, int ib) {
-        if (ia == ib) return false;
-        const SegRec& a = segs[ia];
-        const SegRec& b = segs[ib];
+    // a below b at the current sweep position (both in the status). The status
+    // holds the segments themselves (not their numbers), so a comparison reads
+    // the tree node it visits and nothing else.
+    struct Entry {
+        Vec2 l, r;
+        int i;  // index in segs
+    };
+    auto below = [](const Entry& a, const Entry& b) {
+        if (a.i == b.i) return false;
         if (!lex_less(b.l, a.l)) {  // a started first (or same point)
             int o = orient2d(a.l, a.r, b.l);
             if (o == 0) o = orient2d(a.l, a.r, b.r);
-            if (o == 0) return ia < ib;
+            if (o == 0) return a.i < b.i;
             return o > 0;
         }
         int o = orient2d(b.l, b.r, a.l);
         if (o == 0) o = orient2d(b.l, b.r, a.r);
-        if (o == 0) return ia < ib;
+        if (o == 0) return a.i < b.i;
         return o < 0;
     };
-    std::set<int, decltype(below)> status(below);
-    std::vector<std::set<int, decltype(below)>::iterator> where(segs.size(), status.end());
+    using Status = std::set<Entry, decltype(below)>;
+    Status status(below);
+    std::vector<Status::iterator> where(segs.size(), status.end());
     auto test = [&](int a, int b) {
         if (a == b) return;
         const SegRec& sa = segs[a];
@@ -119,29 +124,29 @@ void check_segments(const std::vector<SegRec>& segs, const std::vector<std::pair
     };
     for (const Ev& e : ev) {
         if (e.type == 2) {
-            auto [it, ok] = status.insert(e.id);
-            if (!ok) test(e.id, *it);
+            auto [it, ok] = status.insert(Entry{segs[e.id].l, segs[e.id].r, e.id});
+            if (!ok) test(e.id, it->i);
             where[e.id] = it;
-            if (it != status.begin()) test(e.id, *std::prev(it));
+            if (it != status.begin()) test(e.id, std::prev(it)->i);
             auto nx = std::next(it);
-            if (nx != status.end()) test(e.id, *nx);
+            if (nx != status.end()) test(e.id, nx->i);
         } else if (e.type == 0) {
             auto it = where[e.id];
             if (it == status.end()) continue;
             auto nx = std::next(it);
-            if (it != status.begin() && nx != status.end()) test(*std::prev(it), *nx);
+            if (it != status.begin() && nx != status.end()) test(std::prev(it)->i, nx->i);
             status.erase(it);
             where[e.id] = status.end();
         } else {
             // an isolated point: the segments right above and below it
             Vec2 p = e.p;
-            auto it = std::partition_point(status.begin(), status.end(), [&](int ia) {
-                return orient2d(segs[ia].l, segs[ia].r, p) > 0;  // p above a
+            auto it = std::partition_point(status.begin(), status.end(), [&](const Entry& a) {
+                return orient2d(a.l, a.r, p) > 0;  // p above a
             });
             if (it != status.begin()) --it;  // the segment just below, then the ones at and above
             for (int k = 0; k < 3; ++k) {
                 if (it == status.end()) break;
-                const SegRec& a = segs[*it];
+                const SegRec& a = segs[it->i];
                 if ((orient2d(a.l, a.r, p) == 0 && lex_less(a.l, p) && lex_less(p, a.r)) || near_interior(p, a, tol))
                     throw InputError("point " + std::to_string(e.id) + " lies on segment " + std::to_string(a.id));
                 ++it;
