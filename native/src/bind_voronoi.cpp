@@ -40,7 +40,7 @@ void bind_voronoi(py::module_& m) {
             return a;
         };
         auto edge_at = [](const vor::Diagram& d, py::ssize_t e, double t) -> std::pair<double, double> {
-            const vor::Curve& c = d.e_curve[e];
+            const vor::Curve& c = d.curve(e);
             double u = vor::curve_param_at_clearance(c, d.e_u[2 * e], d.e_u[2 * e + 1], t);
             if (std::isnan(u)) return {NAN, NAN};
             Vec2 p = vor::curve_point(c, u);
@@ -153,18 +153,18 @@ void bind_voronoi(py::module_& m) {
                                    })
             .def_property_readonly("edge_curve",
                                    [](const VoronoiPy& v) {
-                                       py::ssize_t n = py::ssize_t(v.d->e_curve.size());
+                                       py::ssize_t n = py::ssize_t(v.d->half_edges());
                                        py::array_t<std::int8_t> a(n);
-                                       for (py::ssize_t i = 0; i < n; ++i) a.mutable_data()[i] = v.d->e_curve[i].kind;
+                                       for (py::ssize_t i = 0; i < n; ++i) a.mutable_data()[i] = v.d->curve(i).kind;
                                        return a;
                                    })
             .def_property_readonly("edge_params",
                                    [](const VoronoiPy& v) {
-                                       py::ssize_t n = py::ssize_t(v.d->e_curve.size());
+                                       py::ssize_t n = py::ssize_t(v.d->half_edges());
                                        py::array_t<double> a({n, py::ssize_t(9)});
                                        double* o = a.mutable_data();
                                        for (py::ssize_t i = 0; i < n; ++i) {
-                                           const vor::Curve& c = v.d->e_curve[i];
+                                           const vor::Curve& c = v.d->curve(i);
                                            const Vec2 n = vor::curve_normal(c);
                                            double r[9] = {c.o.x, c.o.y, c.d.x, c.d.y, n.x, n.y, c.a, c.c0, c.c1};
                                            std::copy(r, r + 9, o + 9 * i);
@@ -173,19 +173,19 @@ void bind_voronoi(py::module_& m) {
                                    })
             .def_property_readonly("edge_u",
                                    [](const VoronoiPy& v) {
-                                       py::ssize_t n = py::ssize_t(v.d->e_curve.size());
+                                       py::ssize_t n = py::ssize_t(v.d->half_edges());
                                        py::array_t<double> a({n, py::ssize_t(2)});
                                        std::copy(v.d->e_u.begin(), v.d->e_u.end(), a.mutable_data());
                                        return a;
                                    })
             .def_property_readonly("edge_clearance",
                                    [](const VoronoiPy& v) {
-                                       py::ssize_t n = py::ssize_t(v.d->e_curve.size());
+                                       py::ssize_t n = py::ssize_t(v.d->half_edges());
                                        py::array_t<double> a({n, py::ssize_t(2)});
                                        double* o = a.mutable_data();
                                        for (py::ssize_t i = 0; i < 2 * n; ++i) {
                                            double u = v.d->e_u[i];
-                                           o[i] = std::isfinite(u) ? vor::curve_clearance(v.d->e_curve[i / 2], u) : INFINITY;
+                                           o[i] = std::isfinite(u) ? vor::curve_clearance(v.d->curve(i / 2), u) : INFINITY;
                                        }
                                        return a;
                                    })
@@ -201,7 +201,7 @@ void bind_voronoi(py::module_& m) {
             .def(
                 "edge_point",
                 [edge_at](const VoronoiPy& v, py::ssize_t e, double t) {
-                    if (e < 0 || e >= py::ssize_t(v.d->e_curve.size()))
+                    if (e < 0 || e >= py::ssize_t(v.d->half_edges()))
                         throw InputError("edge_point: edge " + std::to_string(e) + " out of range");
                     auto [x, y] = edge_at(*v.d, e, t);
                     py::array_t<double> a(2);
@@ -215,7 +215,7 @@ void bind_voronoi(py::module_& m) {
             .def(
                 "edge_points_at",
                 [edge_at](const VoronoiPy& v, double t) {
-                    py::ssize_t n = py::ssize_t(v.d->e_curve.size());
+                    py::ssize_t n = py::ssize_t(v.d->half_edges());
                     py::array_t<double> a({n, py::ssize_t(2)});
                     double* o = a.mutable_data();
                     {
@@ -232,10 +232,10 @@ void bind_voronoi(py::module_& m) {
             .def(
                 "edge_polyline",
                 [](const VoronoiPy& v, py::ssize_t e, int n, double far) {
-                    if (e < 0 || e >= py::ssize_t(v.d->e_curve.size()))
+                    if (e < 0 || e >= py::ssize_t(v.d->half_edges()))
                         throw InputError("edge_polyline: edge " + std::to_string(e) + " out of range");
                     if (n < 2) throw InputError("edge_polyline: n must be at least 2");
-                    const vor::Curve& c = v.d->e_curve[e];
+                    const vor::Curve& c = v.d->curve(e);
                     double u0 = v.d->e_u[2 * e], u1 = v.d->e_u[2 * e + 1];
                     if (!std::isfinite(u0)) u0 = u1 + (u0 > 0 ? far : -far);
                     if (!std::isfinite(u1)) u1 = u0 + (u1 > 0 ? far : -far);

@@ -120,7 +120,7 @@ bool Region::face_material(std::int64_t face, Vec2 at, bool inside) const {
 Vec2 Region::crossing(std::int64_t e, double t) const {
     // Always from the even half-edge, so both twins give the same bits.
     const std::int64_t h = e & ~std::int64_t(1);
-    const voronoi::Curve& c = vd_.e_curve[std::size_t(h)];
+    const voronoi::Curve& c = vd_.curve(h);
     const double u0 = vd_.e_u[2 * h], u1 = vd_.e_u[2 * h + 1];
     double u = voronoi::curve_param_at_clearance(c, u0, u1, t);
     if (std::isnan(u)) {
@@ -382,7 +382,7 @@ std::vector<LevelLoop> Region::levels(const std::vector<double>& distances, doub
 bool Region::half_edge_on_axis(std::int64_t e, double cos_filter) const {
     const std::int64_t o = vd_.e_origin[std::size_t(e)], dst = vd_.e_origin[std::size_t(e ^ 1)];
     if (o < 0 || dst < 0) return false;
-    const voronoi::Curve& c = vd_.e_curve[std::size_t(e)];
+    const voronoi::Curve& c = vd_.curve(e);
     const double u0 = vd_.e_u[2 * e], u1 = vd_.e_u[2 * e + 1];
     Vec2 mid = voronoi::curve_point(c, 0.5 * (u0 + u1));
     const std::int64_t fa = vd_.e_face[std::size_t(e)], fb = vd_.e_face[std::size_t(e ^ 1)];
@@ -442,7 +442,7 @@ VCarvePaths Region::axis_chains(double lo, double hi, double z_scale, double tol
         auto band = [&](double c) { return c > hi ? 1 : (c < lo ? -1 : 0); };
         const int b0 = band(c0), b1 = band(c1);
         if (b0 == b1 && b0 != 0) continue;
-        const voronoi::Curve& c = vd_.e_curve[std::size_t(e)];
+        const voronoi::Curve& c = vd_.curve(e);
         const double u0 = vd_.e_u[2 * e], u1 = vd_.e_u[2 * e + 1];
         struct End {
             double u, cl;

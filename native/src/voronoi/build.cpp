@@ -303,7 +303,12 @@ Diagram build_local(const double* pts, std::size_t np, const double* segs, std::
 Diagram Builder::output() const {
     Diagram d;
     std::vector<char> far(verts.size(), 0);
-    auto real_face = [&](int f) { return f >= 0 && faces[f].edge >= 0 && sites[faces[f].site].kind != SK_FAR; };
+    // per face: does it stay (a real site's face that has not vanished)? Looked up
+    // per half-edge, so kept in one small array rather than read from the sites
+    std::vector<char> real(faces.size(), 0);
+    for (std::size_t f = 0; f < faces.size(); ++f)
+        real[f] = faces[f].edge >= 0 && sites[faces[f].site].kind != SK_FAR;
+    auto real_face = [&](int f) { return f >= 0 && real[f]; };
     const std::size_t npairs = edges.size() / 2;
     for (std::size_t h = 0; h < edges.size(); ++h) {
         if (edges[h].face < 0) continue;
@@ -355,7 +360,7 @@ Diagram Builder::output() const {
     const std::size_t ne = 2 * std::size_t(kept);
     d.e_origin.reserve(ne);
     d.e_face.reserve(ne);
-    d.e_curve.reserve(ne);
+    d.e_curve.reserve(ne / 2);
     d.e_u.reserve(2 * ne);
     d.e_next.resize(ne);
     d.e_prev.resize(ne);
@@ -369,7 +374,7 @@ Diagram Builder::output() const {
         if (vmap[dst] < 0) u1 = (u1 < u0) ? -INF : INF;
         d.e_u.push_back(u0);
         d.e_u.push_back(u1);
-        d.e_curve.push_back(edges.curve(h));
+        if ((h & 1) == 0) d.e_curve.push_back(edges.curve(h));
         const int fo = fmap[edges[h].face];
         d.e_face.push_back(fo);
         // around infinity: skip the face's edges shared with the far sites

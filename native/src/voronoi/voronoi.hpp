@@ -31,7 +31,7 @@
 //    half-edge comes from infinity), next and prev (counter-clockwise around
 //    its face, the face being on its left; an unbounded face's chain links the
 //    edge going to infinity to the edge coming back from infinity), face.
-//    Each half-edge carries its curve (kind + parameters, shared with its twin)
+//    Each half-edge carries its curve (kind + parameters, stored once per twin pair)
 //    and u0/u1, the curve parameter at its origin and at its destination
 //    (+-inf for an infinite end).
 //  * faces: the site (kind POINT = an input point index, SEGMENT = the open
@@ -119,11 +119,14 @@ struct Diagram {
     std::vector<std::int8_t> vkind;   // VERTEX_*
     // half-edges (twin = e ^ 1)
     std::vector<std::int64_t> e_origin, e_next, e_prev, e_face;
-    std::vector<Curve> e_curve;       // same for both twins
+    std::vector<Curve> e_curve;       // one per twin pair (half-edges 2k, 2k+1): see curve()
     std::vector<double> e_u;          // 2 per half-edge: u at origin, u at destination
     // faces
     std::vector<std::int8_t> f_kind;  // SITE_*
     std::vector<std::int64_t> f_index, f_end, f_edge;
+
+    std::size_t half_edges() const { return e_origin.size(); }
+    const Curve& curve(std::int64_t h) const { return e_curve[std::size_t(h) >> 1]; }  // of half-edge h
 };
 
 // What a build counted and how long its phases took (BuildOptions::stats).
