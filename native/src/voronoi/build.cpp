@@ -27,7 +27,7 @@ struct Extent {
 // where the input's points and segment end points go: one site per distinct point
 struct PointSites {
     std::vector<int> site_of;                  // per record: its site
-    std::vector<int> sites;                    // the distinct point sites, in x order
+    std::vector<int> sites;                    // the distinct point sites (numbers 3.., consecutive)
     std::vector<std::pair<Vec2, int>> lone;    // input points that are no segment's end
 };
 
@@ -112,12 +112,12 @@ PointSites merge_points(Builder& B, const std::vector<PointRecord>& all, double 
         s.a = r.p;
         if (r.src >= 0) {
             s.out_kind = SITE_POINT;
-            s.out_index = r.src;
+            s.out_index = int(r.src);
         } else {
             std::int64_t k = -r.src - 1;
             s.out_kind = SITE_ENDPOINT;
-            s.out_index = k / 2;
-            s.out_end = k % 2;
+            s.out_index = int(k / 2);
+            s.out_end = std::int8_t(k % 2);
         }
         B.sites.push_back(s);
         int id = int(B.sites.size()) - 1;
@@ -170,7 +170,7 @@ std::vector<int> add_segment_sites(Builder& B, std::size_t np, std::size_t ns, c
         s.d = ab / s.len;
         s.n = perp(s.d);
         s.out_kind = SITE_SEGMENT;
-        s.out_index = std::int64_t(i);
+        s.out_index = int(i);
         B.sites.push_back(s);
         seg_sites[i] = int(B.sites.size()) - 1;
     }
@@ -222,15 +222,28 @@ std::vector<int> segment_order(const double* segs, std::size_t ns, const Extent&
 // Point sites in Hilbert order: a walk from the point inserted last is short
 // and the arrays grow in spatial order (a BRIO order, rounds each in Hilbert
 // order, removes about 30% fewer vertices on random points but walks 2.5x as
-// far and is slower here).
-void insert_points(Builder& B, const std::vector<int>& point_sites, const Extent& box, Progress* progress) {
+// far and is slower here). The point sites are numbered in that order too, so
+// the sites a walk or a new face reads are near each other in memory.
+void hilbert_renumber(Builder& B, PointSites& ps, const Extent& box) {
     std::vector<std::pair<std::uint64_t, int>> hk;
-    hk.reserve(point_sites.size());
-    for (int id : point_sites) hk.push_back({hilbert_key(B.sites[id].a, box), id});
+    hk.reserve(ps.sites.size());
+    for (int id : ps.sites) hk.push_back({hilbert_key(B.sites[id].a, box), id});
     std::sort(hk.begin(), hk.end());
+    std::vector<int> renum(B.sites.size(), -1);
+    std::vector<Site> moved;
+    moved.reserve(hk.size());
+    for (std::size_t i = 0; i < hk.size(); ++i) {
+        renum[hk[i].second] = ps.sites[i];  // the point sites' numbers, reused in the new order
+        moved.push_back(std::move(B.sites[hk[i].second]));
+    }
+    for (std::size_t i = 0; i < hk.size(); ++i) B.sites[ps.sites[i]] = std::move(moved[i]);
+    for (int& id : ps.site_of) id = renum[id];
+}
+
+void insert_points(Builder& B, const std::vector<int>& point_sites, Progress* progress) {
     B.last_point = 0;
     std::size_t cnt = 0;
-    for (auto& [key, id] : hk) {
+    for (int id : point_sites) {
         B.insert_point(id);
         if (B.opt.validate) B.validate("point", id);
         if (progress && (++cnt & 1023) == 0) {
@@ -272,14 +285,16 @@ Diagram build_local(const double* pts, std::size_t np, const double* segs, std::
     // points closer than 1e-12 of the extent to an earlier one merge into it
     const double merge_tol = 1e-12 * box.size;
     PointSites ps = merge_points(B, all, merge_tol);
+    hilbert_renumber(B, ps, box);
     B.reserve(ps.sites.size(), ns);
     drop_segment_ends(ps, np, ns, B.sites.size());
     check_segment_input(segs, ns, ps, merge_tol);
     if (progress) progress->set_total(ps.sites.size() + ns);
     B.stats.seconds_prepare = seconds_since(t);
-    insert_points(B, ps.sites, box, progress);
+    insert_points(B, ps.sites, progress);
     B.stats.seconds_points = seconds_since(t);
     std::vector<int> seg_sites = add_segment_sites(B, np, ns, ps);
+    if (ns > 0) B.segments_at.resize(B.sites.size());
     insert_segments(B, seg_sites, segment_order(segs, ns, box), progress);
     if (opt.validate) B.validate("all segments", -1);
     B.split_apexes();

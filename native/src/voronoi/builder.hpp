@@ -32,17 +32,21 @@ enum : std::int8_t {
 };
 enum : std::int8_t { SK_POINT = 0, SK_SEGMENT = 1, SK_FAR = 2 };
 
-struct Site {
-    std::int8_t kind = SK_POINT;
-    Vec2 a, b, d, n;  // point: a. segment: ends a, b, unit direction d, left normal n
-    double len = 0;   // segment length
-    int pa = -1, pb = -1;      // segment: the point sites of its ends
+// 96 bytes: what a walk reads of a point site (a, face) is in its first 32,
+// one cache line; a segment's geometry is in two.
+struct alignas(32) Site {
+    Vec2 a;                    // point: the point. segment: end a
     int face = -1;             // -1 once the face has vanished
     int end_vertex = -1;       // point: its end point vertex once a segment uses it
-    std::vector<int> segments; // point: the segments inserted at it, counter-clockwise
+    int pa = -1, pb = -1;      // segment: the point sites of its ends
+    Vec2 b, d, n;              // segment: end b, unit direction d, left normal n
+    double len = 0;            // segment length
+    std::int8_t kind = SK_POINT;
     std::int8_t out_kind = SITE_POINT;  // what the output's face names (SITE_*)
-    std::int64_t out_index = -1, out_end = -1;
+    std::int8_t out_end = -1;
+    int out_index = -1;
 };
+static_assert(sizeof(Site) == 96);
 // The per-insertion marks live with the vertex and the half-edge they mark (a
 // mark holds when it equals the builder's epoch): the conflict search visits a
 // vertex or an edge by one cache line, not one per array. A vertex is 64 bytes,
@@ -145,6 +149,7 @@ public:
 
     // ---- the diagram being built
     std::vector<Site> sites;      // 3 far sites, the distinct points, the segments
+    std::vector<std::vector<int>> segments_at;  // per point site: the segments inserted at it, counter-clockwise
     std::vector<Vertex, CacheLines<Vertex>> verts;
     HalfEdges edges;  // twin(h) = h ^ 1; edges.curve(h): the pair's curve
     std::vector<Face> faces;

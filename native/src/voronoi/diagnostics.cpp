@@ -126,8 +126,8 @@ void Builder::trace_seeds() const {
 void Builder::trace_end_point(int k, Vec2 p, Vec2 end_s, bool le180, std::size_t n_conflict) const {
     int e = pins[k].site;
     note("segment %d end %d at %.17g %.17g other %.17g %.17g le180 %d segments %zu conflict edges %zu\n",
-         current_site, k, p.x, p.y, end_s.x, end_s.y, int(le180), sites[e].segments.size(), n_conflict);
-    for (int q : sites[e].segments) note("   segment %d other end %.17g %.17g\n", q, other_end(q, e).x, other_end(q, e).y);
+         current_site, k, p.x, p.y, end_s.x, end_s.y, int(le180), segments_at[e].size(), n_conflict);
+    for (int q : segments_at[e]) note("   segment %d other end %.17g %.17g\n", q, other_end(q, e).x, other_end(q, e).y);
     int h0 = verts[pins[k].vertex].edge, h = h0;
     do {
         int w = dest(h);

@@ -404,7 +404,7 @@ int Builder::seed_at_end_point(int k, int si) {
     pn = EndPin{e, sites[e].end_vertex, sites[e].end_vertex < 0, true, false};
     Vec2 p = sites[e].a;
     Vec2 end_s = other_end(si, e);
-    const auto& inc = sites[e].segments;
+    const auto& inc = segments_at[e];
     int m = int(inc.size());
     int pos = 0;
     while (pos < m && ccw_less(p, other_end(inc[pos], e), end_s)) ++pos;
@@ -433,7 +433,7 @@ void Builder::seed_end_point_edges(int k, int si, int pos) {
     Vec2 p = sites[e].a;
     Vec2 dir_s = k == 0 ? s.d : -s.d;
     Vec2 end_s = other_end(si, e);
-    const auto& inc = sites[e].segments;
+    const auto& inc = segments_at[e];
     int m = int(inc.size());
     int si_ = inc[(pos - 1 + m) % m], sj = inc[pos % m];
     Vec2 ei = other_end(si_, e), ej = other_end(sj, e);
@@ -486,7 +486,7 @@ void Builder::seed_vanishing_face(int k, int si) {
     Vec2 p = sites[e].a;
     Vec2 end_s = other_end(si, e);
     bool continues = false;
-    for (int g : sites[e].segments)
+    for (int g : segments_at[e])
         if (turn(p, other_end(g, e), end_s) == 0) continues = true;
     int pf = sites[e].face;
     if (!continues || pf < 0) return;
@@ -553,7 +553,7 @@ void Builder::insert_segment(int si) {
     join_pins(si);
     rebuild(si);
     for (int k = 0; k < 2; ++k) {
-        auto& inc = sites[pins[k].site].segments;
+        auto& inc = segments_at[pins[k].site];
         inc.insert(inc.begin() + pos_at[k], si);
     }
 }

@@ -151,7 +151,7 @@ struct BuildOptions {
     bool validate = false;
     // Write the decisions made while inserting this site to `log` (the site
     // number the validation messages name: 3 far sites, then the distinct
-    // points in x order, then the segments in input order).
+    // points in Hilbert order, then the segments in input order).
     int trace_site = -1;
     std::string* log = nullptr;  // validation notes and the trace (appended)
     BuildStats* stats = nullptr;  // filled at the end of the build
