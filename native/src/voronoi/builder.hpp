@@ -107,7 +107,8 @@ private:
 };
 static_assert(sizeof(Vertex) == 64 && sizeof(HalfEdge) == 32 && sizeof(Curve) == 64);
 struct Face {
-    int site = -1, edge = -1;  // edge -1: vanished
+    int site = -1, edge = -1;     // edge -1: vanished
+    std::int8_t kind = SK_POINT;  // the site's kind (at hand where the face is)
 };
 
 [[noreturn]] void internal(const std::string& what);
@@ -264,6 +265,7 @@ private:
     void accept(int v, const int (&pin)[2]);
     void queue_push(double m, int v);
     void prefetch_edges_at(int h) const;
+    void prefetch_neighbours(int v) const;
     std::pair<double, int> queue_pop();
     template <class Push>
     void drain(Push& push_neighbours);

@@ -36,6 +36,21 @@ void Builder::prefetch_edges_at(int h) const {
 #endif
 }
 
+// Asks the cache for the neighbours of queued vertex v (their lines are the
+// misses of the next try_add), while the vertex before it is decided.
+void Builder::prefetch_neighbours(int v) const {
+#if defined(__GNUC__) || defined(__clang__)
+    int h0 = verts[v].edge, h = h0;
+    for (int k = 0; k < 8; ++k) {
+        __builtin_prefetch(&verts[dest(h)]);
+        h = ccw_out(h);
+        if (h == h0) break;
+    }
+#else
+    (void)v;
+#endif
+}
+
 // Distance from vertex v to site s minus v's clearance (< 0: in conflict),
 // cached for the insertion.
 double Builder::margin(int v, const Site& s) {
@@ -360,6 +375,7 @@ void Builder::drain(Push& push_neighbours) {
     while (!queue.empty()) {
         auto [m, v] = queue_pop();
         if (in_region(v)) continue;
+        if (!queue.empty()) prefetch_neighbours(queue.front().second);
         if (try_add(v)) push_neighbours(v);
         else if (opt.validate && m < -1e-7) rejected.push_back({v, reject_reason});
     }

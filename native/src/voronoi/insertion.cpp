@@ -56,7 +56,7 @@ int Builder::new_pair() {
 }
 
 int Builder::new_face(int site) {
-    faces.push_back(Face{site, -1});
+    faces.push_back(Face{site, -1, sites[site].kind});
     face_mark.push_back(0);
     face_runs.push_back(0);
     sites[site].face = int(faces.size()) - 1;
@@ -163,15 +163,22 @@ void Builder::place_cut_vertices(const Site& s) {
 }
 
 // each exit opens a gap in its face that the next surviving half-edge closes
+// (and asks the cache for the face's site, which close_gap reads: the
+// misses of all the gaps overlap)
 void Builder::find_gaps() {
     for (int ex : exits) {
         int n = edges[ex].next, guard = 0, via = -1;
-        int fsite = faces[edges[ex].face].site;
+        const Face& fc = faces[edges[ex].face];
+        int fsite = fc.site;
+#if defined(__GNUC__) || defined(__clang__)
+        __builtin_prefetch(&sites[fsite]);
+        __builtin_prefetch(reinterpret_cast<const char*>(&sites[fsite]) + 64);
+#endif
         while (pair_removed(n)) {
             // a segment's face keeps its pinned end point even when the edges on
             // both sides of it go (a collinear continuation)
             int o = dest(n);
-            if (sites[fsite].kind == SK_SEGMENT && pin_index(o) >= 0) {
+            if (fc.kind == SK_SEGMENT && pin_index(o) >= 0) {
                 int ps = pins[pin_index(o)].site;
                 if (sites[fsite].pa == ps || sites[fsite].pb == ps) via = o;
             }
