@@ -65,6 +65,7 @@ struct alignas(32) HalfEdge {
     int origin = -1, next = -1, prev = -1, face = -1;  // face -1: the pair is free
     double u = 0;       // curve parameter at the origin
     unsigned mark = 0;  // even half: the pair is removed; odd half: an end point edge in conflict
+    unsigned to_region = 0;  // == epoch: the destination is in the conflict region (read without its vertex)
 };
 
 // std::vector storage aligned to cache lines (64 bytes, or the type's own alignment)
@@ -206,6 +207,8 @@ public:
     bool pair_removed(int h) const { return edges[h & ~1].mark == epoch; }
     void mark_removed(int h) { edges[h & ~1].mark = epoch; }
     bool in_region(int v) const { return verts[v].region_epoch == epoch; }
+    bool dest_in_region(int h) const { return edges[h].to_region == epoch; }  // in_region(dest(h))
+    void join_region(int v);
     int turn(Vec2 p, Vec2 a, Vec2 b) const { return orient_tol(p, a, b, coord_eps); }
     bool is_endpoint_of(int pt, const Site& seg) const { return seg.pa == pt || seg.pb == pt; }
     Vec2 other_end(int seg, int pt) const { return sites[seg].pa == pt ? sites[seg].b : sites[seg].a; }

@@ -151,6 +151,8 @@ int Builder::split_edge(int h, double u, std::int8_t kind) {
     edges[t].prev = t2;
     edges[t].origin = M;
     edges[t].u = u;
+    edges[h2].to_region = edges[h].to_region;  // h2 now ends at h's old destination, h at M (never in a region)
+    edges[h].to_region = 0;
     verts[M].edge = h2;
     if (verts[B].edge == t) verts[B].edge = t2;
     return M;
@@ -206,7 +208,7 @@ void Builder::count_links(int v, int& tree, int (&pin)[2]) const {
     int h0 = verts[v].edge, h = h0, guard = 0;
     do {
         int u = dest(h);
-        if (in_region(u)) {
+        if (dest_in_region(h)) {
             ++tree;
         } else {
             int k = pin_index(u);
@@ -217,6 +219,17 @@ void Builder::count_links(int v, int& tree, int (&pin)[2]) const {
         }
         h = ccw_out(h);
         if (++guard > 100000) internal("vertex rotation does not close");
+    } while (h != h0);
+}
+
+// v joins the conflict region; the half-edges into it say so
+void Builder::join_region(int v) {
+    verts[v].region_epoch = epoch;
+    region.push_back(v);
+    int h0 = verts[v].edge, h = h0;
+    do {
+        edges[h ^ 1].to_region = epoch;
+        h = ccw_out(h);
     } while (h != h0);
 }
 
@@ -297,8 +310,7 @@ bool Builder::try_add_point(int v) {
     bool full_ok = false;
     if (!face_runs_ok(v, full_ok) || !pin_runs_ok(v, pin, full_ok)) return false;
     if (cycle && !full_ok) return reject(v, "it would close a cycle");
-    verts[v].region_epoch = epoch;
-    region.push_back(v);
+    join_region(v);
     int h0 = verts[v].edge, h = h0;
     do {
         touch_face(edges[h].face);
@@ -326,8 +338,8 @@ bool Builder::try_add_point(int v) {
 void Builder::split_partial_edges(int v, const Site& s) {
     int h0 = verts[v].edge, h = h0, guard = 0;
     do {
-        int u = dest(h);
-        if (in_region(u) && !vanishing(edges[h].face) && !vanishing(edges[h ^ 1].face)) {
+        if (dest_in_region(h) && !vanishing(edges[h].face) && !vanishing(edges[h ^ 1].face)) {
+            int u = dest(h);
             double us = edge_gap(h, s);
             if (!std::isnan(us)) {
                 if (tracing()) note("    split edge %d to %d at u %g\n", h, u, us);
@@ -361,8 +373,7 @@ bool Builder::try_add_segment(int v) {
             return reject(v, "it would close a cycle");
         }
     }
-    verts[v].region_epoch = epoch;
-    region.push_back(v);
+    join_region(v);
     for (int k = 0; k < 2; ++k)
         if (pin[k] > 0) pins[k].joined = true;
     return true;
