@@ -254,10 +254,10 @@ bool Builder::face_runs_ok(int v, bool& full_ok) {
         int f = edges[h].face;
         int cnt = face_mark[f] == epoch ? face_runs[f] : 0;
         int u1 = dest(h);
-        bool c1 = in_region(u1) || (joined_pin(u1) && edge_in_conflict(h));
+        bool c1 = dest_in_region(h) || (joined_pin(u1) && edge_in_conflict(h));
         int g = edges[h].prev;
         int u2 = edges[g].origin;
-        bool c2 = in_region(u2) || (joined_pin(u2) && edge_in_conflict(g));
+        bool c2 = dest_in_region(g ^ 1) || (joined_pin(u2) && edge_in_conflict(g));
         if (cnt > 0 && !c1 && !c2) return reject(v, "a second run in one face");
         if (c1 && c2) {
             if (vanish_ok(f)) full_ok = true;

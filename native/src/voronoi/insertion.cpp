@@ -114,7 +114,7 @@ void Builder::collect_cuts() {
         int h0 = verts[v].edge, h = h0;
         do {
             int u = dest(h);
-            if (in_region(u) || (pin_index(u) >= 0 && edge_in_conflict(h))) {
+            if (dest_in_region(h) || (pin_index(u) >= 0 && edge_in_conflict(h))) {
                 if (!pair_removed(h)) {
                     mark_removed(h);
                     removed.push_back(h);
@@ -129,7 +129,7 @@ void Builder::collect_cuts() {
         if (!pins[k].active || pins[k].fresh) continue;
         int p = pins[k].vertex, h0 = verts[p].edge, h = h0;
         do {
-            if (edge_in_conflict(h) && !in_region(dest(h))) cuts.push_back(h);
+            if (edge_in_conflict(h) && !dest_in_region(h)) cuts.push_back(h);
             h = ccw_out(h);
         } while (h != h0);
     }
