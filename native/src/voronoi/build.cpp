@@ -27,7 +27,7 @@ struct Extent {
 // where the input's points and segment end points go: one site per distinct point
 struct PointSites {
     std::vector<int> site_of;                  // per record: its site
-    std::vector<int> sites;                    // the distinct point sites, in x order
+    std::vector<int> sites;                    // the distinct point sites (numbers 3.., consecutive)
     std::vector<std::pair<Vec2, int>> lone;    // input points that are no segment's end
 };
 
@@ -112,12 +112,12 @@ PointSites merge_points(Builder& B, const std::vector<PointRecord>& all, double 
         s.a = r.p;
         if (r.src >= 0) {
             s.out_kind = SITE_POINT;
-            s.out_index = r.src;
+            s.out_index = int(r.src);
         } else {
             std::int64_t k = -r.src - 1;
             s.out_kind = SITE_ENDPOINT;
-            s.out_index = k / 2;
-            s.out_end = k % 2;
+            s.out_index = int(k / 2);
+            s.out_end = std::int8_t(k % 2);
         }
         B.sites.push_back(s);
         int id = int(B.sites.size()) - 1;
@@ -170,7 +170,7 @@ std::vector<int> add_segment_sites(Builder& B, std::size_t np, std::size_t ns, c
         s.d = ab / s.len;
         s.n = perp(s.d);
         s.out_kind = SITE_SEGMENT;
-        s.out_index = std::int64_t(i);
+        s.out_index = int(i);
         B.sites.push_back(s);
         seg_sites[i] = int(B.sites.size()) - 1;
     }
@@ -222,15 +222,28 @@ std::vector<int> segment_order(const double* segs, std::size_t ns, const Extent&
 // Point sites in Hilbert order: a walk from the point inserted last is short
 // and the arrays grow in spatial order (a BRIO order, rounds each in Hilbert
 // order, removes about 30% fewer vertices on random points but walks 2.5x as
-// far and is slower here).
-void insert_points(Builder& B, const std::vector<int>& point_sites, const Extent& box, Progress* progress) {
+// far and is slower here). The point sites are numbered in that order too, so
+// the sites a walk or a new face reads are near each other in memory.
+void hilbert_renumber(Builder& B, PointSites& ps, const Extent& box) {
     std::vector<std::pair<std::uint64_t, int>> hk;
-    hk.reserve(point_sites.size());
-    for (int id : point_sites) hk.push_back({hilbert_key(B.sites[id].a, box), id});
+    hk.reserve(ps.sites.size());
+    for (int id : ps.sites) hk.push_back({hilbert_key(B.sites[id].a, box), id});
     std::sort(hk.begin(), hk.end());
+    std::vector<int> renum(B.sites.size(), -1);
+    std::vector<Site> moved;
+    moved.reserve(hk.size());
+    for (std::size_t i = 0; i < hk.size(); ++i) {
+        renum[hk[i].second] = ps.sites[i];  // the point sites' numbers, reused in the new order
+        moved.push_back(std::move(B.sites[hk[i].second]));
+    }
+    for (std::size_t i = 0; i < hk.size(); ++i) B.sites[ps.sites[i]] = std::move(moved[i]);
+    for (int& id : ps.site_of) id = renum[id];
+}
+
+void insert_points(Builder& B, const std::vector<int>& point_sites, Progress* progress) {
     B.last_point = 0;
     std::size_t cnt = 0;
-    for (auto& [key, id] : hk) {
+    for (int id : point_sites) {
         B.insert_point(id);
         if (B.opt.validate) B.validate("point", id);
         if (progress && (++cnt & 1023) == 0) {
@@ -267,18 +280,21 @@ Diagram build_local(const double* pts, std::size_t np, const double* segs, std::
     if (all.empty()) return Diagram{};
     const Extent box = extent_of(all);
     Builder B(opt, box.size, coord_eps);
+    B.sites.reserve(3 + all.size() + ns);  // the far sites, at most one per point record, the segments
     B.init(Vec2((box.xmin + box.xmax) / 2, (box.ymin + box.ymax) / 2), 1e4 * box.size);
     // points closer than 1e-12 of the extent to an earlier one merge into it
     const double merge_tol = 1e-12 * box.size;
     PointSites ps = merge_points(B, all, merge_tol);
+    hilbert_renumber(B, ps, box);
     B.reserve(ps.sites.size(), ns);
     drop_segment_ends(ps, np, ns, B.sites.size());
     check_segment_input(segs, ns, ps, merge_tol);
     if (progress) progress->set_total(ps.sites.size() + ns);
     B.stats.seconds_prepare = seconds_since(t);
-    insert_points(B, ps.sites, box, progress);
+    insert_points(B, ps.sites, progress);
     B.stats.seconds_points = seconds_since(t);
     std::vector<int> seg_sites = add_segment_sites(B, np, ns, ps);
+    if (ns > 0) B.segments_at.resize(B.sites.size());
     insert_segments(B, seg_sites, segment_order(segs, ns, box), progress);
     if (opt.validate) B.validate("all segments", -1);
     B.split_apexes();
@@ -296,11 +312,19 @@ Diagram build_local(const double* pts, std::size_t np, const double* segs, std::
 
 }  // namespace
 
-// the output arrays: the real faces (not the far sites'), their edges and vertices
+// the output arrays: the real faces (not the far sites'), their edges and
+// vertices. (The maps from the builder's slots are int like the slots; the
+// arrays filled in order are appended, so each is written once.)
 Diagram Builder::output() const {
     Diagram d;
     std::vector<char> far(verts.size(), 0);
-    auto real_face = [&](int f) { return f >= 0 && faces[f].edge >= 0 && sites[faces[f].site].kind != SK_FAR; };
+    // per face: does it stay (a real site's face that has not vanished)? Looked up
+    // per half-edge, so kept in one small array rather than read from the sites
+    std::vector<char> real(faces.size(), 0);
+    for (std::size_t f = 0; f < faces.size(); ++f)
+        real[f] = faces[f].edge >= 0 && sites[faces[f].site].kind != SK_FAR;
+    auto real_face = [&](int f) { return f >= 0 && real[f]; };
+    const std::size_t npairs = edges.size() / 2;
     for (std::size_t h = 0; h < edges.size(); ++h) {
         if (edges[h].face < 0) continue;
         if (!real_face(edges[h].face)) {
@@ -309,69 +333,76 @@ Diagram Builder::output() const {
         }
     }
     far[vertex_at_infinity] = 1;
-    std::vector<std::int64_t> vmap(verts.size(), -1);
+    std::vector<int> vmap(verts.size(), -1);
     d.vxy.reserve(2 * verts.size());
     d.vclear.reserve(verts.size());
     d.vkind.reserve(verts.size());
     for (std::size_t v = 0; v < verts.size(); ++v) {
         if (verts[v].kind == VK_DEAD || verts[v].kind == VK_INFINITY || far[v]) continue;
-        vmap[v] = std::int64_t(d.vclear.size());
+        vmap[v] = int(d.vclear.size());
         d.vxy.push_back(verts[v].p.x);
         d.vxy.push_back(verts[v].p.y);
         d.vclear.push_back(verts[v].clearance);
         d.vkind.push_back(verts[v].kind == VK_END ? VERTEX_ENDPOINT
                                                   : (verts[v].kind == VK_APEX ? VERTEX_APEX : VERTEX_REGULAR));
     }
-    std::vector<std::int64_t> fmap(faces.size(), -1);
+    std::vector<int> fmap(faces.size(), -1);
     d.f_kind.reserve(faces.size());
     d.f_index.reserve(faces.size());
     d.f_end.reserve(faces.size());
-    d.f_edge.reserve(faces.size());
     for (std::size_t f = 0; f < faces.size(); ++f) {
         if (!real_face(int(f))) continue;
-        fmap[f] = std::int64_t(d.f_kind.size());
+        fmap[f] = int(d.f_kind.size());
         const Site& s = sites[faces[f].site];
         d.f_kind.push_back(s.out_kind);
         d.f_index.push_back(s.out_index);
         d.f_end.push_back(s.out_end);
-        d.f_edge.push_back(-1);
     }
-    std::vector<std::int64_t> emap(edges.size(), -1);
-    std::int64_t ne = 0;
-    for (std::size_t h = 0; h < edges.size(); h += 2) {
+    d.f_edge.assign(d.f_kind.size(), -1);
+    // per twin pair: its number in the output (half-edge h is 2 * pmap[h / 2] + h % 2)
+    std::vector<int> pmap(npairs, -1);
+    int kept = 0;
+    for (std::size_t k = 0; k < npairs; ++k) {
+        std::size_t h = 2 * k;
         if (edges[h].face < 0) continue;
         if (!real_face(edges[h].face) || !real_face(edges[h + 1].face)) continue;
-        emap[h] = ne++;
-        emap[h + 1] = ne++;
+        pmap[k] = kept++;
     }
-    d.e_origin.resize(ne);
+    auto out_edge = [&](int h) -> std::int64_t {
+        int k = pmap[std::size_t(h) >> 1];
+        return k < 0 ? -1 : 2 * std::int64_t(k) + (h & 1);
+    };
+    const std::size_t ne = 2 * std::size_t(kept);
+    d.e_origin.reserve(ne);
+    d.e_face.reserve(ne);
+    d.e_curve.reserve(ne / 2);
+    d.e_u.reserve(2 * ne);
     d.e_next.resize(ne);
     d.e_prev.resize(ne);
-    d.e_face.resize(ne);
-    d.e_curve.resize(ne);
-    d.e_u.resize(2 * ne);
     for (std::size_t h = 0; h < edges.size(); ++h) {
-        std::int64_t o = emap[h];
+        std::int64_t o = out_edge(int(h));
         if (o < 0) continue;
         int org = edges[h].origin, dst = edges[h ^ 1].origin;
-        d.e_origin[o] = vmap[org];
+        d.e_origin.push_back(vmap[org]);
         double u0 = edges[h].u, u1 = edges[h ^ 1].u;
         if (vmap[org] < 0) u0 = (u0 < u1) ? -INF : INF;
         if (vmap[dst] < 0) u1 = (u1 < u0) ? -INF : INF;
-        d.e_u[2 * o] = u0;
-        d.e_u[2 * o + 1] = u1;
-        d.e_curve[o] = edges.curve(h);
-        d.e_face[o] = fmap[edges[h].face];
+        d.e_u.push_back(u0);
+        d.e_u.push_back(u1);
+        if ((h & 1) == 0) d.e_curve.push_back(edges.curve(h));
+        const int fo = fmap[edges[h].face];
+        d.e_face.push_back(fo);
         // around infinity: skip the face's edges shared with the far sites
         int nx = edges[h].next, guard = 0;
-        while (emap[nx] < 0) {
+        while (pmap[std::size_t(nx) >> 1] < 0) {
             nx = edges[nx].next;
             if (++guard > 100000000) internal("face chain does not close");
         }
-        d.e_next[o] = emap[nx];
-        if (d.f_edge[fmap[edges[h].face]] < 0) d.f_edge[fmap[edges[h].face]] = o;
+        const std::int64_t on = out_edge(nx);
+        d.e_next[o] = on;
+        d.e_prev[on] = o;
+        if (d.f_edge[fo] < 0) d.f_edge[fo] = o;
     }
-    for (std::int64_t o = 0; o < ne; ++o) d.e_prev[d.e_next[o]] = o;
     return d;
 }
 

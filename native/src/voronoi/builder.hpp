@@ -32,17 +32,21 @@ enum : std::int8_t {
 };
 enum : std::int8_t { SK_POINT = 0, SK_SEGMENT = 1, SK_FAR = 2 };
 
-struct Site {
-    std::int8_t kind = SK_POINT;
-    Vec2 a, b, d, n;  // point: a. segment: ends a, b, unit direction d, left normal n
-    double len = 0;   // segment length
-    int pa = -1, pb = -1;      // segment: the point sites of its ends
+// 96 bytes: what a walk reads of a point site (a, face) is in its first 32,
+// one cache line; a segment's geometry is in two.
+struct alignas(32) Site {
+    Vec2 a;                    // point: the point. segment: end a
     int face = -1;             // -1 once the face has vanished
     int end_vertex = -1;       // point: its end point vertex once a segment uses it
-    std::vector<int> segments; // point: the segments inserted at it, counter-clockwise
+    int pa = -1, pb = -1;      // segment: the point sites of its ends
+    Vec2 b, d, n;              // segment: end b, unit direction d, left normal n
+    double len = 0;            // segment length
+    std::int8_t kind = SK_POINT;
     std::int8_t out_kind = SITE_POINT;  // what the output's face names (SITE_*)
-    std::int64_t out_index = -1, out_end = -1;
+    std::int8_t out_end = -1;
+    int out_index = -1;
 };
+static_assert(sizeof(Site) == 96);
 // The per-insertion marks live with the vertex and the half-edge they mark (a
 // mark holds when it equals the builder's epoch): the conflict search visits a
 // vertex or an edge by one cache line, not one per array. A vertex is 64 bytes,
@@ -61,6 +65,7 @@ struct alignas(32) HalfEdge {
     int origin = -1, next = -1, prev = -1, face = -1;  // face -1: the pair is free
     double u = 0;       // curve parameter at the origin
     unsigned mark = 0;  // even half: the pair is removed; odd half: an end point edge in conflict
+    unsigned to_region = 0;  // == epoch: the destination is in the conflict region (read without its vertex)
 };
 
 // std::vector storage aligned to cache lines (64 bytes, or the type's own alignment)
@@ -103,7 +108,8 @@ private:
 };
 static_assert(sizeof(Vertex) == 64 && sizeof(HalfEdge) == 32 && sizeof(Curve) == 64);
 struct Face {
-    int site = -1, edge = -1;  // edge -1: vanished
+    int site = -1, edge = -1;     // edge -1: vanished
+    std::int8_t kind = SK_POINT;  // the site's kind (at hand where the face is)
 };
 
 [[noreturn]] void internal(const std::string& what);
@@ -145,6 +151,7 @@ public:
 
     // ---- the diagram being built
     std::vector<Site> sites;      // 3 far sites, the distinct points, the segments
+    std::vector<std::vector<int>> segments_at;  // per point site: the segments inserted at it, counter-clockwise
     std::vector<Vertex, CacheLines<Vertex>> verts;
     HalfEdges edges;  // twin(h) = h ^ 1; edges.curve(h): the pair's curve
     std::vector<Face> faces;
@@ -200,6 +207,8 @@ public:
     bool pair_removed(int h) const { return edges[h & ~1].mark == epoch; }
     void mark_removed(int h) { edges[h & ~1].mark = epoch; }
     bool in_region(int v) const { return verts[v].region_epoch == epoch; }
+    bool dest_in_region(int h) const { return edges[h].to_region == epoch; }  // in_region(dest(h))
+    void join_region(int v);
     int turn(Vec2 p, Vec2 a, Vec2 b) const { return orient_tol(p, a, b, coord_eps); }
     bool is_endpoint_of(int pt, const Site& seg) const { return seg.pa == pt || seg.pb == pt; }
     Vec2 other_end(int seg, int pt) const { return sites[seg].pa == pt ? sites[seg].b : sites[seg].a; }
@@ -259,6 +268,7 @@ private:
     void accept(int v, const int (&pin)[2]);
     void queue_push(double m, int v);
     void prefetch_edges_at(int h) const;
+    void prefetch_neighbours(int v) const;
     std::pair<double, int> queue_pop();
     template <class Push>
     void drain(Push& push_neighbours);

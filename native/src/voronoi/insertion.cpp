@@ -56,7 +56,7 @@ int Builder::new_pair() {
 }
 
 int Builder::new_face(int site) {
-    faces.push_back(Face{site, -1});
+    faces.push_back(Face{site, -1, sites[site].kind});
     face_mark.push_back(0);
     face_runs.push_back(0);
     sites[site].face = int(faces.size()) - 1;
@@ -114,7 +114,7 @@ void Builder::collect_cuts() {
         int h0 = verts[v].edge, h = h0;
         do {
             int u = dest(h);
-            if (in_region(u) || (pin_index(u) >= 0 && edge_in_conflict(h))) {
+            if (dest_in_region(h) || (pin_index(u) >= 0 && edge_in_conflict(h))) {
                 if (!pair_removed(h)) {
                     mark_removed(h);
                     removed.push_back(h);
@@ -129,7 +129,7 @@ void Builder::collect_cuts() {
         if (!pins[k].active || pins[k].fresh) continue;
         int p = pins[k].vertex, h0 = verts[p].edge, h = h0;
         do {
-            if (edge_in_conflict(h) && !in_region(dest(h))) cuts.push_back(h);
+            if (edge_in_conflict(h) && !dest_in_region(h)) cuts.push_back(h);
             h = ccw_out(h);
         } while (h != h0);
     }
@@ -163,15 +163,22 @@ void Builder::place_cut_vertices(const Site& s) {
 }
 
 // each exit opens a gap in its face that the next surviving half-edge closes
+// (and asks the cache for the face's site, which close_gap reads: the
+// misses of all the gaps overlap)
 void Builder::find_gaps() {
     for (int ex : exits) {
         int n = edges[ex].next, guard = 0, via = -1;
-        int fsite = faces[edges[ex].face].site;
+        const Face& fc = faces[edges[ex].face];
+        int fsite = fc.site;
+#if defined(__GNUC__) || defined(__clang__)
+        __builtin_prefetch(&sites[fsite]);
+        __builtin_prefetch(reinterpret_cast<const char*>(&sites[fsite]) + 64);
+#endif
         while (pair_removed(n)) {
             // a segment's face keeps its pinned end point even when the edges on
             // both sides of it go (a collinear continuation)
             int o = dest(n);
-            if (sites[fsite].kind == SK_SEGMENT && pin_index(o) >= 0) {
+            if (fc.kind == SK_SEGMENT && pin_index(o) >= 0) {
                 int ps = pins[pin_index(o)].site;
                 if (sites[fsite].pa == ps || sites[fsite].pb == ps) via = o;
             }
@@ -404,7 +411,7 @@ int Builder::seed_at_end_point(int k, int si) {
     pn = EndPin{e, sites[e].end_vertex, sites[e].end_vertex < 0, true, false};
     Vec2 p = sites[e].a;
     Vec2 end_s = other_end(si, e);
-    const auto& inc = sites[e].segments;
+    const auto& inc = segments_at[e];
     int m = int(inc.size());
     int pos = 0;
     while (pos < m && ccw_less(p, other_end(inc[pos], e), end_s)) ++pos;
@@ -433,7 +440,7 @@ void Builder::seed_end_point_edges(int k, int si, int pos) {
     Vec2 p = sites[e].a;
     Vec2 dir_s = k == 0 ? s.d : -s.d;
     Vec2 end_s = other_end(si, e);
-    const auto& inc = sites[e].segments;
+    const auto& inc = segments_at[e];
     int m = int(inc.size());
     int si_ = inc[(pos - 1 + m) % m], sj = inc[pos % m];
     Vec2 ei = other_end(si_, e), ej = other_end(sj, e);
@@ -486,7 +493,7 @@ void Builder::seed_vanishing_face(int k, int si) {
     Vec2 p = sites[e].a;
     Vec2 end_s = other_end(si, e);
     bool continues = false;
-    for (int g : sites[e].segments)
+    for (int g : segments_at[e])
         if (turn(p, other_end(g, e), end_s) == 0) continues = true;
     int pf = sites[e].face;
     if (!continues || pf < 0) return;
@@ -553,7 +560,7 @@ void Builder::insert_segment(int si) {
     join_pins(si);
     rebuild(si);
     for (int k = 0; k < 2; ++k) {
-        auto& inc = sites[pins[k].site].segments;
+        auto& inc = segments_at[pins[k].site];
         inc.insert(inc.begin() + pos_at[k], si);
     }
 }
