@@ -39,16 +39,18 @@ depth of cut, down to columns 0.1 mm apart, which keeps every layer at least
 max_depth / 2 deeper than the one before where it is held above the finish.
 The next layer is also never less than max_depth / 2 deeper than the last
 (safe: the layer before ran the same point, so no material above it is left
-under the tool there), because the spread drop can hold a point on columns
-just beyond its own rim that only other passes cut, and because the 0.1 mm
-floor on the spacing lets a round tool's near-vertical rim see a wall beside
-it higher than it is: beside a wall deeper than about the tool's radius a
-layer may cut only max_depth / 2 (a 6 mm ball at 1 mm over a 20 mm bump:
-passes of the same length at a 1.5 mm stepover, 13% shorter at a 7 mm one,
-which leaves walls beside every pass, in a tenth of the time). So a finish after a roughing
-that left little is one layer, and layers never visit cleared ground. A segment whose midpoint would cut deeper than
-max_depth + tolerance (h is not linear between points) gets the midpoint
-inserted, up to min(0.05 mm, tolerance)-short segments. A linked pass stays
+under the tool there). That rule is needed because the spread drop can hold
+a point on columns just beyond its own rim that only other passes cut, and
+because at the 0.1 mm floor a round tool's near-vertical rim sees a wall
+beside it as higher than it is: beside a wall deeper than about the tool's
+radius a layer may cut only max_depth / 2. (A 6 mm ball at 1 mm over a
+20 mm bump: passes of the same length at a 1.5 mm stepover, 13% shorter at
+a 7 mm one, which leaves walls beside every pass, in a tenth of the time of
+the 0.03 mm columns the allowance asked for.) So a finish after a roughing
+that left little is one layer, and layers never visit cleared ground. A
+segment whose midpoint would cut deeper than max_depth + tolerance (h is not
+linear between points) gets the midpoint inserted, up to
+min(0.05 mm, tolerance)-short segments. A linked pass stays
 linked only when the straight feed from the previous pass's end also cuts no
 deeper than that (checked every resolution of the stock); pieces of later
 layers are linked to the previous piece when it is within two tool diameters
@@ -90,7 +92,7 @@ _PLUNGE_ANGLE = 40.0
 _PLUNGE_DEPTH = 0.3
 # The finest column spacing layering uses (mm): the spread drop's allowance at a round tool's
 # vertical rim would want columns 0.03 mm apart for a 6 mm ball at 1 mm (450,000 on a 20 mm
-# square, 24 s of drops), where 0.1 mm gives the same passes at a tenth of the time.
+# square, 24 s of drops), where 0.1 mm gives passes of the same length in a tenth of the time.
 _FINEST_SPACING = 0.1
 
 
@@ -205,9 +207,11 @@ def layer_resolution(tool, max_depth: float) -> float:
         return cutter.profile_height(R) - cutter.profile_height(max(0.0, R - math.sqrt(2.0) * dx))
 
     dx = resolution_for(tool)
+    if rise(dx) <= 0.5 * max_depth:
+        return dx
     finest = min(dx, _FINEST_SPACING)
-    if rise(dx) <= 0.5 * max_depth or rise(finest) > 0.5 * max_depth:
-        return dx if rise(dx) <= 0.5 * max_depth else finest
+    if rise(finest) > 0.5 * max_depth:
+        return finest
     lo, hi = finest, dx
     for _ in range(40):
         mid = 0.5 * (lo + hi)
