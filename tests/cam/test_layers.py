@@ -148,6 +148,14 @@ def roughing_like():
     return Toolpath(name="rough", tool=FLAT6, passes=passes, kind="RASTER")
 
 
+def assert_ends_where(layered, one):
+    """The layered toolpath's replay leaves the stock the single-layer finish `one` leaves (0.02 mm)."""
+    a, b = Replay(), Replay()
+    a.cut(layered)
+    b.cut(one)
+    assert np.abs(a.H - b.H).max() <= 0.02
+
+
 @pytest.mark.parametrize("max_depth", [None, 1.5])
 def test_raster_layers_from_the_stock_box(max_depth):
     params = dict(RASTER, max_depth_of_cut=max_depth)
@@ -157,10 +165,7 @@ def test_raster_layers_from_the_stock_box(max_depth):
     assert_no_gouge(tp, "raster")
     # the last layers finish it: the replay ends where a single-layer finish (no depth limit) ends
     [one] = operations.compute("RASTER", inputs(), BALL3, dict(RASTER, max_depth_of_cut=100.0))
-    a, b = Replay(), Replay()
-    a.cut(tp)
-    b.cut(one)
-    assert np.abs(a.H - b.H).max() <= 0.02
+    assert_ends_where(tp, one)
     # it did need layers (the basin, 8 mm deep): longer than the finish itself
     V, T = relief()
     finish = raster_finish((V, T), BALL3, stepover=1.0, sampling=0.5, tolerance=0.01, stock=(0.0, 0.0, 30.0, 24.0))
@@ -180,10 +185,7 @@ def test_a_big_ball_at_a_small_depth_of_cut_layers_on_the_spacing_floor():
     assert Replay().cut(tp) <= 1.0 + 0.01 + SLACK
     assert_no_gouge(tp, "raster")
     [one] = operations.compute("RASTER", inputs(), ball6, dict(params, max_depth_of_cut=100.0))
-    a, b = Replay(), Replay()
-    a.cut(tp)
-    b.cut(one)
-    assert np.abs(a.H - b.H).max() <= 0.02
+    assert_ends_where(tp, one)
 
 
 def test_raster_after_a_roughing_is_one_layer_where_little_is_left():
