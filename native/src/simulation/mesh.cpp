@@ -309,9 +309,8 @@ int Contour::joined_faces(int I, int J, int K, int mask) const {
 
 bool Contour::face_joins(int I, int J, int K, int axis) const {
     const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
-    std::int32_t prims[1 + 3 * 12] = {-1};
-    int np = 1;
-    const auto moves = std::int32_t(s_.move_count());
+    std::int32_t corner_prims[1 + 12] = {-1};  // -1: the stock box
+    int nc = 1;
     for (int d = -1; d <= 1; ++d)
         for (int c = 0; c < 4; ++c) {
             int g[3] = {I, J, K};
@@ -322,10 +321,10 @@ bool Contour::face_joins(int I, int J, int K, int axis) const {
                 g[2] >= s_.corners(2))
                 continue;
             const std::int32_t pr = s_.prim(g[0], g[1], g[2]);
-            if (pr < 0) continue;
-            for (std::int32_t m : {pr, pr - 1, pr + 1})  // and its pass's moves before and after it
-                if (m >= 0 && m < moves && std::find(prims, prims + np, m) == prims + np) prims[np++] = m;
+            if (pr >= 0 && std::find(corner_prims, corner_prims + nc, pr) == corner_prims + nc) corner_prims[nc++] = pr;
         }
+    std::int32_t prims[3 * (1 + 12)];  // and their passes' moves before and after them
+    const int np = with_chained(corner_prims, nc, prims);
     const double h = s_.resolution();
     Vec3 centre = s_.corner_position(I, J, K);
     const Vec3 step[3] = {{0.5 * h, 0, 0}, {0, 0.5 * h, 0}, {0, 0, 0.5 * h}};
