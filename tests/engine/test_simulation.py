@@ -750,11 +750,41 @@ def terrain_job(seed, kind, h):
     return V, T, tool, tp, lo, hi
 
 
+def swept_oracle(toolpaths, top):
+    """The numpy oracle of tests/fixtures/swept_surface.py for these toolpaths' cuts."""
+    from cam.simulate import toolpath_motion
+
+    return swept_surface.SweptSurface([(swept_surface.Profile.of_tool(tp.tool), toolpath_motion(tp))
+                                       for tp in toolpaths], top=top)
+
+
+def vertex_tolerance(h, simplify):
+    """How far a vertex may be from the exact swept surface: a tenth of a cell; a merged
+    vertex of a simplified mesh also by the root of the QEF threshold (mm^2), the distance
+    from its crossings' tangent planes the merge allows (0.032 mm at 1e-3)."""
+    return 0.1 * h + (math.sqrt(simplify) if simplify > 0 else 0.0)
+
+
+def vertices_off_the_surface(oracle, P, h, simplify):
+    """The vertices P (over the machined region) further than vertex_tolerance from the
+    exact swept surface, except those inside a ridge or groove narrower than a cell (two
+    passes of a V bit meet at its angle, a tapered ball nose's flanks at twice its taper):
+    it slips between the corners the field is sampled at, and a vertex kept in its cell
+    cannot reach its tip. Returns (their indices into P, every vertex's distance bound)."""
+    tol = vertex_tolerance(h, simplify)
+    dist, dz = oracle.surface_distance(P, 0.1 * h)
+    far = dist > tol
+    if not far.any():
+        return np.zeros(0, dtype=np.int64), dist
+    excused = oracle.narrow(P[far], dz[far], tol, h)
+    return np.flatnonzero(far)[~excused], dist
+
+
 def terrain_check(seed, kind, h, simplify):
-    """Simulates terrain_job and measures it against the exact swept surface (the numpy
-    oracle of tests/fixtures/swept_surface.py): returns (mesh, downward faces, faces over
-    the terrain, the vertices over the machined region, their distance bounds, dz)."""
-    from cam.simulate import simulate_stock, toolpath_motion
+    """Simulates terrain_job and measures it against the exact swept surface: returns (mesh,
+    downward faces, faces over the terrain, the vertices over the machined region, the ones
+    of those vertices_off_the_surface, every one's distance bound)."""
+    from cam.simulate import simulate_stock
 
     V, T, tool, tp, lo, hi = terrain_job(seed, kind, h)
     s = simulate_stock(lo, hi, [tp], resolution=h)
@@ -763,16 +793,8 @@ def terrain_check(seed, kind, h, simplify):
     down, over = downward_faces(Vm, Tm, region, hi[2], lo[2])
     inner = ((Vm[:, 0] > region[0]) & (Vm[:, 0] < region[2]) & (Vm[:, 1] > region[1]) & (Vm[:, 1] < region[3])
              & (Vm[:, 2] > lo[2] + 0.5 * h))
-    oracle = swept_surface.SweptSurface([(swept_surface.Profile.of_tool(tool), toolpath_motion(tp))], top=hi[2])
-    dist, dz = oracle.surface_distance(Vm[inner], 0.1 * h)
-    return (Vm, Tm), down, over, Vm[inner], dist, dz
-
-
-def vertex_tolerance(h, simplify):
-    """How far a vertex may be from the exact swept surface: a tenth of a cell; a merged
-    vertex of a simplified mesh also by the root of the QEF threshold (mm^2), the distance
-    from its crossings' tangent planes the merge allows (0.032 mm at 1e-3)."""
-    return 0.1 * h + (math.sqrt(simplify) if simplify > 0 else 0.0)
+    bad, dist = vertices_off_the_surface(swept_oracle([tp], hi[2]), Vm[inner], h, simplify)
+    return (Vm, Tm), down, over, Vm[inner], bad, dist
 
 
 @settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -790,24 +812,13 @@ def test_random_terrain_rasters_match_the_exact_swept_surface(kind, seed, h, sim
     # A raster finish of a random smooth terrain (slopes up to 25 degrees) with a random tool
     # of every kind: a valid manifold, no face over the terrain facing down, and every vertex
     # over it within vertex_tolerance of the exact swept surface (a brute-force numpy oracle,
-    # not the engine's sweep distance), except inside a ridge or groove narrower than a cell's
-    # diagonal (two passes of a V bit meet at its angle, 60 to 120 degrees here, a tapered ball
-    # nose's flanks at twice its taper): it slips between the corners the field is sampled at,
-    # and a vertex kept in its cell cannot reach its tip.
-    (Vm, Tm), down, over, P, dist, dz = terrain_check(seed, kind, h, simplify)
+    # not the engine's sweep distance), except inside a ridge or groove narrower than a cell
+    # (vertices_off_the_surface).
+    (Vm, Tm), down, over, P, bad, dist = terrain_check(seed, kind, h, simplify)
     assert_valid_manifold(Vm, Tm)
     assert down == 0, f"{down} of {over} faces over the terrain face down"
-    tol = vertex_tolerance(h, simplify)
-    far = dist > tol
-    if far.any():
-        from cam.simulate import toolpath_motion
-
-        _, _, tool, tp, _, hi = terrain_job(seed, kind, h)
-        oracle = swept_surface.SweptSurface([(swept_surface.Profile.of_tool(tool), toolpath_motion(tp))], top=hi[2])
-        excused = oracle.narrow(P[far], dz[far], tol, h)
-        bad = np.flatnonzero(far)[~excused]
-        assert len(bad) == 0, (f"{len(bad)} of {len(P)} vertices further than {tol:.4f} mm from the exact surface, "
-                               f"worst {dist[bad].max():.4f} mm at {P[bad[np.argmax(dist[bad])]]}")
+    assert len(bad) == 0, (f"{len(bad)} of {len(P)} vertices further than {vertex_tolerance(h, simplify):.4f} mm "
+                           f"from the exact surface, worst {dist[bad].max():.4f} mm at {P[bad[np.argmax(dist[bad])]]}")
 
 
 # ---------------------------------------------------------------- the demo relief (issue 14)
@@ -838,6 +849,19 @@ def demo_window_job():
 _window_counts = {}
 
 
+def count_off_the_surface(r, toolpaths, lo, hi, region, h, simplify):
+    """Takes the mesh out of demo.stock_counts' result r and counts its vertices over region
+    (x0, y0, x1, y1) and above the stock's bottom that are vertices_off_the_surface of the
+    toolpaths' exact swept surface (r["oracle_vertices"], r["off_surface"])."""
+    Vm, Tm = r.pop("mesh")
+    P = Vm[(Vm[:, 0] > region[0]) & (Vm[:, 0] < region[2]) & (Vm[:, 1] > region[1]) & (Vm[:, 1] < region[3])
+           & (Vm[:, 2] > lo[2] + 0.5 * h)]
+    bad, dist = vertices_off_the_surface(swept_oracle(toolpaths, hi[2]), P, h, simplify)
+    r["off_surface"], r["oracle_vertices"] = len(bad), len(P)
+    print(f"\n  {len(P)} vertices over the relief, furthest {dist.max():.4f} mm from the exact swept surface; "
+          f"{len(bad)} further than {vertex_tolerance(h, simplify):.4f} mm outside narrow features")
+
+
 def demo_window_counts(demo_window_job, h, simplify):
     """The demo job's relief operations (roughing, ball raster, pencil and rest with the tapered
     ball) on DEMO_WINDOW, simulated; counted over the window less 2 mm (where the piece's passes
@@ -847,9 +871,10 @@ def demo_window_counts(demo_window_job, h, simplify):
         lo, hi = demo.demo_stock()
         x0, y0, x1, y1 = DEMO_WINDOW
         stock_lo, stock_hi = (x0 - 1.0, y0 - 1.0, lo[2]), (x1 + 1.0, y1 + 1.0, hi[2])
-        r = demo.stock_counts(V, T, toolpaths, stock_lo, stock_hi, h, simplify, (x0 + 2.0, y0 + 2.0, x1 - 2.0, y1 - 2.0))
+        inner = (x0 + 2.0, y0 + 2.0, x1 - 2.0, y1 - 2.0)
+        r = demo.stock_counts(V, T, toolpaths, stock_lo, stock_hi, h, simplify, inner)
         assert_valid_manifold(*r["mesh"])
-        del r["mesh"]
+        count_off_the_surface(r, toolpaths, stock_lo, stock_hi, inner, h, simplify)
         print(f"\ndemo window at h={h}, simplify={simplify}: {r['down']} of {r['over']} faces face down; "
               f"{r['below_002']} of {r['top_vertices']} vertices more than 0.02 mm below the model "
               f"(deepest {r['deepest']:.4f} mm)")
@@ -873,6 +898,15 @@ def test_demo_relief_window_vertices_are_not_below_the_model(demo_window_job, h,
     assert demo_window_counts(demo_window_job, h, simplify)["below_002"] == 0
 
 
+@pytest.mark.parametrize("h,simplify", [(0.25, 1e-3), (0.1, 0.0)])
+def test_demo_relief_window_vertices_are_on_the_exact_swept_surface(demo_window_job, h, simplify):
+    # Every vertex over the window's middle within vertex_tolerance of the exact swept surface
+    # of all four operations' moves (the numpy oracle), as the random terrains' are.
+    r = demo_window_counts(demo_window_job, h, simplify)
+    assert r["oracle_vertices"] > 500
+    assert r["off_surface"] == 0
+
+
 @pytest.fixture(scope="module")
 def demo_job():
     demo = _demo_module()
@@ -887,7 +921,7 @@ def demo_counts(demo_job, h, simplify):
         demo, V, T, toolpaths = demo_job
         lo, hi = demo.demo_stock()
         r = demo.stock_counts(V, T, toolpaths, lo, hi, h, simplify)
-        del r["mesh"]
+        count_off_the_surface(r, toolpaths, lo, hi, demo.RELIEF_FOOTPRINT, h, simplify)
         _demo_counts[h, simplify] = r
         print(f"\ndemo relief at h={h}, simplify={simplify}: {r['down']} of {r['over']} faces face down; "
               f"{r['below_002']} of {r['top_vertices']} vertices more than 0.02 mm below the model "
@@ -909,29 +943,29 @@ def test_demo_relief_vertices_are_not_below_the_model(demo_job, h, simplify):
     assert demo_counts(demo_job, h, simplify)["below_002"] == 0
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("h,simplify", [(0.25, 1e-3), (0.1, 0.0)])
+def test_demo_relief_vertices_are_on_the_exact_swept_surface(demo_job, h, simplify):
+    # The oracle on the whole relief: about 40 s at 0.1 mm.
+    assert demo_counts(demo_job, h, simplify)["off_surface"] == 0
+
+
 # Drawn while building the test above (seeds 0 to 15 of every kind at every resolution; the
 # V seed 556334 one hypothesis drew with 24 examples), off until issue 14's fixes in the
 # contouring. The flat end mill's terraces (steps lower than a cell) and the V seeds 11 and
 # 556334: a vertex placed on the surface of the moves that decide the corners around it,
-# above a move that decides none (a swath's edge, a groove between corners; its pass's
-# neighbouring move decides one, so the chained moves are asked too). The V seed 13 (a
+# above a move that decides none (a swath's edge, a groove between corners). The V seed 13 (a
 # merged vertex 0.32 h off) and the tapered ball nose's thin spike with a downward face
-# beside it: ambiguous faces, now resolved by the field at their centres.
+# beside it: ambiguous faces, now resolved by the field at their centres. Then, exploring
+# seeds 16 to 29 of every kind at every resolution (420 jobs): the ball seed 21, a vertex
+# 0.103 h over a middle ball pass that shaves the crest between its neighbours and decides no
+# corner anywhere near it (the downhill neighbour's sweep holds the corners above and below
+# it), now found among the moves that reach the vertex's brick; the tapered seed 24, a face of
+# a simplified flank leaning 1.4 degrees past the vertical (cells' vertices the fold repair
+# could not unfold beside a merged one: that one's cube is split now).
 @pytest.mark.parametrize("kind,seed,h,simplify", [("FLAT", 0, 0.2, 0.0), ("FLAT", 7, 0.2, 0.0), ("V", 11, 0.25, 0.0),
                                                   ("V", 13, 0.2, 1e-3), ("V", 556334, 0.25, 0.0),
-                                                  ("TAPERED", 8, 0.1, 0.0)])
+                                                  ("TAPERED", 8, 0.1, 0.0), ("BALL", 21, 0.25, 0.0),
+                                                  ("TAPERED", 24, 0.1, 1e-3)])
 def test_random_terrain_rasters_former_misses(kind, seed, h, simplify):
-    test_random_terrain_rasters_match_the_exact_swept_surface.hypothesis.inner_test(kind, seed, h, simplify)
-
-
-# Drawn exploring seeds 16 to 29 of every kind at every resolution (420 jobs), off before
-# issue 14's fixes: a vertex 0.103 h over a ball pass that shaves the crest between its
-# neighbours and decides no corner near it (nor do its moves' neighbours on the pass), still
-# off; a face of a simplified tapered-ball flank leaning 1.4 degrees past the vertical (cells'
-# vertices the fold repair could not unfold beside a merged one: that one's cube is split now).
-@pytest.mark.parametrize("kind,seed,h,simplify", [
-    pytest.param("BALL", 21, 0.25, 0.0, marks=pytest.mark.xfail(
-        strict=True, reason="a vertex 0.103 h over a pass that decides no corner near it (issue 14, open)")),
-    ("TAPERED", 24, 0.1, 1e-3)])
-def test_random_terrain_rasters_known_misses(kind, seed, h, simplify):
     test_random_terrain_rasters_match_the_exact_swept_surface.hypothesis.inner_test(kind, seed, h, simplify)

@@ -15,6 +15,7 @@ void Contour::find_crossings() {
 }
 
 SimMesh Contour::dual(double simplify) {
+    index_reach();
     parallel_for(alloc_.size(), 2, threads_, progress_, [&](std::size_t begin, std::size_t end) {
         for (std::size_t i = begin; i < end; ++i) cells_of(i, simplify);
     });

@@ -11,9 +11,9 @@
 // `simplify` QEF error; a vertex moves onto the surface only while that brings the field
 // closer to zero (to kSurface = 1e-9 of a cell), from its crossings' mean instead where
 // that ends nearer and the first try stayed kStuck = 1e-3 of a cell off, and on the field
-// of more moves where a move before or after one of its primitives on their passes cuts
-// deeper at the point found (a move that decides no corner and whose pass's neighbours do
-// not either stays unseen); a merged vertex left more than kStuck = 1e-3 of a cell off
+// of more moves where a move that can reach the vertex's brick (Stock::moves_by_column,
+// grown by a cell) cuts deeper at the point found (a move that decides no corner; up to
+// kReachRounds = 3 times); a merged vertex left more than kStuck = 1e-3 of a cell off
 // that surface (placed, or moved by the fold repair) has its cube split, as has one that
 // still folds or shares a triangle with a cell's vertex that does; the fold repair runs at
 // most 4 rounds per pass and 9 passes of splitting merged cubes (a merged vertex still
@@ -21,12 +21,14 @@
 // final numbering of the vertices, by their first use in the triangles, is found in
 // parallel but is that of the serial scan), so the result is the same at any thread count.
 // The contouring keeps a copy of each ball move's sweep set up (about 100 bytes a move)
+// and the list of moves reaching each brick column (8 bytes per move and column reached)
 // besides the crossings and cells.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <span>
 #include <stdexcept>
 #include <vector>
 
@@ -219,15 +221,30 @@ private:
     // onto_surface from v; where that stays off the surface by more than kStuck cells (the
     // steps left [lo, hi], as from a QEF minimiser far along tangent planes that meet away
     // from a curved surface) and `from_mass`, from `mass` (its crossings' mean) instead if
-    // that gets nearer. Then, if a move chained to one of the primitives (the one before or
-    // after it on its pass) cuts deeper at the point found, again with those moves too.
+    // that gets nearer. Then, while moves of `reach` (reach_over the vertex's home) cut
+    // deeper at the point found, again with those moves too (at most kReachRounds times):
+    // a pass that decides no corner near the vertex (a ball pass shaving the crest between
+    // two others whose sweeps hold the corners around it) still shapes it.
     static constexpr double kSurface = 1e-9;  // cells: |field| on the surface
+    static constexpr int kReachRounds = 3;
     // prims (n of them) into out, then the moves before and after each on its pass not
     // among them (at most 3 n in all).
     int with_chained(const std::int32_t* prims, int n, std::int32_t* out) const;
     static constexpr double kStuck = 1e-3;    // cells
     Vec3 onto_surface_from(Vec3 v, Vec3 mass, const std::int32_t* prims, int n, Vec3 lo, Vec3 hi,
-                           double* residual = nullptr, bool from_mass = true) const;
+                           std::span<const Stock::MoveReach> reach, double* residual = nullptr,
+                           bool from_mass = true) const;
+    // The moves reaching each brick column (reach_start_, reach_), each column's lowest tip
+    // first (then by move), with how low each can come over the column grown by half a cell
+    // (reach_low_, Stock::lowest_over rounded down to float).
+    void index_reach();
+    // The moves of brick column (bi, bj) that may cut a point of it below `top`, lowest tip first.
+    void column_reach(int bi, int bj, double top, std::vector<Stock::MoveReach>& out) const;
+    // The same for the box [lo, hi] inside one brick column (a vertex's home), by its own xy.
+    void reach_over(Vec3 lo, Vec3 hi, std::vector<Stock::MoveReach>& out) const;
+    // The field at p of prims and of the moves of reach that may hold p (the field
+    // onto_surface_from places a vertex on).
+    double field_with_reach(Vec3 p, const std::int32_t* prims, int n, std::span<const Stock::MoveReach> reach) const;
     void cells_of(std::size_t i, double simplify);
     const Cell& cell_at(int I, int J, int K, std::int32_t& slot) const;
 
@@ -273,6 +290,10 @@ private:
     std::vector<VertexHome> homes_;
     // Per brick: its triangles (tris) were made from the current vertices and numbers.
     std::vector<std::uint8_t> tris_current_;
+    // dual: Stock::moves_by_column with a cell's margin (the moves reaching each brick column)
+    std::vector<std::uint32_t> reach_start_;
+    std::vector<std::int32_t> reach_;
+    std::vector<float> reach_low_;
     std::vector<BallSweep> balls_;       // per move: a ball's sweep (is_ball_), else unused
     std::vector<std::uint8_t> is_ball_;
 };

@@ -81,18 +81,20 @@ std::vector<std::int32_t> Contour::unfold(std::vector<std::uint8_t> check) {
             // and the merged vertices the repair moved that end off the surface
             std::sort(moved_merged.begin(), moved_merged.end());
             moved_merged.erase(std::unique(moved_merged.begin(), moved_merged.end()), moved_merged.end());
+            std::vector<Stock::MoveReach> reach;
             for (std::int32_t id : moved_merged) {
-                std::int32_t prims[kCellPrims], more[3 * kCellPrims];
-                const int np = with_chained(prims, home_prims(homes_[std::size_t(id)], prims), more);
-                double f = -INFINITY;  // as onto_surface_from sees it
-                for (int q = 0; q < np; ++q) f = std::max(f, field(more[q], verts_[std::size_t(id)], nullptr));
-                if (std::fabs(f) > kStuck * h) move.push_back(id);
+                const VertexHome& home = homes_[std::size_t(id)];
+                std::int32_t prims[kCellPrims];
+                const int np = home_prims(home, prims);
+                reach_over(home.lo, home.hi, reach);
+                if (std::fabs(field_with_reach(verts_[std::size_t(id)], prims, np, reach)) > kStuck * h) move.push_back(id);
             }
             std::sort(move.begin(), move.end());
             move.erase(std::unique(move.begin(), move.end()), move.end());
             return move;
         }
         std::fill(check.begin(), check.end(), 0);
+        std::vector<Stock::MoveReach> reach;
         for (std::int32_t id : move) {
             Vec3& v = verts_[std::size_t(id)];
             const VertexHome& home = homes_[std::size_t(id)];
@@ -108,8 +110,9 @@ std::vector<std::int32_t> Contour::unfold(std::vector<std::uint8_t> check) {
             if (round < 2 && home.single) {  // onto the surface, in its cell (the last round: the mass point)
                 std::int32_t prims[kCellPrims];
                 const int np = home_prims(home, prims);
+                reach_over(home.lo, home.hi, reach);
                 // round 0: from the mean when stuck off the surface (at a corner of the cell)
-                v = onto_surface_from(v, home.mass, prims, np, home.lo, home.hi, nullptr, round == 0);
+                v = onto_surface_from(v, home.mass, prims, np, home.lo, home.hi, reach, nullptr, round == 0);
             }
         }
     }

@@ -209,7 +209,7 @@ int Contour::with_chained(const std::int32_t* prims, int n, std::int32_t* out) c
 }
 
 Vec3 Contour::onto_surface_from(Vec3 v, Vec3 mass, const std::int32_t* prims, int n, Vec3 lo, Vec3 hi,
-                                double* residual, bool from_mass) const {
+                                std::span<const Stock::MoveReach> reach, double* residual, bool from_mass) const {
     const double h = s_.resolution();
     auto place = [&](const std::int32_t* p, int np, double& f) {
         Vec3 r = onto_surface(v, p, np, lo, hi, &f);
@@ -225,15 +225,81 @@ Vec3 Contour::onto_surface_from(Vec3 v, Vec3 mass, const std::int32_t* prims, in
     };
     double f;
     Vec3 r = place(prims, n, f);
-    // The moves chained to the ones found (the same pass's neighbours): one may cut the
-    // surface here without deciding a corner (a groove or a swath's edge between corners).
-    std::int32_t more[3 * kCellPrims];
-    const int m = with_chained(prims, n, more);
-    bool deeper = false;
-    for (int q = n; q < m && !deeper; ++q) deeper = field(more[q], r, nullptr) > kSurface * h;
-    if (deeper) r = place(more, m, f);
+    std::vector<std::int32_t> all;  // prims and the moves of reach found cutting deeper
+    for (int round = 0; round < kReachRounds; ++round) {
+        const std::size_t before = all.size();
+        for (const Stock::MoveReach& m : reach) {
+            if (m.tip >= r.z) break;
+            if (!m.may_hold(r.x, r.y, r.z) || field(m.move, r, nullptr) <= kSurface * h) continue;
+            if (all.empty()) all.assign(prims, prims + n);
+            if (std::find(all.begin(), all.end(), m.move) == all.end()) all.push_back(m.move);
+        }
+        if (all.size() == before) break;
+        r = place(all.data(), int(all.size()), f);
+    }
     if (residual) *residual = f;
     return r;
+}
+
+void Contour::index_reach() {
+    const double h = s_.resolution(), span = B * h;
+    s_.moves_by_column(reach_start_, reach_, h);
+    reach_low_.resize(reach_.size());
+    const int nx = s_.bricks_along(0);
+    const Vec3 o = s_.corner_position(0, 0, 0);
+    const std::size_t columns = reach_start_.size() - 1;
+    parallel_for(columns, 64, threads_, nullptr, [&](std::size_t begin, std::size_t end) {
+        std::vector<std::pair<double, std::int32_t>> order;
+        for (std::size_t c = begin; c < end; ++c) {
+            const std::uint32_t k0 = reach_start_[c], k1 = reach_start_[c + 1];
+            order.clear();
+            for (std::uint32_t k = k0; k < k1; ++k) order.emplace_back(s_.lowest_tip(reach_[k]), reach_[k]);
+            std::sort(order.begin(), order.end());
+            const double cx = o.x + (double(c % std::size_t(nx)) + 0.5) * span;
+            const double cy = o.y + (double(c / std::size_t(nx)) + 0.5) * span;
+            const double radius = 0.7071067811865476 * (span + h);
+            for (std::uint32_t k = k0; k < k1; ++k) {
+                const std::int32_t q = order[k - k0].second;
+                reach_[k] = q;
+                const double low = s_.lowest_over(q, cx, cy, radius);
+                float f = float(low);
+                if (double(f) > low) f = std::nextafter(f, -INFINITY);
+                reach_low_[k] = f;
+            }
+        }
+    });
+}
+
+void Contour::column_reach(int bi, int bj, double top, std::vector<Stock::MoveReach>& out) const {
+    out.clear();
+    const std::size_t c = std::size_t(bj) * std::size_t(s_.bricks_along(0)) + std::size_t(bi);
+    for (std::uint32_t k = reach_start_[c]; k < reach_start_[c + 1]; ++k) {
+        if (s_.lowest_tip(reach_[k]) >= top) break;
+        if (double(reach_low_[k]) < top) out.push_back(s_.move_reach(reach_[k]));
+    }
+}
+
+void Contour::reach_over(Vec3 lo, Vec3 hi, std::vector<Stock::MoveReach>& out) const {
+    const double span = B * s_.resolution();
+    const Vec3 o = s_.corner_position(0, 0, 0);
+    const double cx = 0.5 * (lo.x + hi.x), cy = 0.5 * (lo.y + hi.y);
+    column_reach(std::clamp(int(std::floor((cx - o.x) / span)), 0, s_.bricks_along(0) - 1),
+                 std::clamp(int(std::floor((cy - o.y) / span)), 0, s_.bricks_along(1) - 1), hi.z, out);
+    const double radius = 0.5 * std::hypot(hi.x - lo.x, hi.y - lo.y);
+    out.erase(std::remove_if(out.begin(), out.end(),
+                             [&](const Stock::MoveReach& m) { return !(s_.lowest_over(m.move, cx, cy, radius) < hi.z); }),
+              out.end());
+}
+
+double Contour::field_with_reach(Vec3 p, const std::int32_t* prims, int n,
+                                 std::span<const Stock::MoveReach> reach) const {
+    double f = -INFINITY;
+    for (int q = 0; q < n; ++q) f = std::max(f, field(prims[q], p, nullptr));
+    for (const Stock::MoveReach& m : reach) {
+        if (m.tip >= p.z) break;
+        if (m.may_hold(p.x, p.y, p.z)) f = std::max(f, field(m.move, p, nullptr));
+    }
+    return f;
 }
 
 void Contour::cells_of(std::size_t i, double simplify) {
@@ -290,6 +356,9 @@ void Contour::cells_of(std::size_t i, double simplify) {
             }
     PrimHalo halo;
     load_prims(bi, bj, bk, halo);
+    // the moves that may cut the brick's vertices (up to half a cell outside its cells)
+    std::vector<Stock::MoveReach> reach;
+    if (!out.cells.empty()) column_reach(bi, bj, s_.corner_position(0, 0, K0 + B).z + 0.5 * h, reach);
     std::vector<std::array<std::int32_t, 4>> leaf_vert;  // simplifying: the cells' leaf vertices
     if (simplify > 0)
         for (const Cell& c : out.cells) leaf_vert.push_back({c.vert[0], c.vert[1], c.vert[2], c.vert[3]});
@@ -380,7 +449,7 @@ void Contour::cells_of(std::size_t i, double simplify) {
                     const Qef& mq = nq[repL][std::size_t(repId)];
                     double off;
                     out.verts.push_back(onto_surface_from(npos[repL][std::size_t(repId)] + origin, mq.mass() + origin,
-                                                          prims, np, lo, lo + Vec3{S * h, S * h, S * h}, &off));
+                                                          prims, np, lo, lo + Vec3{S * h, S * h, S * h}, reach, &off));
                     if (off > kStuck * h) {
                         const auto node = std::int16_t(repL * 512 + repId);
                         auto& un = out.unmergeable;
@@ -401,7 +470,7 @@ void Contour::cells_of(std::size_t i, double simplify) {
                         Vec3 lo = s_.corner_position(I0 + lx, J0 + ly, K0 + lz);
                         const Vec3 margin{0.5 * h, 0.5 * h, 0.5 * h};
                         v = onto_surface_from(v, leaf_home[std::size_t(c.vert[lp])].mass, prims, np, lo - margin,
-                                              lo + Vec3{h, h, h} + margin);
+                                              lo + Vec3{h, h, h} + margin, reach);
                     }
                     out.homes.push_back(leaf_home[std::size_t(c.vert[lp])]);
                     c.vert[lp] = std::int32_t(out.verts.size());

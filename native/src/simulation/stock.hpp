@@ -48,9 +48,10 @@
 // sits off it; one on a crease, where the field is zero, stays); from the
 // crossings' mean instead where the minimiser's steps stall off the surface
 // (tangent planes meeting far along a curved flank) and the mean's get nearer;
-// and again with the moves before and after those primitives on their passes
-// where one of them cuts deeper at the point found (a swath's edge or a groove
-// between the corners, decided by no corner). Then no triangle may fold: none
+// and again with every move whose sweep can reach the vertex's brick where one
+// of them cuts deeper at the point found (a swath's edge, a groove between the
+// corners, or a pass whose neighbours' sweeps hold every corner around it: decided
+// by no corner). Then no triangle may fold: none
 // may face the material side of its grid edge, and none whose three vertices
 // have no downward crossing normal (n_z >= -1e-6: a height field, as every
 // 3-axis cut surface, vertical walls included) may lean down past the vertical
@@ -61,24 +62,26 @@
 // mean itself; a merged vertex that still folds, or shares a triangle with a
 // cell's vertex that does, has its cube split again.
 // Simplification's error is bounded: a merged vertex that the Newton steps do
-// not bring within 1e-3 h of the surface of the primitives around it (at its
-// placing or after the fold repair moved it) has its cube split, so every merged
-// vertex lies on that surface (the cells' own vertices: see Accuracy).
+// not bring within 1e-3 h of the surface of the primitives and moves around it
+// (at its placing or after the fold repair moved it) has its cube split, so every
+// merged vertex lies on that surface (the cells' own vertices: see Accuracy).
 // Accuracy (tests/engine/test_simulation.py against a numpy oracle of the exact
-// swept surface, random terrain rasters with every cutter): vertices within 0.1
-// h of the exact surface (0.1 h + sqrt(simplify) when simplified), except inside
-// ridges and grooves narrower than a cell (V-bit passes meeting at its angle, a
-// tapered ball's flanks), which the corners cannot sample, and beside a pass
-// that decides no corner near the vertex while its neighbours on the pass do
-// not either (a ball pass shaving 0.1 h off the crest between two others: 1 of
-// 240 random jobs explored, 0.103 h off). A cell's vertex the fold repair had to
-// leave at its crossings' mean is off the surface (by the field) by up to 0.38 h
-// measured: on the demo relief, 168 of about 178,000 vertices more than 0.1 h
-// off at 0.25 mm simplified, 431 of 3.6 million at 0.1 mm. The demo relief has no downward face and no vertex more
-// than 0.02 mm below the model, at 0.25 mm simplified (1e-3; deepest 0.0093 mm)
-// and at 0.1 mm (deepest 0.0094 mm; issue 14). Marching cubes on the same field
-// and crossings (and the same faces' resolution) is available for comparison.
+// swept surface, random terrain rasters with every cutter and a window of the
+// demo relief's four operations): vertices within 0.1 h of the exact surface
+// (0.1 h + sqrt(simplify) when simplified), except inside ridges and grooves
+// narrower than a cell (V-bit passes meeting at its angle, a tapered ball's
+// flanks), which the corners cannot sample. Measured on the whole demo relief
+// (issue 14): 1 of 137,000 vertices more than 0.1 h off at 0.25 mm simplified
+// (0.22 h), 3 of 980,000 at 0.1 mm (up to 0.16 h, all in grooves
+// narrower than a cell); a cell's vertex the fold repair leaves at its crossings'
+// mean is not on the surface. The demo relief has no downward face and no
+// vertex more than 0.02 mm below the model, at 0.25 mm simplified (1e-3; deepest
+// 0.0093 mm) and at 0.1 mm (deepest 0.0094 mm). Checking every vertex against the
+// moves that reach its brick costs about a quarter of the mesh's time (1M-move
+// bench). Marching cubes on the same field and crossings (and the same faces'
+// resolution) is available for comparison.
 #pragma once
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -182,6 +185,54 @@ public:
         const Move& m = moves_[std::size_t(prim)];
         return cutters_[m.cutter].ball_sweep_of(m.a, m.b);
     }
+    // The moves whose sweeps can reach over each brick column (the segment's xy box grown by
+    // the cutter radius and `margin` mm), in move order: column bj * bricks_along(0) + bi holds
+    // list[start[c]] .. list[start[c + 1] - 1].
+    void moves_by_column(std::vector<std::uint32_t>& start, std::vector<std::int32_t>& list, double margin = 0) const;
+    // The lowest a move's sweep can reach over the xy disc of `radius` around (cx, cy): its
+    // lowest tip plus the profile's height at the least distance from its axis (the profile
+    // rises outwards); +inf where it cannot reach. A point below it is outside the sweep.
+    double lowest_over(std::int32_t prim, double cx, double cy, double radius) const {
+        return lowest_over(moves_[std::size_t(prim)], cx, cy, radius);
+    }
+    // The lowest z of a move's tip: no point below it is inside its sweep.
+    double lowest_tip(std::int32_t prim) const {
+        const Move& m = moves_[std::size_t(prim)];
+        return std::min(m.a.z, m.b.z);
+    }
+    // A move's reach over vertical lines, quick to test many points against (the meshing
+    // code's scan of the moves near a vertex): may_hold is false only where the point is
+    // outside the move's sweep (beyond the cutter's radius from the tip's path in xy, or
+    // below the lowest tip plus the profile's height there: SweepCutter::profile_low).
+    struct MoveReach {
+        double ax = 0, ay = 0, vx = 0, vy = 0, inv_uu = 0;  // the tip's xy path (inv_uu 0: a plunge)
+        double tip = 0, rr = 0;                             // the lowest tip z; the radius squared
+        const SweepCutter* cutter = nullptr;
+        std::int32_t move = -1;
+        bool may_hold(double x, double y, double z) const {
+            if (!(z > tip)) return false;
+            const double px = x - ax, py = y - ay;
+            const double t = std::clamp((px * vx + py * vy) * inv_uu, 0.0, 1.0);
+            const double ex = px - t * vx, ey = py - t * vy, ee = ex * ex + ey * ey;
+            return ee <= rr && tip + cutter->profile_low(ee) < z;
+        }
+    };
+    MoveReach move_reach(std::int32_t prim) const {
+        const Move& m = moves_[std::size_t(prim)];
+        const SweepCutter& c = cutters_[m.cutter];
+        MoveReach r;
+        r.ax = m.a.x;
+        r.ay = m.a.y;
+        r.vx = m.b.x - m.a.x;
+        r.vy = m.b.y - m.a.y;
+        const double uu = r.vx * r.vx + r.vy * r.vy;
+        r.inv_uu = uu > 1e-24 ? 1 / uu : 0;  // shorter: a plunge (and no overflow)
+        r.tip = std::min(m.a.z, m.b.z);
+        r.rr = c.radius() * c.radius();
+        r.cutter = &c;
+        r.move = prim;
+        return r;
+    }
 
 private:
     struct Move {
@@ -209,7 +260,6 @@ private:
     bool collapse_if_uniform(std::size_t b);
     // removed_volume (volume.cpp)
     void column_moves(int i0, int i1, int j0, int j1, std::vector<std::int32_t>& out) const;
-    void moves_by_column(std::vector<std::uint32_t>& start, std::vector<std::int32_t>& list) const;
     double lowest_over(const Move& m, double cx, double cy, double radius) const;
     void cut_brick_column(int bi, int bj, const std::int32_t* reach, std::size_t n_reach,
                           std::vector<std::int32_t>& moves, std::vector<double>& tops) const;

@@ -31,6 +31,13 @@ SweepCutter::SweepCutter(const CutterShape& shape) : shape_(shape) {
         rho0_ = std::max(0.0, R_ - r_);
         if (rho0_ == 0.0) ball_ = true;  // a bull with r = R is a ball
     }
+    low_scale_ = kLowSteps / (R_ * R_);
+    for (int i = 0; i <= kLowSteps; ++i) {
+        const double p = shape.profile_height(std::fmin(R_, std::sqrt(i / low_scale_)));
+        float f = float(p);
+        if (double(f) > p) f = std::nextafter(f, -INFINITY);
+        low_[i] = f;
+    }
 }
 
 // Region = A n {rho <= R}, A = the cone K (apex at the ball centre (0, tip),

@@ -78,6 +78,14 @@ public:
     double radius() const { return R_; }
     bool is_ball() const { return ball_; }
     const CutterShape& shape() const { return shape_; }
+    // A lower bound of the profile's height above the tip at distance sqrt(rr) from the
+    // axis (0 <= rr <= R^2): its height at the start of rr's step (kLowSteps steps in
+    // rho^2), rounded down; the profile rises outwards. A quick test of whether a sweep can
+    // reach down to a point.
+    static constexpr int kLowSteps = 64;
+    double profile_low(double rr) const {
+        return low_[std::size_t(std::fmin(double(kLowSteps), rr * low_scale_))];
+    }
 
 private:
     // 2D signed distance of the meridian region Q (before growing by r_) and
@@ -93,6 +101,8 @@ private:
     double R_ = 0, r_ = 0, rho0_ = 0;  // flat/ball/bull: core radius rho0 = R - r, grown by r
     double sin_a_ = 0, cos_a_ = 1, hc_ = 0;  // V, tapered: half angle; V: height of the cone
     double tip_ = 0, top_ = 0;                // tapered: tip radius, height of the flank's top
+    float low_[kLowSteps + 1] = {};           // profile_low's table
+    double low_scale_ = 0;
 };
 
 // One move of a ball cutter (or a bull with r = R) set up for repeated

@@ -59,13 +59,11 @@ double Stock::cut_column(const Move& m, double x, double y, double top) const {
     return sweep_bottom(m, x, y, lo_.z, top, dl, du);
 }
 
-// The moves whose sweeps can reach over each brick column (the segment's xy
-// box grown by the cutter radius), in move order: a compressed row per column.
-void Stock::moves_by_column(std::vector<std::uint32_t>& start, std::vector<std::int32_t>& list) const {
+void Stock::moves_by_column(std::vector<std::uint32_t>& start, std::vector<std::int32_t>& list, double margin) const {
     const std::size_t columns = std::size_t(nb_[0]) * std::size_t(nb_[1]);
     const double span = kBrick * h_;
     auto range = [&](const Move& m, int& x0, int& x1, int& y0, int& y1) {
-        double r = cutters_[m.cutter].radius();
+        double r = cutters_[m.cutter].radius() + margin;
         x0 = std::max(0, int(std::floor((std::min(m.a.x, m.b.x) - r - origin_.x) / span)));
         x1 = std::min(nb_[0] - 1, int(std::floor((std::max(m.a.x, m.b.x) + r - origin_.x) / span)));
         y0 = std::max(0, int(std::floor((std::min(m.a.y, m.b.y) - r - origin_.y) / span)));
@@ -110,15 +108,15 @@ void Stock::column_moves(int i0, int i1, int j0, int j1, std::vector<std::int32_
         }
 }
 
-// The lowest a move's sweep can reach over the xy disc of `radius` around
-// (cx, cy): its lowest tip plus the profile's height at the least distance
-// from its axis (the profile rises outwards); +inf when it cannot reach.
 double Stock::lowest_over(const Move& m, double cx, double cy, double radius) const {
     const SweepCutter& c = cutters_[m.cutter];
     double vx = m.b.x - m.a.x, vy = m.b.y - m.a.y, px = cx - m.a.x, py = cy - m.a.y;
     double uu = vx * vx + vy * vy;
     double t = uu > 0 ? std::clamp((px * vx + py * vy) / uu, 0.0, 1.0) : 0.0;
-    double rho = std::hypot(px - t * vx, py - t * vy) - radius;
+    double ex = px - t * vx, ey = py - t * vy, reach = c.radius() + radius;
+    double ee = ex * ex + ey * ey;  // (std::hypot is several times slower; no overflow at these sizes)
+    if (ee > reach * reach) return INFINITY;
+    double rho = std::sqrt(ee) - radius;
     if (rho > c.radius()) return INFINITY;
     return std::min(m.a.z, m.b.z) + c.shape().profile_height(std::clamp(rho, 0.0, c.radius()));
 }
