@@ -772,7 +772,7 @@ def vertices_off_the_surface(oracle, P, h, simplify):
     it slips between the corners the field is sampled at, and a vertex kept in its cell
     cannot reach its tip. Returns (their indices into P, every vertex's distance bound)."""
     tol = vertex_tolerance(h, simplify)
-    dist, dz = oracle.surface_distance(P, 0.1 * h)
+    dist, dz = oracle.surface_distance(P, tol)  # (its disk search reaches 2 tol: enough to prove tol)
     far = dist > tol
     if not far.any():
         return np.zeros(0, dtype=np.int64), dist
@@ -962,10 +962,13 @@ def test_demo_relief_vertices_are_on_the_exact_swept_surface(demo_job, h, simpli
 # corner anywhere near it (the downhill neighbour's sweep holds the corners above and below
 # it), now found among the moves that reach the vertex's brick; the tapered seed 24, a face of
 # a simplified flank leaning 1.4 degrees past the vertical (cells' vertices the fold repair
-# could not unfold beside a merged one: that one's cube is split now).
+# could not unfold beside a merged one: that one's cube is split now). And the flat seed 15 at
+# 0.1 mm simplified, a miss of the check itself: a vertex the fold repair left at its mean
+# 0.25 h from a terrace step lower than a cell, which the oracle's disk search (reaching only
+# twice 0.1 h) bounded at 0.46 h; the search now reaches twice the tolerance.
 @pytest.mark.parametrize("kind,seed,h,simplify", [("FLAT", 0, 0.2, 0.0), ("FLAT", 7, 0.2, 0.0), ("V", 11, 0.25, 0.0),
                                                   ("V", 13, 0.2, 1e-3), ("V", 556334, 0.25, 0.0),
                                                   ("TAPERED", 8, 0.1, 0.0), ("BALL", 21, 0.25, 0.0),
-                                                  ("TAPERED", 24, 0.1, 1e-3)])
+                                                  ("TAPERED", 24, 0.1, 1e-3), ("FLAT", 15, 0.1, 1e-3)])
 def test_random_terrain_rasters_former_misses(kind, seed, h, simplify):
     test_random_terrain_rasters_match_the_exact_swept_surface.hypothesis.inner_test(kind, seed, h, simplify)
