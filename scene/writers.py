@@ -259,7 +259,8 @@ def show_point_colours(scene, obj, attribute: str) -> None:
     Solid shading of every 3D viewport and of Workbench renders set to show attributes."""
     obj.data.color_attributes.active_color_name = attribute
     mat = bpy.data.materials.get(DEVIATION_MATERIAL) or bpy.data.materials.new(DEVIATION_MATERIAL)
-    mat.use_nodes = True
+    if bpy.app.version < (5, 0, 0):  # 5.0 materials always use nodes (use_nodes is deprecated there)
+        mat.use_nodes = True
     nodes, links = mat.node_tree.nodes, mat.node_tree.links
     bsdf = next((n for n in nodes if n.type == "BSDF_PRINCIPLED"), None) or nodes.new("ShaderNodeBsdfPrincipled")
     node = next((n for n in nodes if n.type == "ATTRIBUTE"), None) or nodes.new("ShaderNodeAttribute")
