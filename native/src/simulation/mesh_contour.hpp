@@ -8,7 +8,8 @@
 // stock.hpp. Numerical limits: a crossing is solved by Newton steps to |field| <= 1e-12
 // (else the linear estimate stays); a cell's vertex stays within half a cell of the cell
 // (else its crossings' mass point), a merged cube's within the cube and under the
-// `simplify` QEF error; a vertex moves onto the surface only while that brings the field
+// `simplify` QEF error (one of a cell's several sheets' vertices within the box of its
+// crossings); a vertex moves onto the surface only while that brings the field
 // closer to zero (to kSurface = 1e-9 of a cell), from its crossings' mean instead where
 // that ends nearer and the first try stayed kStuck = 1e-3 of a cell off, and on the field
 // of more moves where a move that can reach the vertex's brick (Stock::moves_by_column,
@@ -115,7 +116,7 @@ struct VertexHome {
     Vec3 mass;    // the mean of its crossings
     bool upward;  // all its crossing normals point up (kUpward)
     std::int16_t node = -1;  // merged: its octree node in the brick (level * 512 + index)
-    bool single = true;      // its cell holds one sheet (a vertex may move onto the surface)
+    bool single = true;      // its cell holds one sheet (the fold repair may move it onto the surface)
 };
 
 struct BrickCells {

@@ -41,15 +41,16 @@
 // the eight children's QEFs inside a brick (2^3, 4^3, 8^3 cells) while the QEF
 // residual stays under `simplify` (mm^2) and the topology-safety tests of Ju et
 // al. hold (a cell whose face joins its material corners is not merged). A
-// vertex of a one-sheet cell (or a merged cube) then moves onto the exact
-// surface: Newton steps on the field of the primitives deciding the corners
-// around it, each kept only if it brings the field nearer zero and stays where
-// the QEF minimiser may be (a QEF minimiser on a surface curved within a cell
-// sits off it; one on a crease, where the field is zero, stays); from the
-// crossings' mean instead where the minimiser's steps stall off the surface
-// (tangent planes meeting far along a curved flank) and the mean's get nearer;
-// and again with every move whose sweep can reach the vertex's brick where one
-// of them cuts deeper at the point found (a swath's edge, a groove between the
+// vertex then moves onto the exact surface: Newton steps on the field of the
+// primitives deciding the corners around it, each kept only if it brings the
+// field nearer zero and stays where the QEF minimiser may be (half a cell around
+// a one-sheet cell, a merged cube; for one of a cell's several sheets the box of
+// its own crossings, so that it stays on its sheet). A QEF minimiser on a surface
+// curved within a cell sits off it; one on a crease, where the field is zero,
+// stays. It starts again from the crossings' mean where the minimiser's steps
+// stall off the surface (tangent planes meeting far along a curved flank) and
+// the mean's get nearer, and is placed again with every move whose sweep can
+// reach the vertex's brick where one of them cuts deeper at the point found (a swath's edge, a groove between the
 // corners, or a pass whose neighbours' sweeps hold every corner around it: decided
 // by no corner). Then no triangle may fold: none
 // may face the material side of its grid edge, and none whose three vertices
