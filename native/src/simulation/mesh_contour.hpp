@@ -235,11 +235,13 @@ private:
     Vec3 onto_surface_from(Vec3 v, Vec3 mass, const std::int32_t* prims, int n, Vec3 lo, Vec3 hi,
                            std::span<const Stock::MoveReach> reach, double* residual = nullptr,
                            bool from_mass = true) const;
-    // The moves reaching each brick column (reach_start_, reach_), each column's lowest tip
-    // first (then by move), with how low each can come over the column grown by half a cell
-    // (reach_low_, Stock::lowest_over rounded down to float).
+    // The moves reaching each brick column (reach_start_, reach_) with how low each can come
+    // over the column grown by half a cell (reach_low_, Stock::lowest_over rounded down to
+    // float), lowest first (then by move): a point's scan ends at the first that cannot reach
+    // down to it.
     void index_reach();
-    // The moves of brick column (bi, bj) that may cut a point of it below `top`, lowest tip first.
+    // The moves of brick column (bi, bj) that may cut a point of it below `top`, in that
+    // order, each with its reach_low_ as MoveReach::low.
     void column_reach(int bi, int bj, double top, std::vector<Stock::MoveReach>& out) const;
     // The same for the box [lo, hi] inside one brick column (a vertex's home), by its own xy.
     void reach_over(Vec3 lo, Vec3 hi, std::vector<Stock::MoveReach>& out) const;

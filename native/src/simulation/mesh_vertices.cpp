@@ -229,7 +229,7 @@ Vec3 Contour::onto_surface_from(Vec3 v, Vec3 mass, const std::int32_t* prims, in
     for (int round = 0; round < kReachRounds; ++round) {
         const std::size_t before = all.size();
         for (const Stock::MoveReach& m : reach) {
-            if (m.tip >= r.z) break;
+            if (m.low >= r.z) break;
             if (!m.may_hold(r.x, r.y, r.z) || field(m.move, r, nullptr) <= kSurface * h) continue;
             if (all.empty()) all.assign(prims, prims + n);
             if (std::find(all.begin(), all.end(), m.move) == all.end()) all.push_back(m.move);
@@ -249,22 +249,23 @@ void Contour::index_reach() {
     const Vec3 o = s_.corner_position(0, 0, 0);
     const std::size_t columns = reach_start_.size() - 1;
     parallel_for(columns, 64, threads_, nullptr, [&](std::size_t begin, std::size_t end) {
-        std::vector<std::pair<double, std::int32_t>> order;
+        std::vector<std::pair<float, std::int32_t>> order;
         for (std::size_t c = begin; c < end; ++c) {
             const std::uint32_t k0 = reach_start_[c], k1 = reach_start_[c + 1];
-            order.clear();
-            for (std::uint32_t k = k0; k < k1; ++k) order.emplace_back(s_.lowest_tip(reach_[k]), reach_[k]);
-            std::sort(order.begin(), order.end());
             const double cx = o.x + (double(c % std::size_t(nx)) + 0.5) * span;
             const double cy = o.y + (double(c / std::size_t(nx)) + 0.5) * span;
             const double radius = 0.7071067811865476 * (span + h);
+            order.clear();
             for (std::uint32_t k = k0; k < k1; ++k) {
-                const std::int32_t q = order[k - k0].second;
-                reach_[k] = q;
-                const double low = s_.lowest_over(q, cx, cy, radius);
+                const double low = s_.lowest_over(reach_[k], cx, cy, radius);
                 float f = float(low);
                 if (double(f) > low) f = std::nextafter(f, -INFINITY);
-                reach_low_[k] = f;
+                order.emplace_back(f, reach_[k]);
+            }
+            std::sort(order.begin(), order.end());
+            for (std::uint32_t k = k0; k < k1; ++k) {
+                reach_low_[k] = order[k - k0].first;
+                reach_[k] = order[k - k0].second;
             }
         }
     });
@@ -273,9 +274,9 @@ void Contour::index_reach() {
 void Contour::column_reach(int bi, int bj, double top, std::vector<Stock::MoveReach>& out) const {
     out.clear();
     const std::size_t c = std::size_t(bj) * std::size_t(s_.bricks_along(0)) + std::size_t(bi);
-    for (std::uint32_t k = reach_start_[c]; k < reach_start_[c + 1]; ++k) {
-        if (s_.lowest_tip(reach_[k]) >= top) break;
-        if (double(reach_low_[k]) < top) out.push_back(s_.move_reach(reach_[k]));
+    for (std::uint32_t k = reach_start_[c]; k < reach_start_[c + 1] && double(reach_low_[k]) < top; ++k) {
+        out.push_back(s_.move_reach(reach_[k]));
+        out.back().low = reach_low_[k];
     }
 }
 
@@ -296,7 +297,7 @@ double Contour::field_with_reach(Vec3 p, const std::int32_t* prims, int n,
     double f = -INFINITY;
     for (int q = 0; q < n; ++q) f = std::max(f, field(prims[q], p, nullptr));
     for (const Stock::MoveReach& m : reach) {
-        if (m.tip >= p.z) break;
+        if (m.low >= p.z) break;
         if (m.may_hold(p.x, p.y, p.z)) f = std::max(f, field(m.move, p, nullptr));
     }
     return f;

@@ -196,11 +196,6 @@ public:
     double lowest_over(std::int32_t prim, double cx, double cy, double radius) const {
         return lowest_over(moves_[std::size_t(prim)], cx, cy, radius);
     }
-    // The lowest z of a move's tip: no point below it is inside its sweep.
-    double lowest_tip(std::int32_t prim) const {
-        const Move& m = moves_[std::size_t(prim)];
-        return std::min(m.a.z, m.b.z);
-    }
     // A move's reach over vertical lines, quick to test many points against (the meshing
     // code's scan of the moves near a vertex): may_hold is false only where the point is
     // outside the move's sweep (beyond the cutter's radius from the tip's path in xy, or
@@ -208,6 +203,7 @@ public:
     struct MoveReach {
         double ax = 0, ay = 0, vx = 0, vy = 0, inv_uu = 0;  // the tip's xy path (inv_uu 0: a plunge)
         double tip = 0, rr = 0;                             // the lowest tip z; the radius squared
+        double low = -INFINITY;  // the caller's: how low it can come over the region scanned
         const SweepCutter* cutter = nullptr;
         std::int32_t move = -1;
         bool may_hold(double x, double y, double z) const {
