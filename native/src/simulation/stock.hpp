@@ -78,9 +78,10 @@
 // mean is not on the surface. The demo relief has no downward face and no
 // vertex more than 0.02 mm below the model, at 0.25 mm simplified (1e-3; deepest
 // 0.0093 mm) and at 0.1 mm (deepest 0.0094 mm). Checking every vertex against the
-// moves that reach its brick costs about a quarter of the mesh's time (1M-move
-// bench). Marching cubes on the same field and crossings (and the same faces'
-// resolution) is available for comparison.
+// moves that reach its brick, and placing it again on those found, makes a mesh
+// about 30% slower (the 1M-move bench: 12.7 -> 16.6 s). Marching cubes on the
+// same field and crossings (and the same faces' resolution) is available for
+// comparison.
 #pragma once
 #include <algorithm>
 #include <cstdint>
