@@ -981,9 +981,9 @@ def test_random_terrain_rasters_former_misses(kind, seed, h, simplify):
 # Drawn exploring seeds 30 to 69 (above), off before this session's changes too: a tapered ball
 # nose with a 5 degree taper and a tip much narrower than the raster's stepover leaves ridges
 # between its passes narrower than a cell, with walls 85 degrees steep; a vertex under such a
-# ridge sits on a grid plane up to 0.59 mm below its crest, and the near-vertical faces to it
-# lean past the vertical (normal z down to -0.23; at 0.25 mm 8 of 1,811 faces, at 0.1 mm 9 to
-# 10 of about 12,000). Kept strict: the day they pass they join the cases above.
+# ridge ends at its crossings' mean up to 0.59 mm below its crest, and the near-vertical faces
+# to it lean past the vertical (normal z down to -0.23; at 0.25 mm 8 of 1,811 faces, at 0.1 mm
+# 9 to 10 of about 12,000). Kept strict: the day they pass they join the cases above.
 @pytest.mark.parametrize("kind,seed,h,simplify", [
     pytest.param("TAPERED", 42, 0.25, 0.0, marks=pytest.mark.xfail(
         strict=True, reason="faces leaning past the vertical under a sub-cell tapered ridge (issue 14, open)")),
