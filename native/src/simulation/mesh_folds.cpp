@@ -57,7 +57,9 @@ std::vector<std::int32_t> Contour::unfold(std::vector<std::uint8_t> check) {
     std::vector<std::vector<std::int32_t>> bad(alloc_.size());
     const double h = s_.resolution();
     const Vec3 o = s_.corner_position(0, 0, 0);
-    auto home_prims = [&](const VertexHome& home, std::int32_t* prims) {
+    // the field a vertex of `home` is placed on: its primitives (returns their count) and reach
+    auto home_field = [&](const VertexHome& home, std::int32_t* prims, std::vector<Stock::MoveReach>& reach) {
+        reach_over(home.lo, home.hi, reach);
         return block_prims(int(std::lround((home.lo.x - o.x) / h)), int(std::lround((home.lo.y - o.y) / h)),
                            int(std::lround((home.lo.z - o.z) / h)), int(std::lround((home.hi.x - home.lo.x) / h)),
                            prims);
@@ -85,8 +87,7 @@ std::vector<std::int32_t> Contour::unfold(std::vector<std::uint8_t> check) {
             for (std::int32_t id : moved_merged) {
                 const VertexHome& home = homes_[std::size_t(id)];
                 std::int32_t prims[kCellPrims];
-                const int np = home_prims(home, prims);
-                reach_over(home.lo, home.hi, reach);
+                const int np = home_field(home, prims, reach);
                 if (std::fabs(field_with_reach(verts_[std::size_t(id)], prims, np, reach)) > kStuck * h) move.push_back(id);
             }
             std::sort(move.begin(), move.end());
@@ -109,8 +110,7 @@ std::vector<std::int32_t> Contour::unfold(std::vector<std::uint8_t> check) {
                  std::clamp(target.z, home.lo.z, home.hi.z)};
             if (round < 2 && home.single) {  // onto the surface, in its cell (the last round: the mass point)
                 std::int32_t prims[kCellPrims];
-                const int np = home_prims(home, prims);
-                reach_over(home.lo, home.hi, reach);
+                const int np = home_field(home, prims, reach);
                 // round 0: from the mean when stuck off the surface (at a corner of the cell)
                 v = onto_surface_from(v, home.mass, prims, np, home.lo, home.hi, reach, nullptr, round == 0);
             }

@@ -319,7 +319,7 @@ void Contour::cells_of(std::size_t i, double simplify) {
     std::vector<Qef> cell_qef;  // simplifying: the one-sheet cells' QEFs, by cell (the others' stay empty)
     std::vector<Vec3> leaf_pos;
     std::vector<VertexHome> leaf_home;
-    std::vector<std::array<Vec3, 2>> leaf_span;  // the box of each leaf vertex's crossings
+    std::vector<Box3> leaf_span;  // the box of each leaf vertex's crossings
     for (int k = 0; k < B; ++k)
         for (int j = 0; j < B; ++j)
             for (int ii = 0; ii < B; ++ii) {
@@ -332,16 +332,13 @@ void Contour::cells_of(std::size_t i, double simplify) {
                 c.pattern = std::uint16_t(cube::pattern_index(mask, joined_faces(I, J, K, mask)));
                 const cube::Pattern& p = cube::pattern_at(c.pattern);
                 Qef q[4];
-                Vec3 span_lo[4], span_hi[4];
+                Box3 span[4];
                 for (int e = 0; e < 12; ++e) {
                     int lp = p.edge_loop[e];
                     if (lp < 0) continue;
                     int c0 = cube::edge_corner(e, 0);
                     const Crossing* x = crossing(I + (c0 & 1), J + ((c0 >> 1) & 1), K + (c0 >> 2), e >> 2);
-                    span_lo[lp] = q[lp].count ? Vec3{std::min(span_lo[lp].x, x->p.x), std::min(span_lo[lp].y, x->p.y),
-                                                     std::min(span_lo[lp].z, x->p.z)} : x->p;
-                    span_hi[lp] = q[lp].count ? Vec3{std::max(span_hi[lp].x, x->p.x), std::max(span_hi[lp].y, x->p.y),
-                                                     std::max(span_hi[lp].z, x->p.z)} : x->p;
+                    span[lp].add(x->p);
                     q[lp].add(x->p - origin, Vec3{x->n[0], x->n[1], x->n[2]});
                 }
                 Vec3 lo = s_.corner_position(I, J, K) - origin;
@@ -357,7 +354,7 @@ void Contour::cells_of(std::size_t i, double simplify) {
                     leaf_pos.push_back(v);
                     leaf_home.push_back({lo + origin, lo + Vec3{h, h, h} + origin, q[lp].mass() + origin,
                                          q[lp].min_nz >= kUpward, -1, p.loop_count == 1});
-                    leaf_span.push_back({span_lo[lp], span_hi[lp]});
+                    leaf_span.push_back(span[lp]);
                 }
                 if (simplify > 0) cell_qef.push_back(q[0]);
                 out.cells.push_back(c);
@@ -480,8 +477,8 @@ void Contour::cells_of(std::size_t i, double simplify) {
                         v = onto_surface_from(v, leaf_home[std::size_t(c.vert[lp])].mass, prims, np, lo - margin,
                                               lo + Vec3{h, h, h} + margin, reach);
                     } else {  // one of several sheets: onto the surface within the box of its own crossings
-                        const auto& span = leaf_span[std::size_t(c.vert[lp])];
-                        v = onto_surface_from(v, leaf_home[std::size_t(c.vert[lp])].mass, prims, np, span[0], span[1],
+                        const Box3& span = leaf_span[std::size_t(c.vert[lp])];
+                        v = onto_surface_from(v, leaf_home[std::size_t(c.vert[lp])].mass, prims, np, span.lo, span.hi,
                                               reach);
                     }
                     out.homes.push_back(leaf_home[std::size_t(c.vert[lp])]);
