@@ -968,26 +968,28 @@ def test_demo_relief_vertices_are_on_the_exact_swept_surface(demo_job, h, simpli
 # twice 0.1 h) bounded at 0.46 h; the search now reaches twice the tolerance. Then, exploring
 # seeds 30 to 69 of every kind at 0.1 and 0.25 mm (800 jobs): the flat seed 35 at 0.1 mm and
 # the V seeds 38 and 44 at 0.25 mm, a vertex of one of a cell's two sheets left at its QEF
-# minimiser up to 0.145 h off (it now moves onto the surface within its crossings' box).
+# minimiser up to 0.145 h off (it now moves onto the surface within its crossings' box); and
+# the tapered seeds 42 at 0.25 mm and 43 at 0.1 mm, a tapered ball nose with a 5 to 9 degree
+# taper and a tip much narrower than the stepover: ridges between its passes narrower than a
+# cell, with walls 70 to 85 degrees steep, whose near-vertical faces leaned past the vertical
+# (normal z down to -0.23) with their vertices at their crossings' mean, up to 0.26 h inside
+# the material. The fold repair no longer puts a vertex at its mean: a face still facing down
+# leans up to vertical by the least moves of its vertices in xy (lean_up), else its stacked
+# cells take one xy (align_stacks). Trying variants of that drew the V seed 26 and the tapered
+# seeds 43 at 0.25 mm and 55 at 0.1 mm (a leaning that moved one vertex, or one stacked pair, by
+# the whole correction: vertices up to 0.2 h off the surface), and exploring seeds 100 to 159
+# the tapered seeds 119 and 128 at 0.1 mm (stacked cells at their mean xy 0.11 to 0.17 h off:
+# each now moves onto the surface vertically where it crosses its cell there).
 @pytest.mark.parametrize("kind,seed,h,simplify", [("FLAT", 0, 0.2, 0.0), ("FLAT", 7, 0.2, 0.0), ("V", 11, 0.25, 0.0),
                                                   ("V", 13, 0.2, 1e-3), ("V", 556334, 0.25, 0.0),
                                                   ("TAPERED", 8, 0.1, 0.0), ("BALL", 21, 0.25, 0.0),
                                                   ("TAPERED", 24, 0.1, 1e-3), ("FLAT", 15, 0.1, 1e-3),
-                                                  ("FLAT", 35, 0.1, 0.0), ("V", 38, 0.25, 0.0), ("V", 44, 0.25, 0.0)])
+                                                  ("FLAT", 35, 0.1, 0.0), ("V", 38, 0.25, 0.0), ("V", 44, 0.25, 0.0),
+                                                  ("TAPERED", 42, 0.25, 0.0), ("TAPERED", 43, 0.1, 0.0),
+                                                  ("TAPERED", 43, 0.25, 0.0), ("TAPERED", 55, 0.1, 0.0),
+                                                  ("V", 26, 0.1, 0.0), ("TAPERED", 119, 0.1, 0.0),
+                                                  ("TAPERED", 128, 0.1, 0.0)])
 def test_random_terrain_rasters_former_misses(kind, seed, h, simplify):
     test_random_terrain_rasters_match_the_exact_swept_surface.hypothesis.inner_test(kind, seed, h, simplify)
 
 
-# Drawn exploring seeds 30 to 69 (above), off before this session's changes too: a tapered ball
-# nose with a 5 degree taper and a tip much narrower than the raster's stepover leaves ridges
-# between its passes narrower than a cell, with walls 85 degrees steep; a vertex under such a
-# ridge ends at its crossings' mean up to 0.59 mm below its crest, and the near-vertical faces
-# to it lean past the vertical (normal z down to -0.23; at 0.25 mm 8 of 1,811 faces, at 0.1 mm
-# 9 to 10 of about 12,000). Kept strict: the day they pass they join the cases above.
-@pytest.mark.parametrize("kind,seed,h,simplify", [
-    pytest.param("TAPERED", 42, 0.25, 0.0, marks=pytest.mark.xfail(
-        strict=True, reason="faces leaning past the vertical under a sub-cell tapered ridge (issue 14, open)")),
-    pytest.param("TAPERED", 43, 0.1, 0.0, marks=pytest.mark.xfail(
-        strict=True, reason="faces leaning past the vertical under a sub-cell tapered ridge (issue 14, open)"))])
-def test_random_terrain_rasters_known_misses(kind, seed, h, simplify):
-    test_random_terrain_rasters_match_the_exact_swept_surface.hypothesis.inner_test(kind, seed, h, simplify)

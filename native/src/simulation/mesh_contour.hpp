@@ -16,8 +16,10 @@
 // grown by a cell) cuts deeper at the point found (a move that decides no corner; up to
 // kReachRounds = 3 times); a merged vertex left more than kStuck = 1e-3 of a cell off
 // that surface (placed, or moved by the fold repair) has its cube split, as has one that
-// still folds or shares a triangle with a cell's vertex that does; the fold repair runs at
-// most 4 rounds per pass and 9 passes of splitting merged cubes (a merged vertex still
+// still folds or shares a triangle with a cell's vertex that does; the fold repair moves
+// vertices in at most 9 rounds per pass (2 placing, 3 leaning a downward face up to
+// vertical, 4 aligning stacked cells' xy; the leaning and aligning in the serial order of the
+// folding triangles) and runs 9 passes of splitting merged cubes (a merged vertex still
 // folding or off the surface after the last pass stays). Everything is per brick (the
 // final numbering of the vertices, by their first use in the triangles, is found in
 // parallel but is that of the serial scan), so the result is the same at any thread count.
@@ -263,13 +265,48 @@ private:
     bool folds(const std::int32_t* t, int axis, double side) const;
 
     // Vertices whose QEF position folds a triangle move into their cell and onto the
-    // surface, then (if that is not enough) from their cells' mass point onto the surface,
-    // then to the mass point itself (not a merged vertex: the mean would leave it off the
-    // surface); a few rounds settle it. Returns the vertices of triangles that still fold
+    // surface, then (if that is not enough) from their cells' mass point onto the surface
+    // (kPlaceRounds); then the triangles that still face down lean up to vertical (lean_up,
+    // kLeanRounds), and last the cells one above the other in a folding triangle take their
+    // mean xy (align_stacks, kAlignRounds). Returns the vertices of triangles that still fold
     // and the merged vertices it moved that end off the surface by more than kStuck (the
     // caller splits those vertices' cubes). Only bricks flagged in `check` are examined;
-    // each round then examines the bricks around the vertices it moved.
+    // each round then examines the bricks around the vertices of folding triangles.
     std::vector<std::int32_t> unfold(std::vector<std::uint8_t> check);
+    static constexpr int kPlaceRounds = 2, kLeanRounds = 3, kAlignRounds = 4;
+    // The field a vertex of `home` is placed on: its primitives (into prims; returns their
+    // count) and the moves reaching it (reach_over).
+    int home_field(const VertexHome& home, std::int32_t* prims, std::vector<Stock::MoveReach>& reach) const;
+    // The folding triangles' (three ids each) cells' vertices that lie outside their cells (a
+    // first placement may be half a cell out) move in and onto the surface there, as in the
+    // first round: with every vertex in its cell a quad's projection along its edge winds
+    // round it, so one of its diagonals faces the air side.
+    void into_cells(const std::vector<std::int32_t>& folding, std::vector<std::uint8_t>& check);
+    // Each folding triangle over a height field that faces down: its cells' vertices move in
+    // xy, each within its cell, by the least moves (by the sum of their squares, to first
+    // order) that turn it vertical, then up or down onto the surface where it crosses the cell
+    // over the new xy (onto_surface_vertically). A face's tilt does not depend on the heights,
+    // so that keeps what the move gained. Under a wall of 70 to 85 degrees, whose vertices
+    // sit on the surface at xy a little off each other, the moves are small; a merged vertex
+    // is not moved (its cube is split if the triangle still folds).
+    void lean_up(const std::vector<std::int32_t>& folding, std::vector<std::uint8_t>& check);
+    // v (of vertex id, a cell's) at the height in its cell where the field is zero over v's xy
+    // (bisection to kSurface of a cell: the field rises with z over a height field); v as it
+    // is where the surface does not cross the cell there or the cell holds several sheets.
+    Vec3 onto_surface_vertically(std::int32_t id, Vec3 v) const;
+    // Whether vertices a and b belong to cells one above the other (not merged cubes).
+    bool stacked_cells(std::int32_t a, std::int32_t b) const;
+    // The last resort: each folding triangle of a quad round a horizontal edge (two columns
+    // and two layers of cells) holds two vertices of one cell column; such pairs, joined into
+    // stacks (`stacked` keeps them from round to round), take their mean xy (each then moved
+    // onto the surface vertically where it crosses its cell there). A triangle with
+    // an aligned pair is exactly vertical, and every vertex stays in its cell, so a quad round
+    // a vertical edge still winds round it. It costs the vertices their place on the surface
+    // (a wall of 85 degrees over a stack of three cells: 0.13 of a cell), so it is only for
+    // what leaning does not unfold (the walls of a ridge thinner than a cell, whose vertices
+    // lie on its two flanks).
+    void align_stacks(const std::vector<std::int32_t>& folding,
+                      std::vector<std::pair<std::int32_t, std::int32_t>>& stacked, std::vector<std::uint8_t>& check);
     std::size_t slot_of_vertex(std::int32_t id) const;
 
     // Flags brick slot i and its stored neighbours (their quads may use its vertices).

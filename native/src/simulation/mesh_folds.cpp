@@ -1,6 +1,7 @@
 // The faces of the dual contouring mesh and their repair: each grid edge's quad split
 // so that its triangles face the edge's air side, and the vertices of triangles that
-// still fold moved into their cells (then onto the surface, then to their mass point).
+// still fold moved into their cells and onto the surface (from their mass point too), then
+// leaned up to vertical, then (the cells one above the other) given one xy.
 #include "simulation/mesh_contour.hpp"
 
 namespace intaglio::contour {
@@ -53,18 +54,19 @@ bool Contour::folds(const std::int32_t* t, int axis, double side) const {
     return up && n.z < -kDown * norm(n);
 }
 
+int Contour::home_field(const VertexHome& home, std::int32_t* prims, std::vector<Stock::MoveReach>& reach) const {
+    const double h = s_.resolution();
+    const Vec3 o = s_.corner_position(0, 0, 0);
+    reach_over(home.lo, home.hi, reach);
+    return block_prims(int(std::lround((home.lo.x - o.x) / h)), int(std::lround((home.lo.y - o.y) / h)),
+                       int(std::lround((home.lo.z - o.z) / h)), int(std::lround((home.hi.x - home.lo.x) / h)), prims);
+}
+
 std::vector<std::int32_t> Contour::unfold(std::vector<std::uint8_t> check) {
     std::vector<std::vector<std::int32_t>> bad(alloc_.size());
     const double h = s_.resolution();
-    const Vec3 o = s_.corner_position(0, 0, 0);
-    // the field a vertex of `home` is placed on: its primitives (returns their count) and reach
-    auto home_field = [&](const VertexHome& home, std::int32_t* prims, std::vector<Stock::MoveReach>& reach) {
-        reach_over(home.lo, home.hi, reach);
-        return block_prims(int(std::lround((home.lo.x - o.x) / h)), int(std::lround((home.lo.y - o.y) / h)),
-                           int(std::lround((home.lo.z - o.z) / h)), int(std::lround((home.hi.x - home.lo.x) / h)),
-                           prims);
-    };
     std::vector<std::int32_t> moved_merged;
+    std::vector<std::pair<std::int32_t, std::int32_t>> stacked;  // align_stacks' pairs so far
     for (int round = 0;; ++round) {
         parallel_for(alloc_.size(), 16, threads_, nullptr, [&](std::size_t begin, std::size_t end) {
             for (std::size_t i = begin; i < end; ++i) {
@@ -75,11 +77,12 @@ std::vector<std::int32_t> Contour::unfold(std::vector<std::uint8_t> check) {
                 tris_current_[i] = 1;
             }
         });
-        std::vector<std::int32_t> move;
-        for (const auto& b : bad) move.insert(move.end(), b.begin(), b.end());
+        std::vector<std::int32_t> folding;  // the folding triangles' vertices, three by three
+        for (const auto& b : bad) folding.insert(folding.end(), b.begin(), b.end());
+        std::vector<std::int32_t> move = folding;
         std::sort(move.begin(), move.end());
         move.erase(std::unique(move.begin(), move.end()), move.end());
-        if (move.empty() || round == 3) {
+        if (move.empty() || round == kPlaceRounds + kLeanRounds + kAlignRounds) {
             // and the merged vertices the repair moved that end off the surface
             std::sort(moved_merged.begin(), moved_merged.end());
             moved_merged.erase(std::unique(moved_merged.begin(), moved_merged.end()), moved_merged.end());
@@ -95,26 +98,154 @@ std::vector<std::int32_t> Contour::unfold(std::vector<std::uint8_t> check) {
             return move;
         }
         std::fill(check.begin(), check.end(), 0);
+        for (std::int32_t id : move) mark_around(slot_of_vertex(id), check);  // seen again, moved or not
+        if (round >= kPlaceRounds) {
+            into_cells(folding, check);
+            if (round < kPlaceRounds + kLeanRounds)
+                lean_up(folding, check);
+            else
+                align_stacks(folding, stacked, check);
+            continue;
+        }
         std::vector<Stock::MoveReach> reach;
         for (std::int32_t id : move) {
             Vec3& v = verts_[std::size_t(id)];
             const VertexHome& home = homes_[std::size_t(id)];
-            mark_around(slot_of_vertex(id), check);
-            if (home.node >= 0) {
-                // The mean would leave a merged vertex off the surface: it stays, and is split if it still folds.
-                if (round == 2) continue;
-                moved_merged.push_back(id);
-            }
+            if (home.node >= 0) moved_merged.push_back(id);
             Vec3 target = round == 0 ? v : home.mass;
             v = {std::clamp(target.x, home.lo.x, home.hi.x), std::clamp(target.y, home.lo.y, home.hi.y),
                  std::clamp(target.z, home.lo.z, home.hi.z)};
-            if (round < 2 && home.single) {  // onto the surface, in its cell (the last round: the mass point)
+            if (home.single) {  // onto the surface, in its cell
                 std::int32_t prims[kCellPrims];
                 const int np = home_field(home, prims, reach);
                 // round 0: from the mean when stuck off the surface (at a corner of the cell)
                 v = onto_surface_from(v, home.mass, prims, np, home.lo, home.hi, reach, nullptr, round == 0);
             }
         }
+    }
+}
+
+bool Contour::stacked_cells(std::int32_t a, std::int32_t b) const {
+    const VertexHome &ha = homes_[std::size_t(a)], &hb = homes_[std::size_t(b)];
+    if (ha.node >= 0 || hb.node >= 0) return false;
+    const double h = s_.resolution();
+    auto cells = [h](double u, double w) { return std::lround((u - w) / h); };
+    return cells(ha.lo.x, hb.lo.x) == 0 && cells(ha.lo.y, hb.lo.y) == 0 && std::abs(cells(ha.lo.z, hb.lo.z)) == 1;
+}
+
+void Contour::into_cells(const std::vector<std::int32_t>& folding, std::vector<std::uint8_t>& check) {
+    std::vector<std::int32_t> ids(folding);
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    std::vector<Stock::MoveReach> reach;
+    for (std::int32_t id : ids) {
+        const VertexHome& home = homes_[std::size_t(id)];
+        Vec3& v = verts_[std::size_t(id)];
+        const Vec3 in{std::clamp(v.x, home.lo.x, home.hi.x), std::clamp(v.y, home.lo.y, home.hi.y),
+                      std::clamp(v.z, home.lo.z, home.hi.z)};
+        if (home.node >= 0 || (in.x == v.x && in.y == v.y && in.z == v.z)) continue;
+        v = in;
+        if (home.single) {
+            std::int32_t prims[kCellPrims];
+            const int np = home_field(home, prims, reach);
+            v = onto_surface_from(v, home.mass, prims, np, home.lo, home.hi, reach);
+        }
+        mark_around(slot_of_vertex(id), check);
+    }
+}
+
+Vec3 Contour::onto_surface_vertically(std::int32_t id, Vec3 v) const {
+    const VertexHome& home = homes_[std::size_t(id)];
+    if (!home.single) return v;
+    std::int32_t prims[kCellPrims];
+    std::vector<Stock::MoveReach> reach;
+    const int np = home_field(home, prims, reach);
+    auto f = [&](double z) { return field_with_reach({v.x, v.y, z}, prims, np, reach); };
+    double lo = home.lo.z, hi = home.hi.z;
+    if (f(lo) <= 0 && f(hi) >= 0) {  // the surface crosses the cell over v
+        while (hi - lo > kSurface * s_.resolution()) {  // the field rises with z over a height field
+            const double mid = 0.5 * (lo + hi);
+            if (!(mid > lo && mid < hi)) break;
+            (f(mid) < 0 ? lo : hi) = mid;
+        }
+        v.z = 0.5 * (lo + hi);
+    }
+    return v;
+}
+
+void Contour::lean_up(const std::vector<std::int32_t>& folding, std::vector<std::uint8_t>& check) {
+    for (std::size_t t = 0; t < folding.size(); t += 3) {
+        const std::int32_t* tri = folding.data() + t;
+        bool up = true;
+        for (int k = 0; k < 3; ++k) up = up && homes_[std::size_t(tri[k])].upward;
+        if (!up) continue;
+        Vec3 p[3];
+        for (int k = 0; k < 3; ++k) p[k] = verts_[std::size_t(tri[k])];
+        const double nz = (p[1].x - p[0].x) * (p[2].y - p[0].y) - (p[1].y - p[0].y) * (p[2].x - p[0].x);
+        if (!(nz < 0)) continue;  // it folds the other way: into_cells' part
+        // n.z (twice the triangle's area seen from above) grows by w_k x m_k when vertex k moves
+        // by m_k in xy, w_k the side opposite it: the least moves (by the sum of their squares)
+        // that bring it to zero are m_k = -n.z / sum |w|^2 (w_k.y, -w_k.x)
+        double wx[3], wy[3], sum = 0;
+        for (int k = 0; k < 3; ++k) {
+            const bool movable = homes_[std::size_t(tri[k])].node < 0;  // a merged vertex is split instead
+            wx[k] = movable ? p[(k + 1) % 3].x - p[(k + 2) % 3].x : 0;
+            wy[k] = movable ? p[(k + 1) % 3].y - p[(k + 2) % 3].y : 0;
+            sum += wx[k] * wx[k] + wy[k] * wy[k];
+        }
+        if (!(sum > 0)) continue;
+        const double lambda = -nz / sum;
+        for (int k = 0; k < 3; ++k) {
+            if (wx[k] == 0 && wy[k] == 0) continue;
+            const VertexHome& home = homes_[std::size_t(tri[k])];
+            Vec3& v = verts_[std::size_t(tri[k])];
+            v.x = std::clamp(v.x + lambda * wy[k], home.lo.x, home.hi.x);
+            v.y = std::clamp(v.y - lambda * wx[k], home.lo.y, home.hi.y);
+            v = onto_surface_vertically(tri[k], v);
+            mark_around(slot_of_vertex(tri[k]), check);
+        }
+    }
+}
+
+void Contour::align_stacks(const std::vector<std::int32_t>& folding,
+                           std::vector<std::pair<std::int32_t, std::int32_t>>& stacked, std::vector<std::uint8_t>& check) {
+    for (std::size_t t = 0; t < folding.size(); t += 3)
+        for (int k = 0; k < 3; ++k) {
+            std::int32_t a = folding[t + std::size_t(k)], b = folding[t + std::size_t((k + 1) % 3)];
+            if (stacked_cells(a, b)) stacked.emplace_back(std::min(a, b), std::max(a, b));
+        }
+    std::sort(stacked.begin(), stacked.end());
+    stacked.erase(std::unique(stacked.begin(), stacked.end()), stacked.end());
+    // the stacks: the vertices joined by aligned pairs (union-find over their sorted ids)
+    std::vector<std::int32_t> ids;
+    for (const auto& [a, b] : stacked) ids.insert(ids.end(), {a, b});
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    auto index = [&](std::int32_t id) { return std::size_t(std::lower_bound(ids.begin(), ids.end(), id) - ids.begin()); };
+    std::vector<std::size_t> parent(ids.size());
+    for (std::size_t i = 0; i < parent.size(); ++i) parent[i] = i;
+    auto root = [&](std::size_t i) {
+        while (parent[i] != i) i = parent[i] = parent[parent[i]];
+        return i;
+    };
+    for (const auto& [a, b] : stacked) {
+        std::size_t ra = root(index(a)), rb = root(index(b));
+        if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
+    }
+    // each stack's mean xy, its members then onto the surface vertically where it crosses their cells there
+    std::vector<double> sx(ids.size(), 0), sy(ids.size(), 0), count(ids.size(), 0);
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+        const Vec3& v = verts_[std::size_t(ids[i])];
+        const std::size_t r = root(i);
+        sx[r] += v.x;
+        sy[r] += v.y;
+        count[r] += 1;
+    }
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+        const std::size_t r = root(i);
+        Vec3& v = verts_[std::size_t(ids[i])];
+        v = onto_surface_vertically(ids[i], {sx[r] / count[r], sy[r] / count[r], v.z});
+        mark_around(slot_of_vertex(ids[i]), check);
     }
 }
 

@@ -59,9 +59,13 @@
 // (n_z < -1e-6 |n|). Each quad takes the diagonal that keeps its triangles
 // facing the edge's air side; a vertex of a folding triangle moves into its cell
 // and onto the surface there (from its crossings' mean when that gets nearer),
-// then to the mean moved onto the surface, then (not a merged vertex) to the
-// mean itself; a merged vertex that still folds, or shares a triangle with a
-// cell's vertex that does, has its cube split again.
+// then to the mean moved onto the surface; a triangle that still faces down leans
+// up to vertical by the least moves of its cells' vertices in xy (then onto the
+// surface vertically where it crosses the cell there), and last (a ridge thinner
+// than a cell, its vertices on its two flanks) the cells one above the other in
+// a folding triangle take one xy, which makes it vertical; a merged vertex that
+// still folds, or shares a triangle with a cell's vertex that does, has its cube
+// split again.
 // Simplification's error is bounded: a merged vertex that the Newton steps do
 // not bring within 1e-3 h of the surface of the primitives and moves around it
 // (at its placing or after the fold repair moved it) has its cube split, so every
@@ -73,9 +77,10 @@
 // narrower than a cell (V-bit passes meeting at its angle, a tapered ball's
 // flanks), which the corners cannot sample. Measured on the whole demo relief
 // (issue 14): 1 of 137,000 vertices more than 0.1 h off at 0.25 mm simplified
-// (0.22 h), 3 of 980,000 at 0.1 mm (up to 0.16 h, all in grooves
-// narrower than a cell); a cell's vertex the fold repair leaves at its crossings'
-// mean is not on the surface. The demo relief has no downward face and no
+// (0.22 h), 2 of 980,000 at 0.1 mm (up to 0.16 h, both in grooves narrower
+// than a cell). A vertex the fold repair leans or aligns leaves the surface a
+// little: plain meshes within 0.1 h on 1,550 random terrain jobs; simplified ones
+// (0.1 mm, seeds 0 to 15) 4 of 160 jobs with a vertex up to 0.135 h off. The demo relief has no downward face and no
 // vertex more than 0.02 mm below the model, at 0.25 mm simplified (1e-3; deepest
 // 0.0093 mm) and at 0.1 mm (deepest 0.0094 mm). Checking every vertex against the
 // moves that reach its brick, and placing it again on those found, makes a mesh
