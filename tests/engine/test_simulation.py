@@ -758,20 +758,19 @@ def swept_oracle(toolpaths, top):
                                        for tp in toolpaths], top=top)
 
 
-def vertex_tolerance(h, simplify):
-    """How far a vertex may be from the exact swept surface: a tenth of a cell; a merged
-    vertex of a simplified mesh also by the root of the QEF threshold (mm^2), the distance
-    from its crossings' tangent planes the merge allows (0.032 mm at 1e-3)."""
-    return 0.1 * h + (math.sqrt(simplify) if simplify > 0 else 0.0)
+def vertex_tolerance(h):
+    """How far a vertex may be from the exact swept surface: a tenth of a cell (issue 14),
+    simplified or not (a merged vertex is placed on the surface, else its cube is split)."""
+    return 0.1 * h
 
 
-def vertices_off_the_surface(oracle, P, h, simplify):
+def vertices_off_the_surface(oracle, P, h):
     """The vertices P (over the machined region) further than vertex_tolerance from the
     exact swept surface, except those inside a ridge or groove narrower than a cell (two
     passes of a V bit meet at its angle, a tapered ball nose's flanks at twice its taper):
     it slips between the corners the field is sampled at, and a vertex kept in its cell
     cannot reach its tip. Returns (their indices into P, every vertex's distance bound)."""
-    tol = vertex_tolerance(h, simplify)
+    tol = vertex_tolerance(h)
     dist, dz = oracle.surface_distance(P, tol)  # (its disk search reaches 2 tol: enough to prove tol)
     far = dist > tol
     if not far.any():
@@ -793,7 +792,7 @@ def terrain_check(seed, kind, h, simplify):
     down, over = downward_faces(Vm, Tm, region, hi[2], lo[2])
     inner = ((Vm[:, 0] > region[0]) & (Vm[:, 0] < region[2]) & (Vm[:, 1] > region[1]) & (Vm[:, 1] < region[3])
              & (Vm[:, 2] > lo[2] + 0.5 * h))
-    bad, dist = vertices_off_the_surface(swept_oracle([tp], hi[2]), Vm[inner], h, simplify)
+    bad, dist = vertices_off_the_surface(swept_oracle([tp], hi[2]), Vm[inner], h)
     return (Vm, Tm), down, over, Vm[inner], bad, dist
 
 
@@ -817,7 +816,7 @@ def test_random_terrain_rasters_match_the_exact_swept_surface(kind, seed, h, sim
     (Vm, Tm), down, over, P, bad, dist = terrain_check(seed, kind, h, simplify)
     assert_valid_manifold(Vm, Tm)
     assert down == 0, f"{down} of {over} faces over the terrain face down"
-    assert len(bad) == 0, (f"{len(bad)} of {len(P)} vertices further than {vertex_tolerance(h, simplify):.4f} mm "
+    assert len(bad) == 0, (f"{len(bad)} of {len(P)} vertices further than {vertex_tolerance(h):.4f} mm "
                            f"from the exact surface, worst {dist[bad].max():.4f} mm at {P[bad[np.argmax(dist[bad])]]}")
 
 
@@ -849,17 +848,17 @@ def demo_window_job():
 _window_counts = {}
 
 
-def count_off_the_surface(r, toolpaths, lo, hi, region, h, simplify):
+def count_off_the_surface(r, toolpaths, lo, hi, region, h):
     """Takes the mesh out of demo.stock_counts' result r and counts its vertices over region
     (x0, y0, x1, y1) and above the stock's bottom that are vertices_off_the_surface of the
     toolpaths' exact swept surface (r["oracle_vertices"], r["off_surface"])."""
     Vm, Tm = r.pop("mesh")
     P = Vm[(Vm[:, 0] > region[0]) & (Vm[:, 0] < region[2]) & (Vm[:, 1] > region[1]) & (Vm[:, 1] < region[3])
            & (Vm[:, 2] > lo[2] + 0.5 * h)]
-    bad, dist = vertices_off_the_surface(swept_oracle(toolpaths, hi[2]), P, h, simplify)
+    bad, dist = vertices_off_the_surface(swept_oracle(toolpaths, hi[2]), P, h)
     r["off_surface"], r["oracle_vertices"] = len(bad), len(P)
     print(f"\n  {len(P)} vertices over the relief, furthest {dist.max():.4f} mm from the exact swept surface; "
-          f"{len(bad)} further than {vertex_tolerance(h, simplify):.4f} mm outside narrow features")
+          f"{len(bad)} further than {vertex_tolerance(h):.4f} mm outside narrow features")
 
 
 def demo_window_counts(demo_window_job, h, simplify):
@@ -874,7 +873,7 @@ def demo_window_counts(demo_window_job, h, simplify):
         inner = (x0 + 2.0, y0 + 2.0, x1 - 2.0, y1 - 2.0)
         r = demo.stock_counts(V, T, toolpaths, stock_lo, stock_hi, h, simplify, inner)
         assert_valid_manifold(*r["mesh"])
-        count_off_the_surface(r, toolpaths, stock_lo, stock_hi, inner, h, simplify)
+        count_off_the_surface(r, toolpaths, stock_lo, stock_hi, inner, h)
         print(f"\ndemo window at h={h}, simplify={simplify}: {r['down']} of {r['over']} faces face down; "
               f"{r['below_002']} of {r['top_vertices']} vertices more than 0.02 mm below the model "
               f"(deepest {r['deepest']:.4f} mm)")
@@ -921,7 +920,7 @@ def demo_counts(demo_job, h, simplify):
         demo, V, T, toolpaths = demo_job
         lo, hi = demo.demo_stock()
         r = demo.stock_counts(V, T, toolpaths, lo, hi, h, simplify)
-        count_off_the_surface(r, toolpaths, lo, hi, demo.RELIEF_FOOTPRINT, h, simplify)
+        count_off_the_surface(r, toolpaths, lo, hi, demo.RELIEF_FOOTPRINT, h)
         _demo_counts[h, simplify] = r
         print(f"\ndemo relief at h={h}, simplify={simplify}: {r['down']} of {r['over']} faces face down; "
               f"{r['below_002']} of {r['top_vertices']} vertices more than 0.02 mm below the model "
@@ -979,7 +978,11 @@ def test_demo_relief_vertices_are_on_the_exact_swept_surface(demo_job, h, simpli
 # seeds 43 at 0.25 mm and 55 at 0.1 mm (a leaning that moved one vertex, or one stacked pair, by
 # the whole correction: vertices up to 0.2 h off the surface), and exploring seeds 100 to 159
 # the tapered seeds 119 and 128 at 0.1 mm (stacked cells at their mean xy 0.11 to 0.17 h off:
-# each now moves onto the surface vertically where it crosses its cell there).
+# each now moves onto the surface vertically where it crosses its cell there). Then the
+# simplified meshes' tolerance became 0.1 h too (it was 0.1 h + sqrt(simplify)), which drew the
+# V seeds 1 and 9 and the tapered seeds 2 and 8 at 0.1 mm simplified: a cell's vertex aligned
+# with the one under it, up to 0.135 h off, for a triangle with a merged vertex (traced for the
+# tapered seed 8; that cube is split instead now, which fixed all four).
 @pytest.mark.parametrize("kind,seed,h,simplify", [("FLAT", 0, 0.2, 0.0), ("FLAT", 7, 0.2, 0.0), ("V", 11, 0.25, 0.0),
                                                   ("V", 13, 0.2, 1e-3), ("V", 556334, 0.25, 0.0),
                                                   ("TAPERED", 8, 0.1, 0.0), ("BALL", 21, 0.25, 0.0),
@@ -988,7 +991,8 @@ def test_demo_relief_vertices_are_on_the_exact_swept_surface(demo_job, h, simpli
                                                   ("TAPERED", 42, 0.25, 0.0), ("TAPERED", 43, 0.1, 0.0),
                                                   ("TAPERED", 43, 0.25, 0.0), ("TAPERED", 55, 0.1, 0.0),
                                                   ("V", 26, 0.1, 0.0), ("TAPERED", 119, 0.1, 0.0),
-                                                  ("TAPERED", 128, 0.1, 0.0)])
+                                                  ("TAPERED", 128, 0.1, 0.0), ("V", 1, 0.1, 1e-3), ("V", 9, 0.1, 1e-3),
+                                                  ("TAPERED", 2, 0.1, 1e-3), ("TAPERED", 8, 0.1, 1e-3)])
 def test_random_terrain_rasters_former_misses(kind, seed, h, simplify):
     test_random_terrain_rasters_match_the_exact_swept_surface.hypothesis.inner_test(kind, seed, h, simplify)
 

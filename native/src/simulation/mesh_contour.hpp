@@ -297,7 +297,8 @@ private:
     // Whether vertices a and b belong to cells one above the other (not merged cubes).
     bool stacked_cells(std::int32_t a, std::int32_t b) const;
     // The last resort: each folding triangle of a quad round a horizontal edge (two columns
-    // and two layers of cells) holds two vertices of one cell column; such pairs, joined into
+    // and two layers of cells) holds two vertices of one cell column; such pairs (of triangles
+    // without a merged vertex: splitting its cube costs no accuracy), joined into
     // stacks (`stacked` keeps them from round to round), take their mean xy (each then moved
     // onto the surface vertically where it crosses its cell there). A triangle with
     // an aligned pair is exactly vertical, and every vertex stays in its cell, so a quad round

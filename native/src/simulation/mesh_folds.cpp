@@ -209,11 +209,14 @@ void Contour::lean_up(const std::vector<std::int32_t>& folding, std::vector<std:
 
 void Contour::align_stacks(const std::vector<std::int32_t>& folding,
                            std::vector<std::pair<std::int32_t, std::int32_t>>& stacked, std::vector<std::uint8_t>& check) {
-    for (std::size_t t = 0; t < folding.size(); t += 3)
-        for (int k = 0; k < 3; ++k) {
-            std::int32_t a = folding[t + std::size_t(k)], b = folding[t + std::size_t((k + 1) % 3)];
-            if (stacked_cells(a, b)) stacked.emplace_back(std::min(a, b), std::max(a, b));
-        }
+    for (std::size_t t = 0; t < folding.size(); t += 3) {
+        const std::int32_t* tri = folding.data() + t;
+        bool cells_only = true;  // a triangle with a merged vertex is left to the split of its cube
+        for (int k = 0; k < 3; ++k) cells_only = cells_only && homes_[std::size_t(tri[k])].node < 0;
+        for (int k = 0; k < 3 && cells_only; ++k)
+            if (stacked_cells(tri[k], tri[(k + 1) % 3]))
+                stacked.emplace_back(std::min(tri[k], tri[(k + 1) % 3]), std::max(tri[k], tri[(k + 1) % 3]));
+    }
     std::sort(stacked.begin(), stacked.end());
     stacked.erase(std::unique(stacked.begin(), stacked.end()), stacked.end());
     // the stacks: the vertices joined by aligned pairs (union-find over their sorted ids)

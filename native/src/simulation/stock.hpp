@@ -72,15 +72,14 @@
 // merged vertex lies on that surface (the cells' own vertices: see Accuracy).
 // Accuracy (tests/engine/test_simulation.py against a numpy oracle of the exact
 // swept surface, random terrain rasters with every cutter and a window of the
-// demo relief's four operations): vertices within 0.1 h of the exact surface
-// (0.1 h + sqrt(simplify) when simplified), except inside ridges and grooves
-// narrower than a cell (V-bit passes meeting at its angle, a tapered ball's
-// flanks), which the corners cannot sample. Measured on the whole demo relief
-// (issue 14): 1 of 137,000 vertices more than 0.1 h off at 0.25 mm simplified
-// (0.22 h), 2 of 980,000 at 0.1 mm (up to 0.16 h, both in grooves narrower
-// than a cell). A vertex the fold repair leans or aligns leaves the surface a
-// little: plain meshes within 0.1 h on 1,550 random terrain jobs; simplified ones
-// (0.1 mm, seeds 0 to 15) 4 of 160 jobs with a vertex up to 0.135 h off. The demo relief has no downward face and no
+// demo relief's four operations): vertices within 0.1 h of the exact surface,
+// simplified or not, except inside ridges and grooves narrower than a cell (V-bit
+// passes meeting at its angle, a tapered ball's flanks), which the corners cannot
+// sample. The fold repair's leaning and aligning move a vertex off the surface a
+// little (within that on 3,100 random terrain jobs). Measured on the whole demo
+// relief (issue 14): 1 of 137,000 vertices more than 0.1 h off at 0.25 mm
+// simplified (0.22 h), 2 of 980,000 at 0.1 mm (up to 0.16 h), all in grooves
+// narrower than a cell. The demo relief has no downward face and no
 // vertex more than 0.02 mm below the model, at 0.25 mm simplified (1e-3; deepest
 // 0.0093 mm) and at 0.1 mm (deepest 0.0094 mm). Checking every vertex against the
 // moves that reach its brick, and placing it again on those found, makes a mesh
