@@ -303,7 +303,8 @@ private:
     // onto the surface vertically where it crosses its cell there). A triangle with
     // an aligned pair is exactly vertical, and every vertex stays in its cell, so a quad round
     // a vertical edge still winds round it. It costs the vertices their place on the surface
-    // (a wall of 85 degrees over a stack of three cells: 0.13 of a cell), so it is only for
+    // (a wall of 85 degrees over a stack of three cells: up to 0.13 of a cell, less where the
+    // vertical move finds the surface in the cell), so it is only for
     // what leaning does not unfold (the walls of a ridge thinner than a cell, whose vertices
     // lie on its two flanks).
     void align_stacks(const std::vector<std::int32_t>& folding,

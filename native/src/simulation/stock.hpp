@@ -76,7 +76,7 @@
 // simplified or not, except inside ridges and grooves narrower than a cell (V-bit
 // passes meeting at its angle, a tapered ball's flanks), which the corners cannot
 // sample. The fold repair's leaning and aligning move a vertex off the surface a
-// little (within that on 3,100 random terrain jobs). Measured on the whole demo
+// little (within that on 2,900 random terrain jobs). Measured on the whole demo
 // relief (issue 14): 1 of 137,000 vertices more than 0.1 h off at 0.25 mm
 // simplified (0.22 h), 2 of 980,000 at 0.1 mm (up to 0.16 h), all in grooves
 // narrower than a cell. The demo relief has no downward face and no
