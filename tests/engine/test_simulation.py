@@ -976,7 +976,7 @@ def test_demo_relief_vertices_are_on_the_exact_swept_surface(demo_job, h, simpli
 # leans up to vertical by the least moves of its vertices in xy (lean_up), else its stacked
 # cells take one xy (align_stacks). Trying variants of that drew the V seed 26 and the tapered
 # seeds 43 at 0.25 mm and 55 at 0.1 mm (a leaning that moved one vertex, or one stacked pair, by
-# the whole correction: vertices up to 0.2 h off the surface), and exploring seeds 100 to 159
+# the whole correction: vertices up to 0.16 h off the surface), and exploring seeds 100 to 159
 # the tapered seeds 119 and 128 at 0.1 mm (stacked cells at their mean xy 0.11 to 0.17 h off:
 # each now moves onto the surface vertically where it crosses its cell there). Then the
 # simplified meshes' tolerance became 0.1 h too (it was 0.1 h + sqrt(simplify)), which drew the
