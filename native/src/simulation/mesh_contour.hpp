@@ -274,12 +274,15 @@ private:
     // each round then examines the bricks around the vertices of folding triangles.
     std::vector<std::int32_t> unfold(std::vector<std::uint8_t> check);
     static constexpr int kPlaceRounds = 2, kLeanRounds = 3, kAlignRounds = 4;
+    // Vertex id at `target` kept in its home, then (a one-sheet home) onto the surface there,
+    // from its crossings' mean too where `from_mass` and that gets nearer (onto_surface_from).
+    void into_home(std::int32_t id, Vec3 target, bool from_mass, std::vector<Stock::MoveReach>& reach);
     // The field a vertex of `home` is placed on: its primitives (into prims; returns their
     // count) and the moves reaching it (reach_over).
     int home_field(const VertexHome& home, std::int32_t* prims, std::vector<Stock::MoveReach>& reach) const;
     // The folding triangles' (three ids each) cells' vertices that lie outside their cells (a
-    // first placement may be half a cell out) move in and onto the surface there, as in the
-    // first round: with every vertex in its cell a quad's projection along its edge winds
+    // first placement may be half a cell out) move in and onto the surface there (into_home,
+    // as in the first round): with every vertex in its cell a quad's projection along its edge winds
     // round it, so one of its diagonals faces the air side.
     void into_cells(const std::vector<std::int32_t>& folding, std::vector<std::uint8_t>& check);
     // Each folding triangle over a height field that faces down: its cells' vertices move in

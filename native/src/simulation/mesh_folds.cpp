@@ -109,20 +109,23 @@ std::vector<std::int32_t> Contour::unfold(std::vector<std::uint8_t> check) {
         }
         std::vector<Stock::MoveReach> reach;
         for (std::int32_t id : move) {
-            Vec3& v = verts_[std::size_t(id)];
             const VertexHome& home = homes_[std::size_t(id)];
             if (home.node >= 0) moved_merged.push_back(id);
-            Vec3 target = round == 0 ? v : home.mass;
-            v = {std::clamp(target.x, home.lo.x, home.hi.x), std::clamp(target.y, home.lo.y, home.hi.y),
-                 std::clamp(target.z, home.lo.z, home.hi.z)};
-            if (home.single) {  // onto the surface, in its cell
-                std::int32_t prims[kCellPrims];
-                const int np = home_field(home, prims, reach);
-                // round 0: from the mean when stuck off the surface (at a corner of the cell)
-                v = onto_surface_from(v, home.mass, prims, np, home.lo, home.hi, reach, nullptr, round == 0);
-            }
+            // round 0: from the mean too when stuck off the surface (at a corner of the cell)
+            into_home(id, round == 0 ? verts_[std::size_t(id)] : home.mass, round == 0, reach);
         }
     }
+}
+
+void Contour::into_home(std::int32_t id, Vec3 target, bool from_mass, std::vector<Stock::MoveReach>& reach) {
+    const VertexHome& home = homes_[std::size_t(id)];
+    Vec3& v = verts_[std::size_t(id)];
+    v = {std::clamp(target.x, home.lo.x, home.hi.x), std::clamp(target.y, home.lo.y, home.hi.y),
+         std::clamp(target.z, home.lo.z, home.hi.z)};
+    if (!home.single) return;
+    std::int32_t prims[kCellPrims];
+    const int np = home_field(home, prims, reach);
+    v = onto_surface_from(v, home.mass, prims, np, home.lo, home.hi, reach, nullptr, from_mass);
 }
 
 bool Contour::stacked_cells(std::int32_t a, std::int32_t b) const {
@@ -140,16 +143,11 @@ void Contour::into_cells(const std::vector<std::int32_t>& folding, std::vector<s
     std::vector<Stock::MoveReach> reach;
     for (std::int32_t id : ids) {
         const VertexHome& home = homes_[std::size_t(id)];
-        Vec3& v = verts_[std::size_t(id)];
-        const Vec3 in{std::clamp(v.x, home.lo.x, home.hi.x), std::clamp(v.y, home.lo.y, home.hi.y),
-                      std::clamp(v.z, home.lo.z, home.hi.z)};
-        if (home.node >= 0 || (in.x == v.x && in.y == v.y && in.z == v.z)) continue;
-        v = in;
-        if (home.single) {
-            std::int32_t prims[kCellPrims];
-            const int np = home_field(home, prims, reach);
-            v = onto_surface_from(v, home.mass, prims, np, home.lo, home.hi, reach);
-        }
+        const Vec3 v = verts_[std::size_t(id)];
+        const bool inside = v.x >= home.lo.x && v.x <= home.hi.x && v.y >= home.lo.y && v.y <= home.hi.y &&
+                            v.z >= home.lo.z && v.z <= home.hi.z;
+        if (home.node >= 0 || inside) continue;
+        into_home(id, v, true, reach);
         mark_around(slot_of_vertex(id), check);
     }
 }

@@ -50,9 +50,9 @@
 // stays. It starts again from the crossings' mean where the minimiser's steps
 // stall off the surface (tangent planes meeting far along a curved flank) and
 // the mean's get nearer, and is placed again with every move whose sweep can
-// reach the vertex's brick where one of them cuts deeper at the point found (a swath's edge, a groove between the
-// corners, or a pass whose neighbours' sweeps hold every corner around it: decided
-// by no corner). Then no triangle may fold: none
+// reach the vertex's brick where one of them cuts deeper at the point found (a
+// swath's edge, a groove between the corners, or a pass whose neighbours' sweeps
+// hold every corner around it: decided by no corner). Then no triangle may fold: none
 // may face the material side of its grid edge, and none whose three vertices
 // have no downward crossing normal (n_z >= -1e-6: a height field, as every
 // 3-axis cut surface, vertical walls included) may lean down past the vertical
